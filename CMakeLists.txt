@@ -1,0 +1,39 @@
+# faep: fast autonomous exploration planner (FAEP on FUEL), C++17, no ROS, no CUDA.
+cmake_minimum_required(VERSION 3.22)
+project(faep VERSION 0.1.0 LANGUAGES CXX)
+
+include(CTest)  # defines BUILD_TESTING
+
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(FAEP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(octomap REQUIRED)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(assimp REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings for our own targets only (no global flags).
+add_library(faep_warnings INTERFACE)
+target_compile_options(faep_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
+
+add_subdirectory(core)
+add_subdirectory(sim)
+add_subdirectory(proto-json)
+add_subdirectory(cli)
+
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_subdirectory(tests)
+endif()
+
+if(FAEP_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,7 @@
+# Micro-benchmarks (Google Benchmark), one executable.
+file(GLOB FAEP_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+if(FAEP_BENCH_SOURCES)
+  add_executable(faep_bench ${FAEP_BENCH_SOURCES})
+  target_include_directories(faep_bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+  target_link_libraries(faep_bench PRIVATE faep::core faep::sim benchmark::benchmark_main ${OCTOMAP_LIBRARIES} faep_warnings)
+endif()

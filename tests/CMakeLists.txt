@@ -1,0 +1,25 @@
+# One GoogleTest executable per unit-test file; integration tests alike.
+file(GLOB FAEP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_test.cpp)
+foreach(src ${FAEP_UNIT_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main GTest::gmock faep_warnings)
+  target_include_directories(${name} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+  target_link_libraries(${name} PRIVATE ${OCTOMAP_LIBRARIES})
+  target_compile_definitions(${name} PRIVATE
+    FAEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    FAEP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endforeach()
+
+file(GLOB FAEP_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/integration/*_test.cpp)
+foreach(src ${FAEP_INTEGRATION_TESTS})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main faep_warnings)
+  target_compile_definitions(${name} PRIVATE
+    FAEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    FAEP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
+  add_dependencies(${name} faep)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800)
+endforeach()
