@@ -1,0 +1,2 @@
+// Protocol identity (see version.h).
+#include "faep/proto/version.h"
