@@ -11,7 +11,11 @@ option(FAEP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(octomap REQUIRED)
-find_package(NLopt REQUIRED)
+# libnlopt-cxx-dev installs its config next to the C one; ask for it by folder name.
+find_package(NLopt REQUIRED CONFIG NAMES NLopt PATH_SUFFIXES nlopt_cxx)
+if(NOT TARGET NLopt::nlopt_cxx)
+  add_library(NLopt::nlopt_cxx ALIAS NLopt::nlopt)
+endif()
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Boost 1.74 REQUIRED)
