@@ -1,0 +1,15 @@
+// Files of a run's output folder: report.json, progress.csv, trajectory.csv, map.bt, report.html.
+#pragma once
+
+#include <string>
+
+#include "faep/map/occupancy_map.h"
+#include "faep/sim/explorer.h"
+
+namespace faep::cli {
+
+// Writes every file of the run into dir (created if needed). Throws CommandError on I/O failure.
+void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
+                   const std::string& config_json);
+
+}  // namespace faep::cli

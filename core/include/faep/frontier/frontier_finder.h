@@ -1,0 +1,107 @@
+// FUEL's frontier information structure (FIS): incremental frontier detection and clustering
+// from the map's updated box, cluster splitting, per-cluster viewpoints and coverage.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "faep/common/types.h"
+#include "faep/map/occupancy_map.h"
+#include "faep/sensing/camera.h"
+
+namespace faep::frontier {
+
+struct FrontierConfig {
+  // Clusters with at most this many cells are dropped (FUEL: strictly greater is kept).
+  int cluster_min_voxels = 100;
+  // A cluster with a down-sampled cell farther than this (xy) from its mean is split in two
+  // along its principal axis, recursively (m).
+  double cluster_size_xy_m = 2.0;
+  // Frontier cells lower than this above the exploration box floor are ignored: a forward-looking
+  // camera with no pitch cannot see the floor under itself (FUEL: 0.4 m) (m).
+  double ignore_below_m = 0.4;
+  // The search for new frontier cells covers the updated box grown by these margins (m).
+  double search_margin_xy_m = 1.0;
+  double search_margin_z_m = 0.5;
+  // Voxel-grid leaf for the down-sampled cells used by coverage and splitting (m).
+  double downsample_leaf_m = 0.3;
+  // Viewpoint candidates: radii rmin..rmax in candidate_rnum steps (rnum+1 radii) around the
+  // cluster mean, one every candidate_dphi_deg, at the mean's height.
+  double candidate_rmin_m = 1.5;
+  double candidate_rmax_m = 2.5;
+  int candidate_rnum = 3;
+  double candidate_dphi_deg = 15.0;
+  // A candidate needs no unknown voxel within this distance horizontally and one voxel vertically (m).
+  double min_candidate_clearance_m = 0.21;
+  // A viewpoint is kept when it sees strictly more down-sampled cells than this.
+  int min_visib_num = 15;
+  // A cluster counts as covered once this fraction of its cells stopped being frontier.
+  double min_view_finish_fraction = 0.2;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct Viewpoint {
+  Vec3 p_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+  int visible_cells = 0;
+};
+
+struct Frontier {
+  // Unique for the life of the finder (never reused), so caches can key on it.
+  uint64_t uid = 0;
+  std::vector<Vec3i> cells;      // voxel indices
+  std::vector<Vec3> filtered_W;  // down-sampled cell positions
+  Vec3 mean_W = Vec3::Zero();
+  Box3 box_W = Box3::Empty();     // AABB of the cells (voxel centres)
+  std::vector<Viewpoint> viewpoints;  // sorted by visible_cells, best first
+};
+
+struct FrontierUpdate {
+  std::vector<uint64_t> removed_uids;
+  std::vector<uint64_t> added_uids;  // active (with viewpoints) clusters added
+  int cells_scanned = 0;
+};
+
+class FrontierFinder {
+ public:
+  FrontierFinder(const FrontierConfig& config, const sensing::FovModel& fov);
+
+  // Incremental update after the map changed inside updated_box_W.
+  FrontierUpdate update(const map::OccupancyMap& map, const Box3& updated_box_W);
+
+  // Clusters with at least one viewpoint (these drive exploration) and dormant ones (none).
+  const std::vector<Frontier>& frontiers() const { return frontiers_; }
+  const std::vector<Frontier>& dormant() const { return dormant_; }
+  const Frontier* find(uint64_t uid) const;
+
+  // Whether a cell is a frontier cell: free, inside the box, above the ignored floor band, with an
+  // unknown 6-neighbour inside the box.
+  bool isFrontierCell(const map::OccupancyMap& map, const Vec3i& idx) const;
+  // Whether the cluster has lost at least min_view_finish_fraction of its cells (FUEL's trigger).
+  bool isCovered(const map::OccupancyMap& map, uint64_t uid) const;
+  // Number of down-sampled cells of `cells_W` visible from (p_W, yaw): inside the FOV and with a
+  // line of sight through known, non-inflated voxels.
+  int countVisible(const map::OccupancyMap& map, const Vec3& p_W, double yaw_rad, const std::vector<Vec3>& cells_W) const;
+  // Samples, scores and sorts viewpoints of a cluster (FUEL's cylinder sampling).
+  std::vector<Viewpoint> sampleViewpoints(const map::OccupancyMap& map, const Frontier& f) const;
+
+  const FrontierConfig& config() const { return config_; }
+
+ private:
+  void ensureFlags(const map::OccupancyMap& map);
+  bool changed(const map::OccupancyMap& map, const Frontier& f) const;
+  void clearFlags(const map::OccupancyMap& map, const Frontier& f);
+  void computeInfo(const map::OccupancyMap& map, Frontier* f) const;
+  void splitRecursive(const map::OccupancyMap& map, Frontier f, std::vector<Frontier>* out) const;
+
+  FrontierConfig config_;
+  sensing::FovModel fov_;
+  std::vector<uint8_t> flag_;  // per map voxel: 1 = part of a kept cluster
+  std::vector<Frontier> frontiers_;
+  std::vector<Frontier> dormant_;
+  uint64_t next_uid_ = 1;
+};
+
+}  // namespace faep::frontier

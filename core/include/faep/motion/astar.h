@@ -1,0 +1,47 @@
+// Geometric A* on the inflated occupancy map (26-connected) and line-of-sight path pruning.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "faep/common/types.h"
+#include "faep/map/occupancy_map.h"
+
+namespace faep::motion {
+
+struct AstarConfig {
+  // Node spacing as a multiple of the map resolution (1 = every voxel).
+  int step_voxels = 1;
+  // Weight of the Euclidean heuristic (1 = admissible).
+  double lambda_heu = 1.0;
+  // Bounds on the search (expansions; 0 = unbounded).
+  int max_expansions = 400000;
+  // Near the start the vehicle may be inside the inflation of an obstacle seen late: nodes within
+  // this radius of the start need only be free, not outside the inflation (m).
+  double start_escape_radius_m = 0.35;
+
+  bool IsValid(std::string* why) const;
+};
+
+enum class SearchStatus { kFound, kNoPath, kBudgetExceeded, kGoalBlocked };
+const char* toString(SearchStatus s);
+
+struct PathResult {
+  SearchStatus status = SearchStatus::kNoPath;
+  std::vector<Vec3> path_W;  // start ... goal (exact start and goal positions at the ends)
+  double length_m = 0.0;
+  int expansions = 0;
+};
+
+// A voxel the vehicle may occupy: known free and not within the obstacle inflation.
+bool isTraversable(const map::OccupancyMap& map, const Vec3i& idx);
+// Whether the straight segment a->b passes only through traversable voxels.
+bool lineOfSight(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W);
+
+PathResult searchPath(const map::OccupancyMap& map, const Vec3& start_W, const Vec3& goal_W, const AstarConfig& config);
+
+// Keeps the fewest waypoints such that consecutive ones see each other (greedy, from the start).
+std::vector<Vec3> prunePath(const map::OccupancyMap& map, const std::vector<Vec3>& path_W);
+double pathLength(const std::vector<Vec3>& path_W);
+
+}  // namespace faep::motion

@@ -1,0 +1,159 @@
+// The classic nearest-frontier planner (the "Classic frontier" baseline of FUEL's benchmark).
+#include "faep/planner/classic_planner.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace faep::planner {
+
+std::shared_ptr<PiecewiseTrajectory> timeParametrisePolyline(const std::vector<Vec3>& path_W, double start_yaw_rad,
+                                                             double final_yaw_rad, double start_time_s,
+                                                             const Limits& limits) {
+  auto traj = std::make_shared<PiecewiseTrajectory>(start_time_s);
+  double yaw = start_yaw_rad;
+  // Rest-to-rest cubic: peak rate 1.5 d / T, peak acceleration 6 d / T^2.
+  auto cubicTime = [](double d, double vmax, double amax) { return std::max(1.5 * d / vmax, std::sqrt(6.0 * d / amax)); };
+  auto turnTo = [&](const Vec3& p, double target_yaw) {
+    const double delta = wrapAngle(target_yaw - yaw);
+    if (std::fabs(delta) < 1e-3) return;
+    traj->addTurn(p, yaw, yaw + delta, cubicTime(std::fabs(delta), limits.yaw_rate_max_radps, limits.yaw_acc_max_radps2));
+    yaw += delta;
+  };
+  for (size_t i = 1; i < path_W.size(); ++i) {
+    const Vec3 d = path_W[i] - path_W[i - 1];
+    const double len = d.norm();
+    if (len < 1e-6) continue;
+    if (d.head<2>().norm() > 0.05) turnTo(path_W[i - 1], std::atan2(d.y(), d.x()));
+    traj->addStraight(path_W[i - 1], path_W[i], yaw, cubicTime(len, limits.max_vel_mps, limits.max_acc_mps2));
+  }
+  const Vec3 end = path_W.empty() ? Vec3::Zero() : path_W.back();
+  turnTo(end, final_yaw_rad);
+  if (traj->segments().empty()) traj->addTurn(end, yaw, yaw, 0.1);  // a short hold
+  return traj;
+}
+
+ClassicPlanner::ClassicPlanner(const PlannerConfig& config, const sensing::FovModel& fov)
+    : config_(config), finder_(config.frontier, fov) {}
+
+StageTimes ClassicPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) {
+  Stopwatch sw;
+  finder_.update(map, updated_box_W);
+  return {{"frontier", sw.elapsedMs()}};
+}
+
+// Whether the rest of the trajectory stays in traversable space (sampled every 0.05 s).
+static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, double t_s) {
+  for (double t = t_s; t < traj.endTimeS(); t += 0.05)
+    if (!motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W))) return false;
+  return true;
+}
+
+bool ClassicPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
+  if (current == nullptr || state.t_s >= current->endTimeS()) return true;
+  if (!remainderSafe(map, *current, state.t_s)) return true;
+  if (!target_reached_only_ && finder_.isCovered(map, target_uid_)) return true;
+  return false;
+}
+
+PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
+  PlanResult result;
+  Stopwatch sw;
+  result.frontier_count = frontierCount();
+
+  // Target covered mid-flight: finish the segment being flown (it ends at rest), then replan.
+  const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
+  if (piecewise != nullptr && state.t_s < current->endTimeS() && !target_reached_only_ &&
+      remainderSafe(map, *current, state.t_s)) {
+    auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
+    double t = piecewise->startTimeS();
+    for (const auto& seg : piecewise->segments()) {
+      cut->addSegment(seg);
+      t += seg.duration_s;
+      if (t >= state.t_s) break;
+    }
+    target_reached_only_ = true;
+    result.status = PlanStatus::kOk;
+    result.trajectory = cut;
+    result.stage_ms["total"] = sw.elapsedMs();
+    return result;
+  }
+  target_reached_only_ = false;
+
+  if (finder_.frontiers().empty()) {
+    result.status = PlanStatus::kNoFrontier;
+    result.message = "no frontier with a viewpoint left";
+    return result;
+  }
+  // Candidates: per cluster its best viewpoint farther than 0.75 m (else its best), nearest first.
+  struct Candidate {
+    double dist;
+    const frontier::Frontier* f;
+    const frontier::Viewpoint* vp;
+  };
+  std::vector<Candidate> candidates;
+  for (const auto& f : finder_.frontiers()) {
+    const frontier::Viewpoint* vp = &f.viewpoints.front();
+    for (const auto& v : f.viewpoints) {
+      if ((v.p_W - state.p_W).norm() > 0.75) {
+        vp = &v;
+        break;
+      }
+    }
+    candidates.push_back({(vp->p_W - state.p_W).norm(), &f, vp});
+  }
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
+    return a.dist < b.dist || (a.dist == b.dist && a.f->uid < b.f->uid);
+  });
+  // A* to the nearest few (by straight-line distance); keep the shortest path. If none of them
+  // can be reached, widen to the rest.
+  constexpr size_t kBatch = 6;
+  const Candidate* best = nullptr;
+  motion::PathResult best_path;
+  for (size_t start = 0; start < candidates.size() && best == nullptr; start += kBatch) {
+    for (size_t i = start; i < std::min(candidates.size(), start + kBatch); ++i) {
+      const Candidate& c = candidates[i];
+      if (best != nullptr && c.dist >= best_path.length_m) continue;
+      motion::PathResult path = motion::searchPath(map, state.p_W, c.vp->p_W, config_.astar);
+      if (path.status != motion::SearchStatus::kFound) continue;
+      if (best == nullptr || path.length_m < best_path.length_m) {
+        best = &c;
+        best_path = std::move(path);
+      }
+    }
+  }
+  result.stage_ms["tour"] = sw.elapsedMs();
+  if (best == nullptr) {
+    result.status = PlanStatus::kNoPath;
+    result.message = "no path to any of " + std::to_string(candidates.size()) + " frontier viewpoints";
+    result.stage_ms["total"] = sw.elapsedMs();
+    return result;
+  }
+  Stopwatch sw_traj;
+  std::vector<Vec3> pruned = motion::prunePath(map, best_path.path_W);
+  double final_yaw = best->vp->yaw_rad;
+  // Long paths are flown in pieces so that the plan follows the map as it grows.
+  if (motion::pathLength(pruned) > config_.max_segment_length_m) {
+    std::vector<Vec3> cut{pruned.front()};
+    double left = config_.max_segment_length_m;
+    for (size_t i = 1; i < pruned.size(); ++i) {
+      const double len = (pruned[i] - pruned[i - 1]).norm();
+      if (len >= left) {
+        cut.push_back(pruned[i - 1] + (pruned[i] - pruned[i - 1]) * (left / len));
+        const Vec3 d = pruned[i] - pruned[i - 1];
+        final_yaw = std::atan2(d.y(), d.x());
+        break;
+      }
+      cut.push_back(pruned[i]);
+      left -= len;
+    }
+    pruned.swap(cut);
+  }
+  result.trajectory = timeParametrisePolyline(pruned, state.yaw_rad, final_yaw, state.t_s, config_.limits);
+  target_uid_ = best->f->uid;
+  result.stage_ms["trajectory"] = sw_traj.elapsedMs();
+  result.stage_ms["total"] = sw.elapsedMs();
+  result.status = PlanStatus::kOk;
+  return result;
+}
+
+}  // namespace faep::planner

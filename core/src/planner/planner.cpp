@@ -1,0 +1,60 @@
+// Planner configuration checks and the planner factory.
+#include "faep/planner/planner.h"
+
+#include <sstream>
+
+#include "faep/planner/classic_planner.h"
+
+namespace faep::planner {
+
+bool Limits::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(max_vel_mps > 0 && max_vel_mps <= 20)) os << "limits.max_vel_mps = " << max_vel_mps << " must be in (0, 20]";
+  else if (!(max_acc_mps2 > 0 && max_acc_mps2 <= 50)) os << "limits.max_acc_mps2 = " << max_acc_mps2 << " must be in (0, 50]";
+  else if (!(yaw_rate_max_radps > 0 && yaw_rate_max_radps <= 10))
+    os << "limits.yaw_rate_max_radps = " << yaw_rate_max_radps << " must be in (0, 10]";
+  else if (!(yaw_acc_max_radps2 > 0 && yaw_acc_max_radps2 <= 50))
+    os << "limits.yaw_acc_max_radps2 = " << yaw_acc_max_radps2 << " must be in (0, 50]";
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+bool PlannerConfig::IsValid(std::string* why) const {
+  if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why)) return false;
+  if (!(max_segment_length_m >= 1.0)) {
+    if (why) {
+      std::ostringstream os;
+      os << "planner.max_segment_length_m = " << max_segment_length_m << " must be >= 1";
+      *why = os.str();
+    }
+    return false;
+  }
+  return true;
+}
+
+const char* toString(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kOk: return "ok";
+    case PlanStatus::kNoFrontier: return "no_frontier";
+    case PlanStatus::kNoPath: return "no_path";
+    case PlanStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> plannerNames() { return {"classic"}; }
+
+std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
+                                                const sensing::FovModel& fov, std::string* why) {
+  if (!config.IsValid(why)) return nullptr;
+  if (name == "classic") return std::make_unique<ClassicPlanner>(config, fov);
+  if (why) {
+    std::string names;
+    for (const auto& n : plannerNames()) names += (names.empty() ? "" : ", ") + n;
+    *why = "unknown planner '" + name + "'; known planners: " + names;
+  }
+  return nullptr;
+}
+
+}  // namespace faep::planner

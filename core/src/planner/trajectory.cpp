@@ -1,0 +1,66 @@
+// Piecewise cubic trajectories (position and yaw).
+#include "faep/planner/trajectory.h"
+
+#include <algorithm>
+
+namespace faep::planner {
+
+void PiecewiseTrajectory::addSegment(const Segment& segment) {
+  segments_.push_back(segment);
+  total_s_ += segment.duration_s;
+}
+
+// Rest-to-rest cubic from x0 to x1 over T: x(t) = x0 + (x1 - x0)(3 s^2 - 2 s^3), s = t / T.
+static Eigen::Vector4d restToRestCubic(double x0, double x1, double T) {
+  const double d = x1 - x0;
+  return Eigen::Vector4d(x0, 0.0, 3.0 * d / (T * T), -2.0 * d / (T * T * T));
+}
+
+void PiecewiseTrajectory::addTurn(const Vec3& p_W, double yaw0_rad, double yaw1_rad, double duration_s) {
+  Segment s;
+  s.duration_s = duration_s;
+  s.pos_coeffs.col(0) = p_W;
+  s.yaw_coeffs = duration_s > 0 ? restToRestCubic(yaw0_rad, yaw1_rad, duration_s) : Eigen::Vector4d(yaw1_rad, 0, 0, 0);
+  addSegment(s);
+}
+
+void PiecewiseTrajectory::addStraight(const Vec3& a_W, const Vec3& b_W, double yaw_rad, double duration_s) {
+  Segment s;
+  s.duration_s = duration_s;
+  for (int i = 0; i < 3; ++i)
+    s.pos_coeffs.row(i) = duration_s > 0 ? restToRestCubic(a_W[i], b_W[i], duration_s).transpose()
+                                         : Eigen::RowVector4d(b_W[i], 0, 0, 0);
+  s.yaw_coeffs = Eigen::Vector4d(yaw_rad, 0, 0, 0);
+  addSegment(s);
+}
+
+TrajectoryPoint PiecewiseTrajectory::sample(double t_s) const {
+  TrajectoryPoint out;
+  if (segments_.empty()) return out;
+  double t = std::max(0.0, t_s - start_time_s_);
+  bool past_end = t >= total_s_;
+  size_t i = 0;
+  if (past_end) {
+    i = segments_.size() - 1;
+    t = segments_[i].duration_s;
+  } else {
+    while (i + 1 < segments_.size() && t > segments_[i].duration_s) {
+      t -= segments_[i].duration_s;
+      ++i;
+    }
+  }
+  const Segment& s = segments_[i];
+  const Eigen::Vector4d tp(1, t, t * t, t * t * t);
+  const Eigen::Vector4d dtp(0, 1, 2 * t, 3 * t * t);
+  const Eigen::Vector4d ddtp(0, 0, 2, 6 * t);
+  out.p_W = s.pos_coeffs * tp;
+  out.yaw_rad = s.yaw_coeffs.dot(tp);
+  if (!past_end) {
+    out.v_W = s.pos_coeffs * dtp;
+    out.a_W = s.pos_coeffs * ddtp;
+    out.yaw_rate_radps = s.yaw_coeffs.dot(dtp);
+  }
+  return out;
+}
+
+}  // namespace faep::planner

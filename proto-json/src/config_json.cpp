@@ -1,0 +1,255 @@
+// Configuration and report codecs. One field list per config struct serves both directions.
+#include "faep/proto/config_json.h"
+
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace faep::proto {
+namespace {
+
+using nlohmann::json;
+
+template <class B>
+void bindMap(B& b, map::MapConfig& c) {
+  b("resolution_m", c.resolution_m);
+  b("margin_m", c.margin_m);
+  b("p_hit", c.p_hit);
+  b("p_miss", c.p_miss);
+  b("p_min", c.p_min);
+  b("p_max", c.p_max);
+  b("p_occ", c.p_occ);
+  b("inflation_m", c.inflation_m);
+  b("esdf_unknown_as_free", c.esdf_unknown_as_free);
+  b("esdf_max_distance_m", c.esdf_max_distance_m);
+}
+
+template <class B>
+void bindSensing(B& b, map::IntegrationConfig& c) {
+  b("min_range_m", c.min_range_m);
+  b("max_range_m", c.max_range_m);
+  b("pixel_skip", c.pixel_skip);
+  b("no_return_as_free", c.no_return_as_free);
+}
+
+template <class B>
+void bindLimits(B& b, planner::Limits& c) {
+  b("max_vel_mps", c.max_vel_mps);
+  b("max_acc_mps2", c.max_acc_mps2);
+  b("yaw_rate_max_radps", c.yaw_rate_max_radps);
+  b("yaw_acc_max_radps2", c.yaw_acc_max_radps2);
+}
+
+template <class B>
+void bindFrontier(B& b, frontier::FrontierConfig& c) {
+  b("cluster_min_voxels", c.cluster_min_voxels);
+  b("cluster_size_xy_m", c.cluster_size_xy_m);
+  b("ignore_below_m", c.ignore_below_m);
+  b("search_margin_xy_m", c.search_margin_xy_m);
+  b("search_margin_z_m", c.search_margin_z_m);
+  b("downsample_leaf_m", c.downsample_leaf_m);
+  b("candidate_rmin_m", c.candidate_rmin_m);
+  b("candidate_rmax_m", c.candidate_rmax_m);
+  b("candidate_rnum", c.candidate_rnum);
+  b("candidate_dphi_deg", c.candidate_dphi_deg);
+  b("min_candidate_clearance_m", c.min_candidate_clearance_m);
+  b("min_visib_num", c.min_visib_num);
+  b("min_view_finish_fraction", c.min_view_finish_fraction);
+}
+
+template <class B>
+void bindAstar(B& b, motion::AstarConfig& c) {
+  b("step_voxels", c.step_voxels);
+  b("lambda_heu", c.lambda_heu);
+  b("max_expansions", c.max_expansions);
+  b("start_escape_radius_m", c.start_escape_radius_m);
+}
+
+template <class B>
+void bindPlanner(B& b, planner::PlannerConfig& c) {
+  b("max_segment_length_m", c.max_segment_length_m);
+}
+
+template <class B>
+void bindCamera(B& b, sensing::PinholeCamera& c) {
+  b("width_px", c.width_px);
+  b("height_px", c.height_px);
+  b("fx_px", c.fx_px);
+  b("fy_px", c.fy_px);
+  b("cx_px", c.cx_px);
+  b("cy_px", c.cy_px);
+}
+
+template <class B>
+void bindSim(B& b, sim::SimConfig& c) {
+  b.section("camera", [&](B& sub) { bindCamera(sub, c.camera); });
+  b("camera_rate_hz", c.camera_rate_hz);
+  b("vehicle_radius_m", c.vehicle_radius_m);
+  b("tracking_lag_s", c.tracking_lag_s);
+  b("stuck_timeout_s", c.stuck_timeout_s);
+  b("retry_interval_s", c.retry_interval_s);
+  b("progress_interval_s", c.progress_interval_s);
+}
+
+template <class B>
+void bindAll(B& b, sim::RunConfig& c) {
+  b.section("map", [&](B& s) { bindMap(s, c.map); });
+  b.section("sensing", [&](B& s) { bindSensing(s, c.sensing); });
+  b.section("limits", [&](B& s) { bindLimits(s, c.planner.limits); });
+  b.section("frontier", [&](B& s) { bindFrontier(s, c.planner.frontier); });
+  b.section("astar", [&](B& s) { bindAstar(s, c.planner.astar); });
+  b.section("planner", [&](B& s) { bindPlanner(s, c.planner); });
+  b.section("sim", [&](B& s) { bindSim(s, c.sim); });
+}
+
+struct Writer {
+  json* out;
+  template <class T>
+  void operator()(const char* key, T& value) {
+    (*out)[key] = value;
+  }
+  template <class F>
+  void section(const char* key, F&& f) {
+    Writer sub{&(*out)[key]};
+    *sub.out = json::object();
+    f(sub);
+  }
+};
+
+const char* typeName(const json& j) { return j.type_name(); }
+
+struct Reader {
+  const json* in;
+  std::string path;  // "map." etc.
+  std::string* error;
+  std::set<std::string> known;
+
+  bool failed() const { return !error->empty(); }
+  void fail(const std::string& key, const std::string& expected, const json& got) {
+    if (failed()) return;
+    std::ostringstream os;
+    os << "config key '" << path << key << "' must be " << expected << ", got " << typeName(got) << " " << got.dump();
+    *error = os.str();
+  }
+  void operator()(const char* key, double& value) {
+    known.insert(key);
+    auto it = in->find(key);
+    if (it == in->end()) return;
+    if (!it->is_number()) return fail(key, "a number", *it);
+    value = it->get<double>();
+  }
+  void operator()(const char* key, int& value) {
+    known.insert(key);
+    auto it = in->find(key);
+    if (it == in->end()) return;
+    if (!it->is_number_integer()) return fail(key, "an integer", *it);
+    value = it->get<int>();
+  }
+  void operator()(const char* key, bool& value) {
+    known.insert(key);
+    auto it = in->find(key);
+    if (it == in->end()) return;
+    if (!it->is_boolean()) return fail(key, "true or false", *it);
+    value = it->get<bool>();
+  }
+  template <class F>
+  void section(const char* key, F&& f) {
+    known.insert(key);
+    auto it = in->find(key);
+    if (it == in->end() || failed()) return;
+    if (!it->is_object()) return fail(key, "an object", *it);
+    Reader sub{&*it, path + key + ".", error, {}};
+    f(sub);
+    sub.checkUnknown();
+  }
+  void checkUnknown() {
+    if (failed()) return;
+    for (auto it = in->begin(); it != in->end(); ++it) {
+      if (known.count(it.key())) continue;
+      std::string names;
+      for (const auto& k : known) names += (names.empty() ? "" : ", ") + k;
+      *error = "unknown config key '" + path + it.key() + "'; known keys" +
+               (path.empty() ? "" : " in '" + path.substr(0, path.size() - 1) + "'") + ": " + names;
+      return;
+    }
+  }
+};
+
+}  // namespace
+
+json configToJson(const sim::RunConfig& config) {
+  json out = json::object();
+  sim::RunConfig copy = config;
+  Writer w{&out};
+  bindAll(w, copy);
+  return out;
+}
+
+bool applyConfigJson(const json& override_json, sim::RunConfig* config, std::string* why) {
+  std::string error;
+  if (!override_json.is_object()) {
+    error = std::string("configuration must be a JSON object, got ") + override_json.type_name();
+  } else {
+    sim::RunConfig copy = *config;
+    Reader r{&override_json, "", &error, {}};
+    bindAll(r, copy);
+    r.checkUnknown();
+    if (error.empty()) *config = copy;
+  }
+  if (error.empty()) return true;
+  if (why) *why = error;
+  return false;
+}
+
+bool applyConfigFile(const std::string& path, sim::RunConfig* config, std::string* why) {
+  std::ifstream in(path);
+  if (!in) {
+    if (why) *why = "cannot read config file '" + path + "'";
+    return false;
+  }
+  json j;
+  try {
+    j = json::parse(in);
+  } catch (const json::parse_error& e) {
+    if (why) *why = path + ": invalid JSON: " + e.what();
+    return false;
+  }
+  std::string err;
+  if (!applyConfigJson(j, config, &err)) {
+    if (why) *why = path + ": " + err;
+    return false;
+  }
+  return true;
+}
+
+json reportToJson(const sim::RunReport& r) {
+  json j;
+  j["scene"] = r.scene;
+  j["planner"] = r.planner;
+  j["seed"] = r.seed;
+  j["exploration_time_s"] = r.exploration_time_s;
+  j["flight_distance_m"] = r.flight_distance_m;
+  j["explored_volume_m3"] = r.explored_volume_m3;
+  j["coverage_ratio"] = r.coverage_ratio;
+  j["termination"] = r.termination;
+  j["termination_detail"] = r.termination_detail;
+  j["collisions"] = r.collisions;
+  j["replans"] = r.replans;
+  j["plan_failures"] = r.plan_failures;
+  j["stops"] = r.stops;
+  json stages = json::object();
+  for (const auto& [name, s] : r.stage_ms)
+    stages[name] = {{"mean", s.mean_ms}, {"p95", s.p95_ms}, {"max", s.max_ms}, {"count", s.count}};
+  j["stage_ms"] = stages;
+  j["max_speed_mps"] = r.max_speed_mps;
+  j["max_acc_mps2"] = r.max_acc_mps2;
+  j["max_yaw_rate_radps"] = r.max_yaw_rate_radps;
+  j["wall_time_s"] = r.wall_time_s;
+  j["realtime_factor"] = r.realtime_factor;
+  j["frames_integrated"] = r.frames_integrated;
+  j["observable_voxels"] = r.observable_voxels;
+  j["box_volume_m3"] = r.box_volume_m3;
+  return j;
+}
+
+}  // namespace faep::proto

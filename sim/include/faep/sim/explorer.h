@@ -1,0 +1,123 @@
+// The in-process exploration run: scene -> simulated depth camera -> occupancy map -> planner ->
+// simulated vehicle, in simulated time, with the measures every report carries.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "faep/common/timing.h"
+#include "faep/map/occupancy_map.h"
+#include "faep/planner/planner.h"
+#include "faep/sensing/camera.h"
+#include "faep/sim/scene.h"
+
+namespace faep::sim {
+
+struct SimConfig {
+  // The simulated depth camera (defaults: 640 x 480, 80 x 60 deg) and its frame rate.
+  sensing::PinholeCamera camera;
+  double camera_rate_hz = 30.0;
+  // Collisions: the vehicle centre closer than this to a ground-truth obstacle (m).
+  double vehicle_radius_m = 0.15;
+  // 0 = perfect tracking of the commanded trajectory; > 0 = first-order lag with this time
+  // constant on position and yaw (s).
+  double tracking_lag_s = 0.0;
+  // Terminate as `stuck` when no plan succeeded for this long while frontiers remain (s).
+  double stuck_timeout_s = 20.0;
+  // After a failed plan, wait this long before asking again (s).
+  double retry_interval_s = 0.5;
+  // Progress samples (explored volume, coverage) every this many seconds of simulated time.
+  double progress_interval_s = 1.0;
+
+  bool IsValid(std::string* why) const;
+};
+
+// The whole configuration of a run, as `faep config --dump` prints it.
+struct RunConfig {
+  map::MapConfig map;
+  map::IntegrationConfig sensing;
+  planner::PlannerConfig planner;
+  SimConfig sim;
+
+  bool IsValid(std::string* why) const;
+};
+
+enum class ComputeTimeMode { kMeasured, kZero, kFixed };
+
+struct RunOptions {
+  std::string planner = "classic";
+  uint64_t seed = 1;
+  double time_limit_s = 600.0;
+  ComputeTimeMode compute_time = ComputeTimeMode::kMeasured;
+  double compute_time_fixed_s = 0.0;
+};
+
+struct ProgressSample {
+  double t_s = 0.0;
+  double explored_volume_m3 = 0.0;
+  double coverage_ratio = 0.0;
+  int frontiers = 0;
+};
+
+struct FlownSample {
+  double t_s = 0.0;
+  Vec3 p_W = Vec3::Zero();
+  Vec3 v_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+};
+
+struct RunReport {
+  std::string scene;
+  std::string planner;
+  uint64_t seed = 0;
+  double exploration_time_s = 0.0;
+  double flight_distance_m = 0.0;
+  double explored_volume_m3 = 0.0;
+  double coverage_ratio = 0.0;
+  std::string termination;  // no_frontier, time_limit, stuck, collision
+  std::string termination_detail;
+  int collisions = 0;
+  int replans = 0;
+  int plan_failures = 0;
+  int stops = 0;
+  std::map<std::string, StageStats> stage_ms;
+  double max_speed_mps = 0.0;
+  double max_acc_mps2 = 0.0;
+  double max_yaw_rate_radps = 0.0;
+  double wall_time_s = 0.0;
+  double realtime_factor = 0.0;
+  int frames_integrated = 0;
+  size_t observable_voxels = 0;
+  double box_volume_m3 = 0.0;
+  std::vector<ProgressSample> progress;
+  std::vector<FlownSample> flown;
+};
+
+// Called with each progress sample while the run goes (for a live progress line).
+using ProgressCallback = std::function<void(const ProgressSample&)>;
+
+class Explorer {
+ public:
+  Explorer(const Scene& scene, const RunConfig& config, const RunOptions& options);
+  // False with a message when the configuration or planner name is invalid.
+  bool init(std::string* why);
+  RunReport run(const ProgressCallback& on_progress = nullptr);
+  const map::OccupancyMap& map() const { return *map_; }
+
+ private:
+  double coverageRatio() const;
+
+  const Scene& scene_;
+  RunConfig config_;
+  RunOptions options_;
+  std::unique_ptr<map::OccupancyMap> map_;
+  std::unique_ptr<planner::ExplorationPlanner> planner_;
+  std::vector<Vec3i> observable_idx_;  // observable voxels in map indices
+};
+
+const char* toString(ComputeTimeMode m);
+
+}  // namespace faep::sim
