@@ -1,0 +1,144 @@
+// Frontier detection, clustering, splitting and viewpoints on hand-made maps.
+#include "faep/frontier/frontier_finder.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using faep::Box3;
+using faep::Vec3;
+using faep::Vec3i;
+using faep::frontier::FrontierConfig;
+using faep::frontier::FrontierFinder;
+using faep::map::MapConfig;
+using faep::map::Occupancy;
+using faep::map::OccupancyMap;
+
+namespace {
+
+Box3 makeBox(Vec3 lo, Vec3 hi) {
+  Box3 b;
+  b.min_m = lo;
+  b.max_m = hi;
+  return b;
+}
+
+// Marks every voxel of the box with centre x < x_free_m free; the rest stays unknown.
+void fillFreeBelowX(OccupancyMap* map, double x_free_m) {
+  const Vec3i n = map->sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        if (map->isInBox(idx) && map->indexToWorld(idx).x() < x_free_m) map->setOccupancy(idx, Occupancy::kFree);
+      }
+}
+
+class FrontierFinderTest : public ::testing::Test {
+ protected:
+  FrontierFinderTest() {
+    MapConfig mc;
+    mc.margin_m = 0.5;
+    // Box 4 x 8 x 2 m; the known part is x < 2 m.
+    map_ = std::make_unique<OccupancyMap>(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 8, 2)));
+    fillFreeBelowX(map_.get(), 2.0);
+  }
+  std::unique_ptr<OccupancyMap> map_;
+  faep::sensing::FovModel fov_;
+};
+
+TEST_F(FrontierFinderTest, PlaneOfFrontierCellsSplitsIntoTwoClusters) {
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  const auto update = finder.update(*map_, map_->explorationBox());
+  // Frontier cells: the layer x = 1.95 (its +x neighbour is unknown), 80 cells in y, and in z the
+  // centres 0.45 ... 1.95 (16 cells; 0.05 ... 0.35 lie in the ignored 0.4 m floor band):
+  // 80 * 16 = 1280 cells. The 8 m long plane is more than 2 m from its mean, so it splits once
+  // along y into two 4 m halves of 640 cells each.
+  const auto all = finder.frontiers().size() + finder.dormant().size();
+  ASSERT_EQ(all, 2u);
+  size_t cells = 0;
+  for (const auto* list : {&finder.frontiers(), &finder.dormant()})
+    for (const auto& f : *list) {
+      EXPECT_EQ(f.cells.size(), 640u);
+      EXPECT_NEAR(f.mean_W.x(), 1.95, 1e-9);
+      EXPECT_NEAR(f.mean_W.z(), 1.2, 1e-9);
+      cells += f.cells.size();
+    }
+  EXPECT_EQ(cells, 1280u);
+  EXPECT_EQ(update.removed_uids.size(), 0u);
+}
+
+TEST_F(FrontierFinderTest, ViewpointsLookTowardsTheUnknownSide) {
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  finder.update(*map_, map_->explorationBox());
+  ASSERT_EQ(finder.frontiers().size(), 2u);
+  for (const auto& f : finder.frontiers()) {
+    ASSERT_FALSE(f.viewpoints.empty());
+    for (size_t i = 0; i < f.viewpoints.size(); ++i) {
+      const auto& vp = f.viewpoints[i];
+      EXPECT_LT(vp.p_W.x(), 2.0 - 0.21);                 // known side, clear of the unknown
+      EXPECT_LT(std::fabs(vp.yaw_rad), M_PI / 2);          // facing +x, towards the cells
+      EXPECT_GT(vp.visible_cells, 15);                     // min_visib_num
+      if (i > 0) EXPECT_LE(vp.visible_cells, f.viewpoints[i - 1].visible_cells);  // best first
+      EXPECT_NEAR(std::hypot(vp.p_W.x() - f.mean_W.x(), vp.p_W.y() - f.mean_W.y()), 2.0, 0.51);
+    }
+  }
+}
+
+TEST_F(FrontierFinderTest, IncrementalUpdateReplacesOnlyTouchedClusters) {
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  finder.update(*map_, map_->explorationBox());
+  ASSERT_EQ(finder.frontiers().size(), 2u);
+  // The cluster with y > 4 keeps its uid; the other one is touched: we observe x in [2, 2.1)
+  // for y < 4 (one more layer of free voxels).
+  uint64_t upper_uid = 0;
+  for (const auto& f : finder.frontiers())
+    if (f.mean_W.y() > 4) upper_uid = f.uid;
+  ASSERT_NE(upper_uid, 0u);
+  const Vec3i n = map_->sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        const Vec3 p = map_->indexToWorld(idx);
+        if (map_->isInBox(idx) && p.x() > 2.0 && p.x() < 2.1 && p.y() < 3.9) map_->setOccupancy(idx, Occupancy::kFree);
+      }
+  const auto update = finder.update(*map_, makeBox(Vec3(1.9, 0, 0), Vec3(2.1, 3.9, 2)));
+  EXPECT_EQ(update.removed_uids.size(), 1u);
+  ASSERT_NE(finder.find(upper_uid), nullptr);
+  // The new frontier layer is at x = 2.05 for y < 3.9, plus the step's side faces.
+  bool found_shifted = false;
+  for (const auto* list : {&finder.frontiers(), &finder.dormant()})
+    for (const auto& f : *list)
+      if (f.uid != upper_uid && f.mean_W.x() > 2.0) found_shifted = true;
+  EXPECT_TRUE(found_shifted);
+}
+
+TEST(FrontierFinder, SmallClustersAreDropped) {
+  MapConfig mc;
+  OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));
+  // A known 5 x 5 x 4 block of free voxels inside unknown space: its surface cells are frontier.
+  // 5*5*4 = 100 cells, all of them frontier (every one touches the unknown) -> not > 100: dropped.
+  for (int x = 10; x < 15; ++x)
+    for (int y = 10; y < 15; ++y)
+      for (int z = 10; z < 14; ++z) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
+  faep::sensing::FovModel fov;
+  FrontierFinder finder(FrontierConfig{}, fov);
+  finder.update(map, map.explorationBox());
+  EXPECT_EQ(finder.frontiers().size() + finder.dormant().size(), 0u);
+  FrontierConfig loose;
+  loose.cluster_min_voxels = 99;
+  FrontierFinder finder2(loose, fov);
+  finder2.update(map, map.explorationBox());
+  EXPECT_EQ(finder2.frontiers().size() + finder2.dormant().size(), 1u);
+}
+
+TEST(FrontierConfig, InvalidFieldIsNamed) {
+  FrontierConfig c;
+  c.min_view_finish_fraction = 1.5;
+  std::string why;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("frontier.min_view_finish_fraction = 1.5"), std::string::npos) << why;
+}
+
+}  // namespace
