@@ -17,6 +17,7 @@ foreach(src ${FAEP_INTEGRATION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main faep_warnings)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     FAEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
     FAEP_BIN_DIR="${CMAKE_BINARY_DIR}/bin")

@@ -1,0 +1,112 @@
+// `faep explore` end to end on the small maze: completion, coverage, determinism, output files,
+// and clear errors for bad input.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct RunResult {
+  int exit_code;
+  std::string output;  // stdout + stderr
+};
+
+RunResult run(const std::string& args) {
+  const std::string cmd = std::string(FAEP_BIN_DIR) + "/faep " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+json readJson(const fs::path& p) {
+  std::ifstream in(p);
+  return json::parse(in);
+}
+
+fs::path tempDir(const std::string& name) {
+  fs::path d = fs::temp_directory_path() / ("faep_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+TEST(ExploreCli, MazeClassicCompletesDeterministically) {
+  const fs::path a = tempDir("maze_a"), b = tempDir("maze_b");
+  const std::string common = "explore --scene maze --planner classic --seed 1 --compute-time zero --time-limit-s 400 --out ";
+  RunResult ra = run(common + a.string());
+  ASSERT_EQ(ra.exit_code, 0) << ra.output;
+  RunResult rb = run(common + b.string());
+  ASSERT_EQ(rb.exit_code, 0) << rb.output;
+  for (const char* f : {"report.json", "progress.csv", "trajectory.csv", "map.bt", "report.html"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  json ja = readJson(a / "report.json"), jb = readJson(b / "report.json");
+  EXPECT_EQ(ja["termination"], "no_frontier") << ja.dump(2);
+  EXPECT_GE(ja["coverage_ratio"].get<double>(), 0.95);
+  EXPECT_EQ(ja["collisions"].get<int>(), 0);
+  for (const char* k : {"scene", "planner", "seed", "exploration_time_s", "flight_distance_m", "explored_volume_m3",
+                        "coverage_ratio", "termination", "collisions", "replans", "stage_ms", "max_speed_mps",
+                        "max_acc_mps2", "max_yaw_rate_radps", "wall_time_s", "realtime_factor"})
+    EXPECT_TRUE(ja.contains(k)) << k;
+  // Same seed, zero compute time: identical reports but for wall-clock fields.
+  for (json* j : {&ja, &jb}) {
+    j->erase("wall_time_s");
+    j->erase("realtime_factor");
+    j->erase("stage_ms");
+  }
+  EXPECT_EQ(ja, jb);
+  std::ifstream ta(a / "trajectory.csv"), tb(b / "trajectory.csv");
+  std::string sa((std::istreambuf_iterator<char>(ta)), {}), sb((std::istreambuf_iterator<char>(tb)), {});
+  EXPECT_EQ(sa, sb);
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(ExploreCli, BadInputGivesClearErrors) {
+  RunResult r = run("explore --scene nowhere --out /tmp/faep_never");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
+
+  const fs::path cfg = fs::temp_directory_path() / ("faep_bad_cfg_" + std::to_string(::getpid()) + ".json");
+  {
+    std::ofstream out(cfg);
+    out << R"({"map": {"resolution_m": -0.1}})";
+  }
+  r = run("explore --scene maze --config " + cfg.string() + " --out /tmp/faep_never");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("map.resolution_m = -0.1"), std::string::npos) << r.output;
+  {
+    std::ofstream out(cfg);
+    out << R"({"map": {"resolution": 0.2}})";
+  }
+  r = run("config --config " + cfg.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("unknown config key 'map.resolution'"), std::string::npos) << r.output;
+  fs::remove(cfg);
+
+  r = run("explore --scene maze --planner nope --out /tmp/faep_never");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("unknown planner 'nope'"), std::string::npos) << r.output;
+  r = run("explore --scene maze --compute-time soon --out /tmp/faep_never");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--compute-time 'soon'"), std::string::npos) << r.output;
+}
+
+TEST(ConfigCli, DumpIsJsonWithAllSections) {
+  RunResult r = run("config --dump");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json j = json::parse(r.output);
+  EXPECT_TRUE(j.contains("map"));
+  EXPECT_TRUE(j["sensing"]["no_return_as_free"].get<bool>());
+}
+
+}  // namespace
