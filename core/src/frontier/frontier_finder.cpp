@@ -7,6 +7,7 @@
 #include <map>
 #include <sstream>
 
+#include "faep/common/timing.h"
 #include "faep/common/voxel_ray.h"
 
 namespace faep::frontier {
@@ -135,6 +136,7 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   ensureFlags(map);
   FrontierUpdate result;
   if (updated_box_W.empty()) return result;
+  Stopwatch sw;
 
   // 1. Remove clusters touched by the update whose cells are no longer all frontier.
   auto prune = [&](std::vector<Frontier>& list) {
@@ -158,7 +160,10 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   const Vec3 margin(config_.search_margin_xy_m, config_.search_margin_xy_m, config_.search_margin_z_m);
   search.min_m = (search.min_m - margin).cwiseMax(map.explorationBox().min_m);
   search.max_m = (search.max_m + margin).cwiseMin(map.explorationBox().max_m);
-  if (search.empty()) return result;
+  if (search.empty()) {
+    result.detect_ms = sw.elapsedMs();
+    return result;
+  }
   const Vec3i lo = map.worldToIndex(search.min_m);
   const Vec3i hi = map.worldToIndex(search.max_m);
 
@@ -202,6 +207,8 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
     }
   }
   for (size_t i : visited_small) flag_[i] = 0;
+  result.detect_ms = sw.elapsedMs();
+  sw.restart();
 
   // 3. Viewpoints for the new clusters; those without any go dormant.
   for (Frontier& f : new_clusters) {
@@ -214,6 +221,7 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
       frontiers_.push_back(std::move(f));
     }
   }
+  result.viewpoints_ms = sw.elapsedMs();
   return result;
 }
 

@@ -62,6 +62,8 @@ struct FrontierUpdate {
   std::vector<uint64_t> removed_uids;
   std::vector<uint64_t> added_uids;  // active (with viewpoints) clusters added
   int cells_scanned = 0;
+  double detect_ms = 0.0;      // removal, search and clustering
+  double viewpoints_ms = 0.0;  // viewpoint sampling and coverage of the new clusters
 };
 
 class FrontierFinder {

@@ -1,0 +1,57 @@
+// ATSP cost terms (FUEL and FAEP equations).
+#include "faep/tour/cost_terms.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace faep::tour {
+
+// FUEL Eq. (3)
+double timeLowerBound(double path_length_m, double yaw_from_rad, double yaw_to_rad, double v_max_mps,
+                      double yaw_rate_max_radps) {
+  return std::max(path_length_m / v_max_mps, angleDistance(yaw_from_rad, yaw_to_rad) / yaw_rate_max_radps);
+}
+
+// FUEL Eq. (4)
+double motionConsistency(const Vec3& p0_W, const Vec3& v0_W, const Vec3& pk_W) {
+  const Vec3 d = pk_W - p0_W;
+  if (v0_W.norm() < 1e-3 || d.norm() < 1e-9) return 0.0;
+  const double c = std::clamp(d.dot(v0_W) / (d.norm() * v0_W.norm()), -1.0, 1.0);
+  return std::acos(c);
+}
+
+// FAEP Eq. (1)
+double edgeDistance(const Vec3& mean_W, const Box3& box, const Vec3& b_min_m) {
+  double d = std::numeric_limits<double>::infinity();
+  for (int axis = 0; axis < 3; ++axis) {
+    if (box.max_m[axis] - box.min_m[axis] < b_min_m[axis]) continue;
+    const double da = std::min(mean_W[axis] - box.min_m[axis], box.max_m[axis] - mean_W[axis]);
+    d = std::min(d, std::max(0.0, da));
+  }
+  return std::isfinite(d) ? d : 0.0;
+}
+
+// FAEP §III-A, "Bottom Ray"
+double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W, double h_max_m) {
+  Vec3 dir = mean_W - viewpoint_W;
+  if (dir.norm() < 1e-9) return h_max_m;
+  dir.normalize();
+  const double step = map.resolution();
+  const Vec3i start = map.worldToIndex(mean_W);
+  for (double h = step; h <= h_max_m + 1e-9; h += step) {
+    const Vec3 p = mean_W + h * dir;
+    if (!map.isInBox(p)) return std::min(h, h_max_m);
+    const Vec3i idx = map.worldToIndex(p);
+    if (idx == start) continue;
+    if (map.occupancy(idx) != map::Occupancy::kUnknown) return h;
+  }
+  return h_max_m;
+}
+
+// FAEP Eq. (2)
+double firstRowCost(double t_lb_s, double c_c_rad, double d_kmin_m, double h_k_m, double h_max_m, double w_c,
+                    double w_b, double w_f) {
+  return t_lb_s + w_c * c_c_rad + w_b * d_kmin_m - w_f * (h_max_m - h_k_m);
+}
+
+}  // namespace faep::tour
