@@ -202,6 +202,8 @@ struct TsplibCase {
   double optimum;
 };
 
+void PrintTo(const TsplibCase& c, std::ostream* os) { *os << c.file << " (optimum " << c.optimum << ")"; }
+
 class AtspTsplib : public ::testing::TestWithParam<TsplibCase> {};
 
 TEST_P(AtspTsplib, HeuristicWithinOnePercent) {
