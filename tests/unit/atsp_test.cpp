@@ -221,7 +221,8 @@ TEST_P(AtspTsplib, HeuristicWithinOnePercent) {
 
 INSTANTIATE_TEST_SUITE_P(Instances, AtspTsplib,
                          ::testing::Values(TsplibCase{"br17.atsp", 17, 39}, TsplibCase{"ftv33.atsp", 34, 1286},
-                                           TsplibCase{"ftv38.atsp", 39, 1530}),
+                                           TsplibCase{"ftv38.atsp", 39, 1530},
+                                           TsplibCase{"ftv70.atsp", 71, 1950}),
                          [](const auto& info) {
                            std::string s = info.param.file;
                            return s.substr(0, s.find('.'));
