@@ -457,7 +457,7 @@ bool readTsplibAtsp(const std::string& path, Eigen::MatrixXd* cost, std::string*
   int line_no = 0, dim = -1, section_line = 0;
   std::string type, weight_type, weight_format;
   std::vector<double> numbers;
-  bool in_section = false, saw_eof = false;
+  bool in_section = false;
 
   while (std::getline(in, line)) {
     ++line_no;
@@ -479,18 +479,12 @@ bool readTsplibAtsp(const std::string& path, Eigen::MatrixXd* cost, std::string*
       }
       if (!keyword) continue;
       in_section = false;
-      if (upper(tok) == "EOF") {
-        saw_eof = true;
-        break;
-      }
+      if (upper(tok) == "EOF") break;
       // Another keyword after the matrix: fall through and parse it as a header line.
       if (upper(tok).find("SECTION") != std::string::npos && upper(tok) != "EDGE_WEIGHT_SECTION")
         return fail(line_no, tok + " is not supported; only EDGE_WEIGHT_SECTION (FULL_MATRIX) is read");
     }
-    if (upper(t) == "EOF") {
-      saw_eof = true;
-      break;
-    }
+    if (upper(t) == "EOF") break;
     // "KEY : VALUE" or "KEY: VALUE" or a section keyword.
     std::string key, value;
     const auto colon = t.find(':');
@@ -551,7 +545,6 @@ bool readTsplibAtsp(const std::string& path, Eigen::MatrixXd* cost, std::string*
       return fail(line_no, "unknown keyword '" + key + "'");
     }
   }
-  (void)saw_eof;
   if (section_line == 0) return fail(line_no, "no EDGE_WEIGHT_SECTION found");
   const long expected = static_cast<long>(dim) * dim;
   if (static_cast<long>(numbers.size()) != expected)
