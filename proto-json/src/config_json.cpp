@@ -66,6 +66,40 @@ void bindAstar(B& b, motion::AstarConfig& c) {
 }
 
 template <class B>
+void bindAtsp(B& b, tour::AtspConfig& c) {
+  b("exact_max_nodes", c.exact_max_nodes);
+  b("time_limit_ms", c.time_limit_ms);
+  b("max_iterations", c.max_iterations);
+  b("stall_iterations", c.stall_iterations);
+  b("max_restarts", c.max_restarts);
+  b("neighbour_count", c.neighbour_count);
+  b("or_opt_max_segment", c.or_opt_max_segment);
+}
+
+template <class B>
+void bindTour(B& b, tour::TourConfig& c) {
+  b("w_c", c.w_c);
+  b("w_b", c.w_b);
+  b("w_f", c.w_f);
+  b("edge_priority", c.edge_priority);
+  b("small_area_priority", c.small_area_priority);
+  b("b_min_xy_m", c.b_min_xy_m);
+  b("b_min_z_m", c.b_min_z_m);
+  b("d_thr_m", c.d_thr_m);
+  b("h_max_m", c.h_max_m);
+  b("min_candidate_dist_m", c.min_candidate_dist_m);
+  b("refine_local", c.refine_local);
+  b("refined_num", c.refined_num);
+  b("refined_radius_m", c.refined_radius_m);
+  b("top_view_num", c.top_view_num);
+  b("max_decay", c.max_decay);
+  b("pair_step_voxels", c.pair_step_voxels);
+  b("pair_max_expansions", c.pair_max_expansions);
+  b("pair_fail_penalty_m", c.pair_fail_penalty_m);
+  b.section("atsp", [&](B& s) { bindAtsp(s, c.atsp); });
+}
+
+template <class B>
 void bindPlanner(B& b, planner::PlannerConfig& c) {
   b("max_segment_length_m", c.max_segment_length_m);
 }
@@ -98,6 +132,7 @@ void bindAll(B& b, sim::RunConfig& c) {
   b.section("limits", [&](B& s) { bindLimits(s, c.planner.limits); });
   b.section("frontier", [&](B& s) { bindFrontier(s, c.planner.frontier); });
   b.section("astar", [&](B& s) { bindAstar(s, c.planner.astar); });
+  b.section("tour", [&](B& s) { bindTour(s, c.planner.tour); });
   b.section("planner", [&](B& s) { bindPlanner(s, c.planner); });
   b.section("sim", [&](B& s) { bindSim(s, c.sim); });
 }

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "faep/planner/classic_planner.h"
+#include "faep/planner/tour_exploration_planner.h"
 
 namespace faep::planner {
 
@@ -21,7 +22,7 @@ bool Limits::IsValid(std::string* why) const {
 }
 
 bool PlannerConfig::IsValid(std::string* why) const {
-  if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why)) return false;
+  if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why) || !tour.IsValid(why)) return false;
   if (!(max_segment_length_m >= 1.0)) {
     if (why) {
       std::ostringstream os;
@@ -43,12 +44,14 @@ const char* toString(PlanStatus s) {
   return "unknown";
 }
 
-std::vector<std::string> plannerNames() { return {"classic"}; }
+std::vector<std::string> plannerNames() { return {"classic", "fuel", "faep"}; }
 
 std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
                                                 const sensing::FovModel& fov, std::string* why) {
   if (!config.IsValid(why)) return nullptr;
   if (name == "classic") return std::make_unique<ClassicPlanner>(config, fov);
+  if (name == "fuel") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFuel, config, fov);
+  if (name == "faep") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFaep, config, fov);
   if (why) {
     std::string names;
     for (const auto& n : plannerNames()) names += (names.empty() ? "" : ", ") + n;

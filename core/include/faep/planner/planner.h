@@ -12,6 +12,7 @@
 #include "faep/map/occupancy_map.h"
 #include "faep/motion/astar.h"
 #include "faep/planner/trajectory.h"
+#include "faep/tour/tour_planner.h"
 
 namespace faep::planner {
 
@@ -30,6 +31,7 @@ struct PlannerConfig {
   Limits limits;
   frontier::FrontierConfig frontier;
   motion::AstarConfig astar;
+  tour::TourConfig tour;
   // A target whose path is longer than this is approached in pieces: the trajectory ends
   // after this distance and the planner replans from there (m).
   double max_segment_length_m = 8.0;

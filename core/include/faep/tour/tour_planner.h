@@ -1,0 +1,118 @@
+// Global exploration planning: the ATSP over frontier clusters (FUEL's flight-level costs, with
+// FAEP's frontier-level terms in the first row), an incremental pairwise-cost cache, and FUEL's
+// local refinement over the next few clusters' viewpoints.
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "faep/common/timing.h"
+#include "faep/frontier/frontier_finder.h"
+#include "faep/map/occupancy_map.h"
+#include "faep/tour/atsp.h"
+
+namespace faep::tour {
+
+struct TourConfig {
+  // FAEP Eq. (2) weights: motion consistency w_c, edge priority w_b, small-area priority w_f.
+  double w_c = 1.5;
+  double w_b = 0.3;
+  double w_f = 0.3;
+  // Switches of FAEP's frontier-level terms (only the faep planner uses them).
+  bool edge_priority = true;
+  bool small_area_priority = true;
+  // FAEP Eq. (1): an axis whose box range is below B_min is left out of d_kmin. The paper uses
+  // three times the sensor's reach per axis: 3 x 4.5 m horizontally, and vertically 3 x the
+  // camera's vertical reach at max range (4.5 m x sin 30 deg = 2.25 m) (m).
+  double b_min_xy_m = 13.5;
+  double b_min_z_m = 6.75;
+  // Bottom ray: only viewpoints closer than d_thr_m to the vehicle get one; rays stop at h_max_m.
+  // The paper leaves both open; 3 m each matches the public FAEP code's 3 m "near" band and its
+  // 2.9 m march, and keeps the bonus local: a pocket the camera cannot see into from 3 m away
+  // (4.5 m range minus the viewpoint's 1.5-2.5 m standoff) is one that needs a dedicated visit.
+  double d_thr_m = 3.0;
+  double h_max_m = 3.0;
+  // Row 0 uses per cluster the best viewpoint farther than this from the vehicle (FUEL) (m).
+  double min_candidate_dist_m = 0.75;
+  // Local refinement (FUEL): the first refined_num clusters of the tour, stopping past
+  // refined_radius_m once two are taken; up to top_view_num viewpoints each with coverage above
+  // max_decay x the best one.
+  bool refine_local = true;
+  int refined_num = 7;
+  double refined_radius_m = 5.0;
+  int top_view_num = 15;
+  double max_decay = 0.8;
+  // Pairwise path lengths: A* on nodes every pair_step_voxels voxels with this expansion budget;
+  // a failed search costs the straight distance plus pair_fail_penalty_m.
+  int pair_step_voxels = 3;
+  int pair_max_expansions = 4000;
+  double pair_fail_penalty_m = 100.0;
+  // The ATSP solver. The default is deterministic (no time limit; iteration caps).
+  AtspConfig atsp = [] {
+    AtspConfig c;
+    c.time_limit_ms = 0;
+    c.max_iterations = 600;
+    c.max_restarts = 2;
+    return c;
+  }();
+
+  bool IsValid(std::string* why) const;
+};
+
+// Current motion state as the tour sees it (V_0 and v_0 of the paper).
+struct TourState {
+  Vec3 p_W = Vec3::Zero();
+  Vec3 v_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+};
+
+struct TourDecision {
+  bool ok = false;
+  std::string message;
+  uint64_t target_uid = 0;
+  frontier::Viewpoint next;               // the viewpoint to fly to
+  std::vector<uint64_t> order;            // the global tour (cluster uids)
+  std::vector<frontier::Viewpoint> refined;  // refined viewpoints along the local part of the tour
+  StageTimes stage_ms;                    // cost_matrix, tour, refine
+};
+
+class TourPlanner {
+ public:
+  TourPlanner(const TourConfig& config, double v_max_mps, double yaw_rate_max_radps, bool faep_terms);
+
+  // Keeps the pairwise cost cache in step with the finder: forgets removed clusters, searches the
+  // pairs that involve new ones. Returns the time spent (ms).
+  double updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder);
+  TourDecision plan(const map::OccupancyMap& map, const frontier::FrontierFinder& finder, const TourState& state);
+
+  // Cost between two viewpoints with the given velocity at the first (FUEL's computeCost):
+  // t_lb + w_c c_c (the consistency term only when v is non-zero).
+  double viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1, const Vec3& p2,
+                       double yaw2) const;
+  // Path length between two points: straight when in sight, else A*, else straight + penalty.
+  double pathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const;
+  // The full (N+1)^2 matrix for the given clusters, FUEL Eq. (5)-(6) with FAEP Eq. (2) in row 0.
+  Eigen::MatrixXd costMatrix(const map::OccupancyMap& map, const std::vector<const frontier::Frontier*>& clusters,
+                             const TourState& state) const;
+  // Row 0 entry for one cluster (FAEP Eq. (2) when the FAEP terms are on, else FUEL's).
+  double firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f, const TourState& state) const;
+
+  const TourConfig& config() const { return config_; }
+  size_t cachedPairs() const { return pair_cost_.size(); }
+
+ private:
+  const frontier::Viewpoint& topViewpoint(const frontier::Frontier& f, const Vec3& p0) const;
+  std::vector<frontier::Viewpoint> refineLocal(const map::OccupancyMap& map,
+                                               const std::vector<const frontier::Frontier*>& ordered,
+                                               const TourState& state) const;
+
+  TourConfig config_;
+  double v_max_mps_;
+  double yaw_rate_max_radps_;
+  bool faep_terms_;
+  std::map<std::pair<uint64_t, uint64_t>, double> pair_cost_;  // (uid_a, uid_b), a < b -> t_lb
+};
+
+}  // namespace faep::tour

@@ -1,0 +1,237 @@
+// Global tour over frontier clusters and local refinement.
+#include "faep/tour/tour_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "faep/motion/astar.h"
+#include "faep/tour/cost_terms.h"
+
+namespace faep::tour {
+
+bool TourConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (w_c < 0 || w_b < 0 || w_f < 0) os << "tour.w_c/w_b/w_f = " << w_c << "/" << w_b << "/" << w_f << " must be >= 0";
+  else if (!(b_min_xy_m >= 0 && b_min_z_m >= 0)) os << "tour.b_min_xy_m/b_min_z_m must be >= 0";
+  else if (!(d_thr_m >= 0)) os << "tour.d_thr_m = " << d_thr_m << " must be >= 0";
+  else if (!(h_max_m > 0 && h_max_m <= 20)) os << "tour.h_max_m = " << h_max_m << " must be in (0, 20]";
+  else if (!(min_candidate_dist_m >= 0)) os << "tour.min_candidate_dist_m = " << min_candidate_dist_m << " must be >= 0";
+  else if (refined_num < 1 || refined_num > 20) os << "tour.refined_num = " << refined_num << " must be in [1, 20]";
+  else if (!(refined_radius_m > 0)) os << "tour.refined_radius_m = " << refined_radius_m << " must be > 0";
+  else if (top_view_num < 1 || top_view_num > 100) os << "tour.top_view_num = " << top_view_num << " must be in [1, 100]";
+  else if (!(max_decay > 0 && max_decay <= 1)) os << "tour.max_decay = " << max_decay << " must be in (0, 1]";
+  else if (pair_step_voxels < 1 || pair_step_voxels > 10) os << "tour.pair_step_voxels = " << pair_step_voxels << " must be in [1, 10]";
+  else if (pair_max_expansions < 1) os << "tour.pair_max_expansions = " << pair_max_expansions << " must be >= 1";
+  else if (!(pair_fail_penalty_m >= 0)) os << "tour.pair_fail_penalty_m = " << pair_fail_penalty_m << " must be >= 0";
+  if (!os.str().empty()) {
+    if (why) *why = os.str();
+    return false;
+  }
+  std::string atsp_why;
+  if (!atsp.IsValid(&atsp_why)) {
+    if (why) *why = "tour.atsp: " + atsp_why;
+    return false;
+  }
+  return true;
+}
+
+TourPlanner::TourPlanner(const TourConfig& config, double v_max_mps, double yaw_rate_max_radps, bool faep_terms)
+    : config_(config), v_max_mps_(v_max_mps), yaw_rate_max_radps_(yaw_rate_max_radps), faep_terms_(faep_terms) {}
+
+double TourPlanner::pathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const {
+  if (motion::lineOfSight(map, a_W, b_W)) return (b_W - a_W).norm();
+  motion::AstarConfig ac;
+  ac.step_voxels = config_.pair_step_voxels;
+  ac.max_expansions = config_.pair_max_expansions;
+  const motion::PathResult r = motion::searchPath(map, a_W, b_W, ac);
+  if (r.status == motion::SearchStatus::kFound) return r.length_m;
+  return (b_W - a_W).norm() + config_.pair_fail_penalty_m;
+}
+
+double TourPlanner::viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1,
+                                  const Vec3& p2, double yaw2) const {
+  const double len = pathLength(map, p1, p2);
+  return timeLowerBound(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_) +
+         config_.w_c * motionConsistency(p1, v1, p2);
+}
+
+double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder) {
+  Stopwatch sw;
+  std::set<uint64_t> live;
+  for (const auto& f : finder.frontiers()) live.insert(f.uid);
+  for (auto it = pair_cost_.begin(); it != pair_cost_.end();) {
+    if (!live.count(it->first.first) || !live.count(it->first.second)) it = pair_cost_.erase(it);
+    else ++it;
+  }
+  const auto& fs = finder.frontiers();
+  for (size_t i = 0; i < fs.size(); ++i) {
+    for (size_t j = 0; j < fs.size(); ++j) {
+      if (fs[i].uid >= fs[j].uid) continue;
+      const auto key = std::make_pair(fs[i].uid, fs[j].uid);
+      if (pair_cost_.count(key)) continue;
+      const auto& a = fs[i].viewpoints.front();
+      const auto& b = fs[j].viewpoints.front();
+      // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb(V_k1, V_k2).
+      pair_cost_[key] = timeLowerBound(pathLength(map, a.p_W, b.p_W), a.yaw_rad, b.yaw_rad, v_max_mps_,
+                                       yaw_rate_max_radps_);
+    }
+  }
+  return sw.elapsedMs();
+}
+
+const frontier::Viewpoint& TourPlanner::topViewpoint(const frontier::Frontier& f, const Vec3& p0) const {
+  for (const auto& vp : f.viewpoints)
+    if ((vp.p_W - p0).norm() > config_.min_candidate_dist_m) return vp;
+  return f.viewpoints.front();
+}
+
+double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f,
+                                  const TourState& state) const {
+  const frontier::Viewpoint& vp = topViewpoint(f, state.p_W);
+  const double t_lb = timeLowerBound(pathLength(map, state.p_W, vp.p_W), state.yaw_rad, vp.yaw_rad, v_max_mps_,
+                                     yaw_rate_max_radps_);
+  const double c_c = motionConsistency(state.p_W, state.v_W, vp.p_W);
+  double d_kmin = 0.0, h_k = config_.h_max_m;
+  if (faep_terms_ && config_.edge_priority)
+    d_kmin = edgeDistance(f.mean_W, map.explorationBox(), Vec3(config_.b_min_xy_m, config_.b_min_xy_m, config_.b_min_z_m));
+  if (faep_terms_ && config_.small_area_priority && (vp.p_W - state.p_W).norm() < config_.d_thr_m)
+    h_k = bottomRayDepth(map, vp.p_W, f.mean_W, config_.h_max_m);
+  // FAEP Eq. (2); with both FAEP terms off this is FUEL's row: t_lb + w_c c_c.
+  return firstRowCost(t_lb, c_c, d_kmin, h_k, config_.h_max_m, config_.w_c, config_.w_b, config_.w_f);
+}
+
+Eigen::MatrixXd TourPlanner::costMatrix(const map::OccupancyMap& map,
+                                        const std::vector<const frontier::Frontier*>& clusters,
+                                        const TourState& state) const {
+  const int n = static_cast<int>(clusters.size());
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);  // FUEL Eq. (6): M(k, 0) = 0
+  for (int k = 0; k < n; ++k) m(0, k + 1) = firstRowEntry(map, *clusters[k], state);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const uint64_t a = std::min(clusters[i]->uid, clusters[j]->uid), b = std::max(clusters[i]->uid, clusters[j]->uid);
+      auto it = pair_cost_.find({a, b});
+      double c;
+      if (it != pair_cost_.end()) {
+        c = it->second;
+      } else {
+        const auto& va = clusters[i]->viewpoints.front();
+        const auto& vb = clusters[j]->viewpoints.front();
+        c = timeLowerBound(pathLength(map, va.p_W, vb.p_W), va.yaw_rad, vb.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
+      }
+      m(i + 1, j + 1) = m(j + 1, i + 1) = c;  // FUEL Eq. (5)
+    }
+  }
+  return m;
+}
+
+std::vector<frontier::Viewpoint> TourPlanner::refineLocal(const map::OccupancyMap& map,
+                                                          const std::vector<const frontier::Frontier*>& ordered,
+                                                          const TourState& state) const {
+  // Layers of candidate viewpoints.
+  std::vector<std::vector<frontier::Viewpoint>> layers;
+  for (const frontier::Frontier* f : ordered) {
+    if (static_cast<int>(layers.size()) >= config_.refined_num) break;
+    if (layers.size() >= 2 && (topViewpoint(*f, state.p_W).p_W - state.p_W).norm() > config_.refined_radius_m) break;
+    std::vector<frontier::Viewpoint> vps;
+    const int best = f->viewpoints.front().visible_cells;
+    for (const auto& vp : f->viewpoints) {
+      if (static_cast<int>(vps.size()) >= config_.top_view_num) break;
+      if (vp.visible_cells <= config_.max_decay * best) break;  // sorted best first
+      if ((vp.p_W - state.p_W).norm() > config_.min_candidate_dist_m) vps.push_back(vp);
+    }
+    if (vps.empty()) vps.push_back(topViewpoint(*f, state.p_W));
+    layers.push_back(std::move(vps));
+  }
+  // The last layer keeps only its best viewpoint (FUEL).
+  layers.back().resize(1);
+  // Shortest path through the layered DAG (Dijkstra on a DAG = dynamic programming by layer).
+  std::vector<std::vector<double>> cost(layers.size());
+  std::vector<std::vector<int>> parent(layers.size());
+  for (size_t i = 0; i < layers.size(); ++i) {
+    cost[i].assign(layers[i].size(), std::numeric_limits<double>::infinity());
+    parent[i].assign(layers[i].size(), -1);
+    for (size_t j = 0; j < layers[i].size(); ++j) {
+      const auto& to = layers[i][j];
+      if (i == 0) {
+        cost[0][j] = viewpointCost(map, state.p_W, state.yaw_rad, state.v_W, to.p_W, to.yaw_rad);
+        continue;
+      }
+      for (size_t k = 0; k < layers[i - 1].size(); ++k) {
+        const auto& from = layers[i - 1][k];
+        const double c = cost[i - 1][k] + viewpointCost(map, from.p_W, from.yaw_rad, Vec3::Zero(), to.p_W, to.yaw_rad);
+        if (c < cost[i][j]) {
+          cost[i][j] = c;
+          parent[i][j] = static_cast<int>(k);
+        }
+      }
+    }
+  }
+  std::vector<frontier::Viewpoint> out(layers.size());
+  int j = 0;
+  for (int i = static_cast<int>(layers.size()) - 1; i >= 0; --i) {
+    out[i] = layers[i][j];
+    j = parent[i][j];
+  }
+  return out;
+}
+
+TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::FrontierFinder& finder,
+                               const TourState& state) {
+  TourDecision d;
+  std::vector<const frontier::Frontier*> clusters;
+  for (const auto& f : finder.frontiers()) clusters.push_back(&f);
+  if (clusters.empty()) {
+    d.message = "no frontier";
+    return d;
+  }
+  Stopwatch sw;
+  std::vector<const frontier::Frontier*> ordered;
+  if (clusters.size() == 1) {
+    ordered = clusters;
+    d.stage_ms["cost_matrix"] = 0.0;
+    d.stage_ms["tour"] = 0.0;
+  } else {
+    const Eigen::MatrixXd m = costMatrix(map, clusters, state);
+    d.stage_ms["cost_matrix"] = sw.elapsedMs();
+    sw.restart();
+    const AtspResult r = solveAtsp(m, AtspMode::kOpenPathFromFirst, config_.atsp);
+    d.stage_ms["tour"] = sw.elapsedMs();
+    if (!r.ok) {
+      d.message = "ATSP failed: " + r.message;
+      return d;
+    }
+    for (size_t i = 1; i < r.tour.size(); ++i) ordered.push_back(clusters[r.tour[i] - 1]);
+  }
+  for (const auto* f : ordered) d.order.push_back(f->uid);
+  sw.restart();
+  if (ordered.size() == 1) {
+    // One cluster: the cheapest of its top viewpoints (FUEL).
+    const frontier::Frontier& f = *ordered.front();
+    const int best = f.viewpoints.front().visible_cells;
+    double best_cost = std::numeric_limits<double>::infinity();
+    for (const auto& vp : f.viewpoints) {
+      if (vp.visible_cells <= config_.max_decay * best && best_cost < std::numeric_limits<double>::infinity()) break;
+      const double c = viewpointCost(map, state.p_W, state.yaw_rad, state.v_W, vp.p_W, vp.yaw_rad);
+      if (c < best_cost) {
+        best_cost = c;
+        d.next = vp;
+      }
+    }
+    d.refined = {d.next};
+  } else if (config_.refine_local) {
+    d.refined = refineLocal(map, ordered, state);
+    d.next = d.refined.front();
+  } else {
+    d.next = topViewpoint(*ordered.front(), state.p_W);
+    d.refined = {d.next};
+  }
+  d.stage_ms["refine"] = sw.elapsedMs();
+  d.target_uid = ordered.front()->uid;
+  d.ok = true;
+  return d;
+}
+
+}  // namespace faep::tour
