@@ -1,6 +1,8 @@
 // Simulated depth camera: renders 16UC1 frames (mm, 0 = no return) from the ground truth.
 #pragma once
 
+#include <vector>
+
 #include "faep/sensing/camera.h"
 #include "faep/sim/scene.h"
 
@@ -12,6 +14,10 @@ struct DepthRendererConfig {
   double max_range_m = 4.5;
 };
 
+// One ray per pixel through pixel coordinates (u, v) exactly (the ray rayAtUnitDepth(u, v), the
+// same convention the map integrator uses to back-project), cast through the ground truth; the
+// pixel holds the hit's depth along optical z (range * dir_C.z / |dir_C|) rounded to mm. A hit
+// farther than max_range_m (measured along the ray) gives 0.
 class DepthRenderer {
  public:
   DepthRenderer(const GroundTruth& truth, const DepthRendererConfig& config);
@@ -23,6 +29,8 @@ class DepthRenderer {
  private:
   const GroundTruth& truth_;
   DepthRendererConfig config_;
+  // Per pixel (row-major): unit ray direction in the camera frame and its optical-z component.
+  std::vector<Vec3> unit_dirs_C_;
 };
 
 }  // namespace faep::sim

@@ -16,7 +16,11 @@ namespace faep::sim {
 class GroundTruth {
  public:
   GroundTruth() = default;
+  // Grid covering `bounds`, on the lattice whose origin is bounds.min_m.
   GroundTruth(const Box3& bounds, double resolution_m);
+  // Grid covering at least `bounds`, grown outward so that voxel faces lie on
+  // lattice_origin_W + k * resolution_m (pass the exploration box minimum).
+  GroundTruth(const Box3& bounds, double resolution_m, const Vec3& lattice_origin_W);
 
   const Box3& bounds() const { return bounds_; }
   double resolution() const { return resolution_m_; }
@@ -36,9 +40,15 @@ class GroundTruth {
   // Whether any occupied voxel centre is closer than radius_m to p_W (collision test).
   bool collides(const Vec3& p_W, double radius_m) const;
   size_t occupiedCount() const;
+  // Raw occupancy, one byte per voxel (0 free, 1 occupied), x fastest, then y, then z.
+  const std::vector<uint8_t>& occupancyBytes() const { return occ_; }
+  // Bounds of the occupied voxels (their outer faces); Box3::Empty() when none is occupied.
+  Box3 occupiedBounds() const;
 
-  // First occupied voxel along a ray: distance (m) from origin to the voxel's entry face, or
-  // a negative value when nothing is hit within max_range_m.
+  // First occupied voxel along a ray (Amanatides-Woo traversal): distance (m) from origin to the
+  // voxel's entry face, or a negative value when nothing is hit within max_range_m. dir_W need not
+  // be unit length. A ray starting inside an occupied voxel returns 0; a ray starting outside the
+  // grid is clipped to it first.
   double raycast(const Vec3& origin_W, const Vec3& dir_W, double max_range_m) const;
 
  private:
@@ -64,16 +74,34 @@ struct SceneOptions {
   uint64_t seed = 1;
 };
 
-// Built-in procedural scenes: "office", "outdoor", "maze".
+// Built-in procedural scenes, deterministic by SceneOptions::seed (std::mt19937_64):
+//  office:  box [-15,15]x[-8,8]x[0,2]; outer walls, a 2.6 m corridor along x (|y| < 1.3), 4-6 rooms
+//           per side each with a door onto the corridor, some doorways between neighbouring rooms,
+//           desks (0.75 m), cabinets (1.8 m) and pillars; start (-13, 0, 1), yaw 0.
+//  outdoor: box [-10,10]x[-15,15]x[0,3]; ground only (no walls, no ceiling), rows of 0.4 m
+//           columns, parked cars, 1.2 m fences with gaps, trees (trunk + canopy above 1.9 m),
+//           footprints at least 1.2 m apart; start (0, -13, 1), yaw pi/2.
+//  maze:    box [-4,4]x[-4,4]x[0,2]; three corridors joined by 1.4 m openings, one with a divider
+//           wall; start (-2.8, -2.7, 1), yaw 0.
+// Indoor scenes have a floor slab below z = 0 and a ceiling slab above the box top; walls are
+// 0.2 m thick, every opening is >= 1.3 m wide and full height; nothing is within 1 m of the start.
 std::vector<std::string> builtinSceneNames();
 // Loads a built-in scene by name or a scene manifest (.json, the format of shared/scenes/*.json)
 // or a bare scene file (.pcd ascii/binary, .ply, .stl ascii/binary, .obj, .bt) with a default box
 // around its content. On failure returns false and says which file/field/value was wrong.
+// Meshes are voxelised as surfaces (every voxel a triangle touches); point clouds mark the voxel
+// of each point; .bt marks every voxel whose centre lies in an occupied leaf (or the voxel holding
+// the centre of a leaf smaller than a voxel). The ground truth covers the exploration box grown by
+// options.margin_m, content outside is dropped.
+// A bare file (no manifest) gets box = content bounds with z clamped to [0, max z], start = the
+// box centre, or when that is within 0.5 m of an obstacle the nearest voxel centre that is not.
 bool loadScene(const std::string& name_or_path, const SceneOptions& options, Scene* scene, std::string* why);
 
-// The voxels that exploration can be expected to observe: free voxels inside the exploration box
-// reachable (6-connected) from the start position through free space, plus occupied voxels
-// 6-adjacent to them. Returned as ground-truth voxel centres.
+// The voxels that exploration can be expected to observe: free (= not occupied; no inflation)
+// voxels inside the exploration box (centre in the box) reachable 6-connected from the start
+// position's voxel through free voxels inside the box, plus occupied voxels inside the box
+// 6-adjacent to a reachable free voxel. Returned as ground-truth voxel centres. Empty when the
+// start voxel is occupied or outside the box.
 std::vector<Vec3> observableVoxels(const Scene& scene);
 
 }  // namespace faep::sim
