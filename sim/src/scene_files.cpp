@@ -182,7 +182,7 @@ void SceneGeometry::rasterise(GroundTruth* truth) const {
     if ((b.size_m().array() >= res * (1 - 1e-9)).all()) {
       truth->fillBox(b);
     } else {
-      truth->setOccupied(0.5 * (b.min_m + b.max_m));
+      truth->setOccupied(Vec3(0.5 * (b.min_m + b.max_m)));
     }
   }
 }
