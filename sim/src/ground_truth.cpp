@@ -180,39 +180,54 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
 
   // Voxel holding the entry point; the direction breaks ties on faces.
   const Vec3 p = origin_W + t_enter * d;
-  int idx[3], step[3];
+  long step_cell[3];
+  int steps_left[3];  // voxels the ray may still advance on each axis before leaving the grid
   double t_max[3], t_delta[3];
+  const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
+  long cell_index = 0;
   for (int a = 0; a < 3; ++a) {
     const double q = (p[a] - bounds_.min_m[a]) / resolution_m_;
     int i = static_cast<int>(std::floor(q));
     if (d[a] < 0 && q == std::floor(q)) --i;  // on a face, moving down: the lower voxel
-    idx[a] = std::clamp(i, 0, size_[a] - 1);
+    i = std::clamp(i, 0, size_[a] - 1);
+    cell_index += i * stride[a];
     if (d[a] > 1e-15) {
-      step[a] = 1;
+      step_cell[a] = stride[a];
+      steps_left[a] = size_[a] - 1 - i;
       t_delta[a] = resolution_m_ / d[a];
-      t_max[a] = (bounds_.min_m[a] + (idx[a] + 1) * resolution_m_ - origin_W[a]) / d[a];
+      t_max[a] = (bounds_.min_m[a] + (i + 1) * resolution_m_ - origin_W[a]) / d[a];
     } else if (d[a] < -1e-15) {
-      step[a] = -1;
+      step_cell[a] = -stride[a];
+      steps_left[a] = i;
       t_delta[a] = -resolution_m_ / d[a];
-      t_max[a] = (bounds_.min_m[a] + idx[a] * resolution_m_ - origin_W[a]) / d[a];
+      t_max[a] = (bounds_.min_m[a] + i * resolution_m_ - origin_W[a]) / d[a];
     } else {
-      step[a] = 0;
+      step_cell[a] = 0;
+      steps_left[a] = 1 << 30;
       t_delta[a] = kInf;
       t_max[a] = kInf;
     }
   }
-  const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
-  const uint8_t* cell = occ_.data() + idx[0] + stride[1] * idx[1] + stride[2] * idx[2];
+  // Branchless Amanatides-Woo: the axis choice is unpredictable, so select with masks.
+  const uint8_t* cell = occ_.data() + cell_index;
+  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+  int nx = steps_left[0], ny = steps_left[1], nz = steps_left[2];
   double t = t_enter;
   for (;;) {
     if (*cell) return t;
-    const int a = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    t = t_max[a];
+    const bool bx = tx <= ty && tx <= tz;
+    const bool by = !bx && ty <= tz;
+    const bool bz = !bx && !by;
+    t = bx ? tx : (by ? ty : tz);
     if (t > t_exit) return -1.0;
-    idx[a] += step[a];
-    if (idx[a] < 0 || idx[a] >= size_[a]) return -1.0;
-    cell += step[a] * stride[a];
-    t_max[a] += t_delta[a];
+    nx -= bx;
+    ny -= by;
+    nz -= bz;
+    if ((nx | ny | nz) < 0) return -1.0;
+    cell += (bx ? step_cell[0] : 0) + (by ? step_cell[1] : 0) + (bz ? step_cell[2] : 0);
+    tx += bx ? t_delta[0] : 0.0;
+    ty += by ? t_delta[1] : 0.0;
+    tz += bz ? t_delta[2] : 0.0;
   }
 }
 
