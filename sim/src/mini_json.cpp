@@ -127,7 +127,7 @@ class Parser {
       if (v->find(key)) {
         pos_ = key_pos;
         err_pos_ = key_pos;
-        error_ = "unique member names, got a second \"" + key + "\"";
+        error_ = "expected unique member names, got a second \"" + key + "\"";
         return false;
       }
       skipSpace();

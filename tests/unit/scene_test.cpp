@@ -97,7 +97,8 @@ TEST(GroundTruthTest, TriangleVoxelisationMarksEveryTouchedVoxel) {
   EXPECT_EQ(t.occupiedCount(), 64u);
   EXPECT_TRUE(t.occupied(Vec3(0.95, 0.05, 0.55)));
   EXPECT_TRUE(t.occupied(Vec3(0.15, 0.95, 0.55)));
-  EXPECT_FALSE(t.occupied(Vec3(0.95, 0.15, 0.55)));
+  EXPECT_TRUE(t.occupied(Vec3(0.95, 0.15, 0.55)));   // i + j = 10
+  EXPECT_FALSE(t.occupied(Vec3(0.95, 0.25, 0.55)));  // i + j = 11
   // A sliver thinner than a voxel, diagonal in 3D, still leaves a gap-free chain of voxels.
   GroundTruth s(makeBox(Vec3(0, 0, 0), Vec3(2, 2, 2)), 0.1);
   s.fillTriangle(Vec3(0.01, 0.01, 0.01), Vec3(1.99, 1.99, 1.99), Vec3(1.99, 1.99, 1.98));
@@ -111,7 +112,7 @@ TEST(GroundTruthTest, RaycastReturnsDistanceToEntryFace) {
   EXPECT_NEAR(t.raycast(Vec3(0, 0.05, 0.05), Vec3(7, 0, 0), 10.0), 2.0, 1e-9);  // not unit length
   EXPECT_NEAR(t.raycast(Vec3(4, 0.05, 0.05), Vec3(-1, 0, 0), 10.0), 1.8, 1e-9);  // from behind
   // 45 deg in xy: range = 2 / cos 45.
-  EXPECT_NEAR(t.raycast(Vec3(0, -0.55, 0.05), Vec3(1, 1, 0) / std::sqrt(2.0), 10.0), 0.55 * std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(t.raycast(Vec3(1.5, -0.5, 0.05), Vec3(1, 1, 0) / std::sqrt(2.0), 10.0), 0.5 * std::sqrt(2.0), 1e-9);
   EXPECT_NEAR(t.raycast(Vec3(1, -0.5, 0.05), Vec3(1, 0.5, 0), 10.0), std::hypot(1.0, 0.5), 1e-9);
   EXPECT_LT(t.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 1.9), 0.0);   // out of range
   EXPECT_LT(t.raycast(Vec3(0, 0.05, 0.05), Vec3(-1, 0, 0), 10.0), 0.0);  // nothing that way
@@ -191,8 +192,9 @@ TEST(BuiltinScenes, OfficeHasIndoorStructure) {
   EXPECT_TRUE(s.truth.occupied(Vec3(0, 0, 2.05)));    // ceiling
   EXPECT_TRUE(s.truth.occupied(Vec3(-15.05, 0, 1)));  // west outer wall
   EXPECT_TRUE(s.truth.occupied(Vec3(0, 8.15, 1)));    // north outer wall
-  // The corridor |y| < 1.3 is clear along its whole length at flight height.
-  for (double x = -14.95; x < 15; x += 0.1) EXPECT_FALSE(s.truth.collides(Vec3(x, 0, 1), 1.2)) << x;
+  // The corridor |y| < 1.3 is clear along its whole length at flight height (1 m from the end
+  // walls; floor and ceiling voxel centres are 1.05 m away).
+  for (double x = -13.95; x < 14; x += 0.1) EXPECT_FALSE(s.truth.collides(Vec3(x, 0, 1), 1.0)) << x;
   // Its walls have doors: along y = 1.4 at z = 1, some voxels are free.
   int open = 0;
   for (double x = -14.95; x < 15; x += 0.1) open += s.truth.occupied(Vec3(x, 1.35, 1)) ? 0 : 1;
@@ -279,7 +281,9 @@ TEST(SceneFiles, CommittedManifestAppliesTransformAndGroundPlane) {
   const size_t box_voxels = 40 * 30 * 20, cube_inside = 9 * 9 * 9;
   EXPECT_EQ(freeCount(s, obs), box_voxels - kCubeVoxels - cube_inside);
   // Occupied observable: the cube's outer surface voxels (the slab is outside the box).
-  EXPECT_EQ(obs.size() - freeCount(s, obs), kCubeVoxels - 8u /* the 8 corners are not 6-adjacent to outside */);
+  // Occupied observable: the cube's shell except the 9 x 9 inner voxels of its bottom face, whose
+  // only free face-neighbours are below z = 0 (outside the box) or inside the cube.
+  EXPECT_EQ(obs.size() - freeCount(s, obs), kCubeVoxels - 81u);
 }
 
 TEST(SceneFiles, BareFileGetsTheContentBox) {
@@ -384,8 +388,8 @@ TEST(SceneErrors, MalformedFilesSayWhereAndWhat) {
             ": binary data truncated: expected 24 bytes for 2 points, found 12");
   EXPECT_EQ(load("i.pcd", "FIELDS x y z\nSIZE 2 4 4\nTYPE I F F\nWIDTH 1\nDATA ascii\n1 2 3\n"),
             ": PCD field x must be TYPE F, SIZE 4 or 8, COUNT 1; got TYPE I, SIZE 2, COUNT 1");
-  EXPECT_EQ(load("s.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0\n"),
-            ":5: expected 3 numbers after \"vertex\"");
+  EXPECT_EQ(load("s.stl", "solid x\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0\n  endloop\n"),
+            ":6: expected 3 numbers after \"vertex\"");
   EXPECT_EQ(load("t.stl", std::string(80, ' ') + std::string("\x05\0\0\0", 4) + std::string(50, '\0')),
             ": binary STL declares 5 triangles (334 bytes) but the file has 134 bytes");
   EXPECT_EQ(load("p.ply", "ply\nformat binary_big_endian 1.0\nelement vertex 0\nproperty float x\nend_header\n"),
@@ -397,7 +401,7 @@ TEST(SceneErrors, MalformedFilesSayWhereAndWhat) {
 
 // ------------------------------------------------------------------------- shared scenes
 std::string sharedScenesDir() {
-  for (const std::string d : {"/work/shared/scenes", std::string(FAEP_TEST_DATA_DIR) + "/../../../shared/scenes"})
+  for (const std::string& d : {std::string("/work/shared/scenes"), std::string(FAEP_TEST_DATA_DIR) + "/../../../shared/scenes"})
     if (fs::exists(d + "/complex_office.json")) return d;
   return "";
 }
