@@ -1,0 +1,114 @@
+// Tests of faep::sim::DepthRenderer: known walls give hand-checkable depths.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "faep/sim/depth_renderer.h"
+
+namespace faep::sim {
+namespace {
+
+Box3 makeBox(const Vec3& lo, const Vec3& hi) {
+  Box3 b;
+  b.min_m = lo;
+  b.max_m = hi;
+  return b;
+}
+
+uint16_t mm(const sensing::DepthImage& img, int u, int v) {
+  return static_cast<uint16_t>(std::lround(img.depthM(u, v) * 1000.0f));
+}
+
+// A wall whose face is the plane x = wall_x_m, camera at the origin looking along +x.
+class DepthRendererTest : public ::testing::Test {
+ protected:
+  static GroundTruth wallAt(double wall_x_m) {
+    GroundTruth t(makeBox(Vec3(-1, -6, -6), Vec3(8, 6, 6)), 0.1);
+    t.fillBox(makeBox(Vec3(wall_x_m, -6, -6), Vec3(wall_x_m + 0.2, 6, 6)));
+    return t;
+  }
+  DepthRendererConfig config_;
+};
+
+TEST_F(DepthRendererTest, PlanePerpendicularToTheAxisIsFlatDepth) {
+  const GroundTruth truth = wallAt(3.0);
+  DepthRenderer renderer(truth, config_);
+  const auto img = renderer.render(sensing::cameraPoseFromBody(Vec3::Zero(), 0.0));
+  std::string why;
+  ASSERT_TRUE(img.IsValid(&why)) << why;
+  EXPECT_EQ(img.encoding, sensing::DepthEncoding::k16UC1);
+  EXPECT_EQ(mm(img, 320, 240), 3000);
+  // Corner rays travel 3 * |(0.84, 0.58, 1)| = 4.35 m < 4.5 m: every pixel sees the wall at
+  // optical depth 3 m exactly.
+  int not_3000 = 0;
+  for (int v = 0; v < img.height_px; ++v)
+    for (int u = 0; u < img.width_px; ++u) not_3000 += mm(img, u, v) == 3000 ? 0 : 1;
+  EXPECT_EQ(not_3000, 0);
+}
+
+TEST_F(DepthRendererTest, BeyondRangeIsZero) {
+  const GroundTruth far = wallAt(5.0);
+  const auto img = DepthRenderer(far, config_).render(sensing::cameraPoseFromBody(Vec3::Zero(), 0.0));
+  for (int v = 0; v < img.height_px; v += 7)
+    for (int u = 0; u < img.width_px; u += 7) ASSERT_EQ(mm(img, u, v), 0) << u << "," << v;
+  // At 4 m the centre returns but the corners (4 * 1.45 = 5.8 m along the ray) do not.
+  const GroundTruth mid = wallAt(4.0);
+  const auto img2 = DepthRenderer(mid, config_).render(sensing::cameraPoseFromBody(Vec3::Zero(), 0.0));
+  EXPECT_EQ(mm(img2, 320, 240), 4000);
+  EXPECT_EQ(mm(img2, 0, 0), 0);
+  // Ray through (u, 240) has length 4 * sqrt(1 + ((u - 320) / fx)^2) <= 4.5 m for |u - 320| <= 196.
+  EXPECT_EQ(mm(img2, 320 + 190, 240), 4000);
+  EXPECT_EQ(mm(img2, 320 + 200, 240), 0);
+}
+
+TEST_F(DepthRendererTest, OffAxisCameraSeesOpticalDepth) {
+  const GroundTruth truth = wallAt(3.0);
+  DepthRenderer renderer(truth, config_);
+  // Yawed 30 deg: the centre ray meets the wall after 3 / cos 30 = 3.464 m, all of it along z.
+  const auto img = renderer.render(sensing::cameraPoseFromBody(Vec3::Zero(), M_PI / 6));
+  EXPECT_NEAR(mm(img, 320, 240), std::round(3000.0 / std::cos(M_PI / 6)), 1.0);
+  // Pixel (u, v): the unit ray d_C, rotated into the world, reaches x = 3 at range 3 / d_W.x; its
+  // optical depth is that range times d_C.z.
+  const Pose T_W_C = sensing::cameraPoseFromBody(Vec3::Zero(), M_PI / 6);
+  for (const auto& [u, v] : std::vector<std::pair<int, int>>{{100, 50}, {400, 300}, {600, 470}, {320, 0}}) {
+    const Vec3 d_C = config_.camera.rayAtUnitDepth(u, v).normalized();
+    const Vec3 d_W = T_W_C.linear() * d_C;
+    const double range = 3.0 / d_W.x();
+    const double expected = range <= config_.max_range_m ? std::round(1000.0 * range * d_C.z()) : 0.0;
+    EXPECT_NEAR(mm(img, u, v), expected, 1.0) << u << "," << v;
+  }
+}
+
+TEST_F(DepthRendererTest, PixelStrideRendersEveryNthPixel) {
+  const GroundTruth truth = wallAt(3.0);
+  const auto img = DepthRenderer(truth, config_).render(sensing::cameraPoseFromBody(Vec3::Zero(), 0.0), 2);
+  EXPECT_EQ(mm(img, 0, 0), 3000);
+  EXPECT_EQ(mm(img, 2, 4), 3000);
+  EXPECT_EQ(mm(img, 1, 0), 0);
+  EXPECT_EQ(mm(img, 2, 3), 0);
+}
+
+TEST_F(DepthRendererTest, CameraInsideAnObstacleSeesNothing) {
+  const GroundTruth truth = wallAt(-0.1);  // wall [-0.1, 0.1] contains the camera
+  const auto img = DepthRenderer(truth, config_).render(sensing::cameraPoseFromBody(Vec3::Zero(), 0.0));
+  EXPECT_EQ(mm(img, 320, 240), 0);
+}
+
+TEST_F(DepthRendererTest, OfficeStartViewHasReturns) {
+  Scene s;
+  std::string why;
+  ASSERT_TRUE(loadScene("office", SceneOptions{}, &s, &why)) << why;
+  const auto img = DepthRenderer(s.truth, config_).render(sensing::cameraPoseFromBody(s.start_position_W, s.start_yaw_rad));
+  int returns = 0;
+  for (int v = 0; v < img.height_px; ++v)
+    for (int u = 0; u < img.width_px; ++u) returns += mm(img, u, v) > 0 ? 1 : 0;
+  // Floor, ceiling and corridor walls are within range; the corridor end (28 m) is not.
+  EXPECT_GT(returns, img.width_px * img.height_px / 2);
+  EXPECT_EQ(mm(img, 320, 240), 0);
+  // Straight down the optical axis but 1 m up to the ceiling: pixel row 0 sees the ceiling at
+  // range 1 / sin(30 deg) (its face at z = 2), depth = range * cos(30 deg) = 1.732 m.
+  EXPECT_NEAR(mm(img, 320, 0), 1732, 1);
+}
+
+}  // namespace
+}  // namespace faep::sim
