@@ -139,6 +139,8 @@ struct BuiltinCase {
   double yaw;
 };
 
+void PrintTo(const BuiltinCase& c, std::ostream* os) { *os << c.name; }
+
 class BuiltinSceneTest : public ::testing::TestWithParam<BuiltinCase> {};
 
 TEST_P(BuiltinSceneTest, BoxStartAndConnectivity) {
