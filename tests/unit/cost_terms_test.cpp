@@ -1,0 +1,98 @@
+// The ATSP cost terms on hand-made cases (FUEL Eq. (3)-(6), FAEP Eq. (1)-(2)).
+#include "faep/tour/cost_terms.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "faep/tour/tour_planner.h"
+
+using faep::Box3;
+using faep::Vec3;
+using faep::Vec3i;
+using faep::map::Occupancy;
+using faep::map::OccupancyMap;
+using namespace faep::tour;
+
+namespace {
+
+Box3 makeBox(Vec3 lo, Vec3 hi) {
+  Box3 b;
+  b.min_m = lo;
+  b.max_m = hi;
+  return b;
+}
+
+TEST(CostTerms, TimeLowerBoundTakesTheSlowerOfFlightAndYaw) {
+  // 4 m at 2 m/s = 2 s; a 90 deg turn at 1 rad/s = 1.571 s -> 2 s.
+  EXPECT_NEAR(timeLowerBound(4.0, 0.0, M_PI / 2, 2.0, 1.0), 2.0, 1e-12);
+  // 1 m = 0.5 s; from 170 deg to -170 deg is 20 deg the short way = 0.349 s -> 0.5 s.
+  EXPECT_NEAR(timeLowerBound(1.0, 170 * M_PI / 180, -170 * M_PI / 180, 2.0, 1.0), 0.5, 1e-12);
+  // 0.2 m = 0.1 s; 180 deg = 3.1416 s.
+  EXPECT_NEAR(timeLowerBound(0.2, 0.0, M_PI, 2.0, 1.0), M_PI, 1e-12);
+}
+
+TEST(CostTerms, MotionConsistencyIsTheAngleToTheVelocity) {
+  EXPECT_NEAR(motionConsistency(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3(3, 0, 1)), 0.0, 1e-12);
+  EXPECT_NEAR(motionConsistency(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3(0, 2, 1)), M_PI / 2, 1e-12);
+  EXPECT_NEAR(motionConsistency(Vec3(0, 0, 1), Vec3(1, 0, 0), Vec3(-1, 0, 1)), M_PI, 1e-12);
+  EXPECT_EQ(motionConsistency(Vec3(0, 0, 1), Vec3::Zero(), Vec3(-1, 0, 1)), 0.0);  // at rest
+}
+
+TEST(CostTerms, EdgeDistanceDropsShortAxes) {
+  // Office-like box 30 x 16 x 2 m with B_min (13.5, 13.5, 6.75): z is left out.
+  const Box3 box = makeBox(Vec3(-15, -8, 0), Vec3(15, 8, 2));
+  const Vec3 b_min(13.5, 13.5, 6.75);
+  // A cluster 1 m from the x = 15 face (and 0.5 m from the floor, which does not count).
+  EXPECT_NEAR(edgeDistance(Vec3(14, 0, 0.5), box, b_min), 1.0, 1e-12);
+  // Nearest face is y = -8 at 2 m.
+  EXPECT_NEAR(edgeDistance(Vec3(0, -6, 1), box, b_min), 2.0, 1e-12);
+  // A 10 x 10 x 2 box has no axis >= 13.5: the term is off.
+  EXPECT_EQ(edgeDistance(Vec3(4, 4, 1), makeBox(Vec3(0, 0, 0), Vec3(10, 10, 2)), b_min), 0.0);
+}
+
+TEST(CostTerms, FirstRowCostIsEquationTwo) {
+  // 2 + 1.5 * 0.5 + 0.3 * 1 - 0.3 * (3 - 2) = 2.75
+  EXPECT_NEAR(firstRowCost(2.0, 0.5, 1.0, 2.0, 3.0, 1.5, 0.3, 0.3), 2.75, 1e-12);
+}
+
+class BottomRayTest : public ::testing::Test {
+ protected:
+  BottomRayTest() {
+    faep::map::MapConfig mc;
+    mc.margin_m = 0.5;
+    map_ = std::make_unique<OccupancyMap>(mc, makeBox(Vec3(0, 0, 0), Vec3(10, 6, 2)));
+  }
+  void set(const Vec3& lo, const Vec3& hi, Occupancy occ) {
+    const Vec3i a = map_->worldToIndex(lo), b = map_->worldToIndex(hi);
+    for (int x = a.x(); x <= b.x(); ++x)
+      for (int y = a.y(); y <= b.y(); ++y)
+        for (int z = a.z(); z <= b.z(); ++z) map_->setOccupancy(Vec3i(x, y, z), occ);
+  }
+  std::unique_ptr<OccupancyMap> map_;
+};
+
+TEST_F(BottomRayTest, ClosedPocketGivesItsDepth) {
+  // Known free up to x = 3; the pocket beyond is unknown and its back wall at x = 5 is occupied
+  // (voxel x in [5.0, 5.1)). Viewpoint at (1, 3, 1), cluster mean on the frontier at (3.05, 3, 1):
+  // the ray from the mean along +x meets the wall voxel at x = 5.05, h_k = 5.05 - 3.05 = 2.0 m.
+  set(Vec3(0.05, 0.05, 0.05), Vec3(3.05, 5.95, 1.95), Occupancy::kFree);
+  set(Vec3(5.05, 0.05, 0.05), Vec3(5.05, 5.95, 1.95), Occupancy::kOccupied);
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 3.05, 1.05), Vec3(3.05, 3.05, 1.05), 3.0), 2.0, 1e-9);
+  // Open space beyond (no back wall within h_max = 3 m): h_k = h_max.
+  set(Vec3(5.05, 0.05, 0.05), Vec3(5.05, 5.95, 1.95), Occupancy::kUnknown);
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 3.05, 1.05), Vec3(3.05, 3.05, 1.05), 3.0), 3.0, 1e-9);
+  // The box boundary stops the ray: towards y = 6 from y = 4.05 the ray leaves the box after 2 m.
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 2.0, 1e-6);
+}
+
+TEST(TourConfig, DefaultsValidAndErrorsNamed) {
+  TourConfig c;
+  std::string why;
+  EXPECT_TRUE(c.IsValid(&why)) << why;
+  c.h_max_m = 0;
+  EXPECT_FALSE(c.IsValid(&why));
+  EXPECT_NE(why.find("tour.h_max_m = 0"), std::string::npos) << why;
+}
+
+}  // namespace
