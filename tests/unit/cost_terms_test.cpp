@@ -82,8 +82,11 @@ TEST_F(BottomRayTest, ClosedPocketGivesItsDepth) {
   // Open space beyond (no back wall within h_max = 3 m): h_k = h_max.
   set(Vec3(5.05, 0.05, 0.05), Vec3(5.05, 5.95, 1.95), Occupancy::kUnknown);
   EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 3.05, 1.05), Vec3(3.05, 3.05, 1.05), 3.0), 3.0, 1e-9);
-  // The box boundary stops the ray: towards y = 6 from y = 4.05 the ray leaves the box after 2 m.
-  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 2.0, 1e-6);
+  // The box boundary stops the ray: in the unknown part (x = 4.05), from y = 4.05 towards y = 6
+  // the first sample outside the box is 2.0 m along.
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(4.05, 2.05, 1.05), Vec3(4.05, 4.05, 1.05), 3.0), 2.0, 1e-6);
+  // A free voxel right behind the mean stops the ray after one step.
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 0.1, 1e-6);
 }
 
 TEST(TourConfig, DefaultsValidAndErrorsNamed) {
