@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -55,6 +56,10 @@ struct IntegrationResult {
   int rays_cast = 0;
   int pixels_no_return = 0;
   int pixels_out_of_range = 0;
+  // False when the input was rejected (image size does not match the camera, bad config); nothing
+  // was integrated and message says why.
+  bool ok = true;
+  std::string message;
 };
 
 class OccupancyMap {
@@ -116,12 +121,78 @@ class OccupancyMap {
   // OctoMap export (.bt, binary: free and occupied leaves at the map resolution).
   bool writeBt(const std::string& path, std::string* why) const;
 
+  // Added: number of voxels in the grid, and the radius (voxels) of the inflation ball.
+  size_t voxelCount() const { return log_odds_.size(); }
+  int inflationRadiusVoxels() const { return inflation_radius_vox_; }
+
  private:
-  // Implementation state (see occupancy_map.cpp). Budget: at most 8 bytes per voxel in all.
+  // Implementation state (see occupancy_map.cpp). Budget: at most 8 bytes per voxel in all; this
+  // layout uses 7 (2 log-odds + 2 inflation count + 2 ESDF + 1 per-frame mark).
+  static constexpr int16_t kUnknownLogOdds = std::numeric_limits<int16_t>::min();
+  // Fixed point: log-odds = value / kLogOddsScale.
+  static constexpr double kLogOddsScale = 4096.0;
+  // Per-frame marks in frame_marks_ (all zero between integrations).
+  static constexpr uint8_t kMarkMiss = 1;
+  static constexpr uint8_t kMarkHit = 2;
+
+  // Traces one segment in voxel coordinates (clipped to the grid), marking misses along it and a
+  // hit at its end when `hit`. Grows the updated box (voxel coordinates). False if it missed the grid.
+  bool traceRay(const double* s_vox, const double* e_vox, bool hit);
+  // Applies the marks of this frame to the log-odds (one update per voxel), keeps inflation and the
+  // explored counter in step, and clears the marks.
+  void applyMarks();
+  // Sets a voxel's fixed-point log-odds, keeping the explored counter and inflation counts in step.
+  void setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value);
+  void addInflation(const Vec3i& idx, int delta);
+  Vec3i fromLinear(size_t linear) const;
+  bool isObstacleForEsdf(size_t linear) const;
+  void updateEsdfChunk(const Vec3i& lo, const Vec3i& hi);
+  IntegrationResult finishIntegration(IntegrationResult result);
+  double esdfCorner(int x, int y, int z) const;
+
   MapConfig config_;
   Box3 exploration_box_;
   Box3 map_box_;
   Vec3i size_ = Vec3i::Zero();
+  double inv_res_ = 10.0;
+  size_t stride_x_ = 0;  // linear index step for +1 in x (y: size_.z(), z: 1)
+
+  // Per-voxel buffers.
+  std::vector<int16_t> log_odds_;         // fixed-point log-odds or kUnknownLogOdds
+  std::vector<uint16_t> inflation_count_;  // occupied voxels within the inflation ball
+  std::vector<uint16_t> esdf_sq_;          // squared centre distance (voxels^2), saturated at esdf_sat_
+  std::vector<uint8_t> frame_marks_;       // kMarkMiss | kMarkHit of the current integration
+
+  // Fixed-point sensor model.
+  int hit_fx_ = 0, miss_fx_ = 0, min_fx_ = 0, max_fx_ = 0, occ_fx_ = 0;
+
+  // Exploration-box voxels (centres inside the box), inclusive index ranges, and known voxels there.
+  Vec3i box_lo_ = Vec3i::Zero();
+  Vec3i box_hi_ = Vec3i::Constant(-1);
+  size_t known_in_box_ = 0;
+
+  // Inflation ball offsets (|o| <= inflation_radius_vox_).
+  int inflation_radius_vox_ = 0;
+  std::vector<Vec3i> ball_;
+
+  // ESDF: saturation value (> (esdf_max_distance_m / res)^2) and sqrt lookup (metres).
+  uint16_t esdf_sat_ = 1;
+  std::vector<float> esdf_lut_m_;
+  std::vector<uint16_t> esdf_tmp_;  // scratch of one ESDF chunk (not per map voxel)
+
+  // Per-integration scratch.
+  std::vector<uint32_t> touched_;
+  double upd_min_[3] = {0, 0, 0};
+  double upd_max_[3] = {0, 0, 0};
+
+  // Rays at unit depth (x/z, y/z) of the sampled pixels, cached per camera and pixel skip.
+  struct RayCache {
+    int width = 0, height = 0, skip = 0;
+    double fx = 0, fy = 0, cx = 0, cy = 0;
+    std::vector<int> pixel_offset;  // v * width + u
+    std::vector<float> rays;        // 3 per sampled pixel: x/z, y/z, 1/norm(x/z, y/z, 1)
+  };
+  RayCache ray_cache_;
 };
 
 // Reads an OctoMap .bt into a dense map (voxels at the map resolution; occupied and free).

@@ -1,0 +1,499 @@
+// Dense occupancy grid: config checks, construction, raycast fusion (Amanatides-Woo voxel
+// traversal, one log-odds update per voxel and frame), obstacle inflation and the explored counter.
+#include "faep/map/occupancy_map.h"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+
+namespace faep::map {
+namespace {
+
+constexpr double kInf = 1e300;
+// A hit end point is pushed this fraction of the ray further, so a surface lying exactly on a voxel
+// face is attributed to the voxel behind the face (the one the ray enters), not the one before it.
+constexpr double kHitPush = 1e-8;
+
+double logit(double p) { return std::log(p / (1.0 - p)); }
+
+// Floor to int without undefined behaviour for NaN or huge values (both end up outside any grid).
+int floorToInt(double v) {
+  if (!(v > -1e9)) return -1000000000;
+  if (v > 1e9) return 1000000000;
+  return static_cast<int>(std::floor(v));
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Config checks. NaN fails every range test because each test is written as "inside".
+
+bool MapConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(resolution_m > 0 && resolution_m <= 1)) {
+    os << "map.resolution_m = " << resolution_m << " must be in (0, 1]";
+  } else if (!(margin_m >= 0 && margin_m <= 100)) {
+    os << "map.margin_m = " << margin_m << " must be in [0, 100]";
+  } else if (!(p_hit > 0.5 && p_hit <= 0.999)) {
+    os << "map.p_hit = " << p_hit << " must be in (0.5, 0.999]";
+  } else if (!(p_miss >= 0.001 && p_miss < 0.5)) {
+    os << "map.p_miss = " << p_miss << " must be in [0.001, 0.5)";
+  } else if (!(p_min >= 0.001 && p_min < 0.5)) {
+    os << "map.p_min = " << p_min << " must be in [0.001, 0.5)";
+  } else if (!(p_max > 0.5 && p_max <= 0.999)) {
+    os << "map.p_max = " << p_max << " must be in (0.5, 0.999]";
+  } else if (!(p_occ > p_min && p_occ <= p_max)) {
+    os << "map.p_occ = " << p_occ << " must be in (map.p_min, map.p_max] = (" << p_min << ", " << p_max << "]";
+  } else if (!(inflation_m >= 0 && inflation_m <= 20 * resolution_m)) {
+    // The per-voxel inflation count is 16 bits: the ball must hold fewer than 65536 voxels.
+    os << "map.inflation_m = " << inflation_m << " must be in [0, " << 20 * resolution_m
+       << "] (at most 20 voxels)";
+  } else if (!(esdf_max_distance_m > 0 && esdf_max_distance_m <= 250 * resolution_m)) {
+    // The ESDF stores squared voxel distances in 16 bits.
+    os << "map.esdf_max_distance_m = " << esdf_max_distance_m << " must be in (0, " << 250 * resolution_m
+       << "] (at most 250 voxels)";
+  }
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+bool IntegrationConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(max_range_m > 0 && max_range_m <= 100)) {
+    os << "sensing.max_range_m = " << max_range_m << " must be in (0, 100]";
+  } else if (!(min_range_m >= 0 && min_range_m < max_range_m)) {
+    os << "sensing.min_range_m = " << min_range_m << " must be in [0, sensing.max_range_m) = [0, " << max_range_m
+       << ")";
+  } else if (!(pixel_skip >= 1 && pixel_skip <= 64)) {
+    os << "sensing.pixel_skip = " << pixel_skip << " must be in [1, 64]";
+  }
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Construction and indexing.
+
+OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
+    : config_(config), exploration_box_(exploration_box) {
+  assert(config_.IsValid(nullptr));
+  const double res = config_.resolution_m;
+  inv_res_ = 1.0 / res;
+  // Faces on the lattice box.min + k * res: the min corner moves out by whole voxels.
+  const int margin_vox = std::max(0, static_cast<int>(std::ceil(config_.margin_m * inv_res_ - 1e-6)));
+  map_box_.min_m = exploration_box_.min_m - Vec3::Constant(margin_vox * res);
+  for (int a = 0; a < 3; ++a) {
+    const double extent = exploration_box_.max_m[a] + config_.margin_m - map_box_.min_m[a];
+    size_[a] = std::max(1, static_cast<int>(std::ceil(extent * inv_res_ - 1e-6)));
+  }
+  map_box_.max_m = map_box_.min_m + size_.cast<double>() * res;
+  stride_x_ = static_cast<size_t>(size_.y()) * size_.z();
+  const size_t n = static_cast<size_t>(size_.x()) * stride_x_;
+  assert(n < (size_t{1} << 32));  // touched_ holds 32-bit indices
+
+  log_odds_.assign(n, kUnknownLogOdds);
+  inflation_count_.assign(n, 0);
+  frame_marks_.assign(n, 0);
+
+  hit_fx_ = static_cast<int>(std::lround(logit(config_.p_hit) * kLogOddsScale));
+  miss_fx_ = static_cast<int>(std::lround(logit(config_.p_miss) * kLogOddsScale));
+  min_fx_ = static_cast<int>(std::lround(logit(config_.p_min) * kLogOddsScale));
+  max_fx_ = static_cast<int>(std::lround(logit(config_.p_max) * kLogOddsScale));
+  occ_fx_ = static_cast<int>(std::ceil(logit(config_.p_occ) * kLogOddsScale - 1e-9));
+
+  // Exploration-box voxels: those whose centre lies inside the box (closed).
+  for (int a = 0; a < 3; ++a) {
+    box_lo_[a] = size_[a];
+    box_hi_[a] = -1;
+    for (int i = 0; i < size_[a]; ++i) {
+      const double c = map_box_.min_m[a] + (i + 0.5) * res;
+      if (c >= exploration_box_.min_m[a] && c <= exploration_box_.max_m[a]) {
+        box_lo_[a] = std::min(box_lo_[a], i);
+        box_hi_[a] = std::max(box_hi_[a], i);
+      }
+    }
+  }
+
+  // Inflation: a ball of radius ceil(inflation_m / res) voxels (centre-to-centre distance).
+  inflation_radius_vox_ = std::max(0, static_cast<int>(std::ceil(config_.inflation_m * inv_res_ - 1e-6)));
+  const int r = inflation_radius_vox_;
+  for (int dx = -r; dx <= r; ++dx)
+    for (int dy = -r; dy <= r; ++dy)
+      for (int dz = -r; dz <= r; ++dz)
+        if (dx * dx + dy * dy + dz * dz <= r * r) ball_.emplace_back(dx, dy, dz);
+
+  // ESDF: squared voxel distances; any value > (max / res)^2 reads as saturated.
+  const double dmax_vox = config_.esdf_max_distance_m * inv_res_;
+  esdf_sat_ = static_cast<uint16_t>(std::min(65535.0, std::floor(dmax_vox * dmax_vox + 1e-9) + 1));
+  esdf_lut_m_.resize(esdf_sat_ + 1);
+  for (int i = 0; i <= esdf_sat_; ++i)
+    esdf_lut_m_[i] = static_cast<float>(std::min(std::sqrt(static_cast<double>(i)) * res, config_.esdf_max_distance_m));
+  // Before the first update everything is unknown: an obstacle unless unknown counts as free.
+  esdf_sq_.assign(n, config_.esdf_unknown_as_free ? esdf_sat_ : 0);
+
+  touched_.reserve(1 << 16);
+}
+
+Vec3i OccupancyMap::worldToIndex(const Vec3& p_W) const {
+  return Vec3i(floorToInt((p_W.x() - map_box_.min_m.x()) * inv_res_),
+               floorToInt((p_W.y() - map_box_.min_m.y()) * inv_res_),
+               floorToInt((p_W.z() - map_box_.min_m.z()) * inv_res_));
+}
+
+Vec3 OccupancyMap::indexToWorld(const Vec3i& idx) const {
+  return map_box_.min_m + (idx.cast<double>() + Vec3::Constant(0.5)) * config_.resolution_m;
+}
+
+bool OccupancyMap::isInMap(const Vec3i& idx) const {
+  return idx.x() >= 0 && idx.y() >= 0 && idx.z() >= 0 && idx.x() < size_.x() && idx.y() < size_.y() &&
+         idx.z() < size_.z();
+}
+
+bool OccupancyMap::isInMap(const Vec3& p_W) const { return isInMap(worldToIndex(p_W)); }
+
+bool OccupancyMap::isInBox(const Vec3& p_W) const { return exploration_box_.contains(p_W); }
+
+bool OccupancyMap::isInBox(const Vec3i& idx) const {
+  return (idx.array() >= box_lo_.array()).all() && (idx.array() <= box_hi_.array()).all();
+}
+
+Vec3i OccupancyMap::fromLinear(size_t linear) const {
+  const int x = static_cast<int>(linear / stride_x_);
+  const size_t rest = linear - static_cast<size_t>(x) * stride_x_;
+  const int y = static_cast<int>(rest / size_.z());
+  const int z = static_cast<int>(rest - static_cast<size_t>(y) * size_.z());
+  return Vec3i(x, y, z);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Queries and direct edits.
+
+Occupancy OccupancyMap::occupancy(const Vec3i& idx) const {
+  if (!isInMap(idx)) return Occupancy::kUnknown;
+  const int16_t v = log_odds_[linearIndex(idx)];
+  if (v == kUnknownLogOdds) return Occupancy::kUnknown;
+  return v >= occ_fx_ ? Occupancy::kOccupied : Occupancy::kFree;
+}
+
+bool OccupancyMap::isInflatedOccupied(const Vec3i& idx) const {
+  // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
+  return isInMap(idx) && inflation_count_[linearIndex(idx)] > 0;
+}
+
+float OccupancyMap::logOdds(const Vec3i& idx) const {
+  if (!isInMap(idx)) return std::numeric_limits<float>::quiet_NaN();
+  const int16_t v = log_odds_[linearIndex(idx)];
+  if (v == kUnknownLogOdds) return std::numeric_limits<float>::quiet_NaN();  // unknown: no value
+  return static_cast<float>(v / kLogOddsScale);
+}
+
+void OccupancyMap::setOccupancy(const Vec3i& idx, Occupancy occ) {
+  if (!isInMap(idx)) return;
+  const int16_t v = occ == Occupancy::kUnknown ? kUnknownLogOdds
+                    : occ == Occupancy::kFree  ? static_cast<int16_t>(min_fx_)
+                                               : static_cast<int16_t>(max_fx_);
+  setLogOddsFixed(linearIndex(idx), idx, v);
+}
+
+void OccupancyMap::setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value) {
+  const int16_t old = log_odds_[linear];
+  log_odds_[linear] = value;
+  const bool was_known = old != kUnknownLogOdds;
+  const bool now_known = value != kUnknownLogOdds;
+  if (was_known != now_known && isInBox(idx)) {
+    if (now_known) ++known_in_box_;
+    else --known_in_box_;
+  }
+  // kUnknownLogOdds is below any threshold, so unknown never counts as occupied.
+  const bool was_occ = old >= occ_fx_;
+  const bool now_occ = value >= occ_fx_;
+  if (was_occ != now_occ) addInflation(idx, now_occ ? 1 : -1);
+}
+
+void OccupancyMap::addInflation(const Vec3i& idx, int delta) {
+  const int r = inflation_radius_vox_;
+  const bool interior = (idx.array() >= r).all() && (idx.array() < (size_.array() - r)).all();
+  for (const Vec3i& o : ball_) {
+    const Vec3i q = idx + o;
+    if (!interior && !isInMap(q)) continue;
+    inflation_count_[linearIndex(q)] = static_cast<uint16_t>(inflation_count_[linearIndex(q)] + delta);
+  }
+}
+
+double OccupancyMap::exploredVolumeM3() const {
+  const double r = config_.resolution_m;
+  return static_cast<double>(known_in_box_) * r * r * r;
+}
+
+double OccupancyMap::bytesPerVoxel() const {
+  const size_t n = log_odds_.size();
+  if (n == 0) return 0.0;
+  const size_t bytes = log_odds_.size() * sizeof(int16_t) + inflation_count_.size() * sizeof(uint16_t) +
+                       esdf_sq_.size() * sizeof(uint16_t) + frame_marks_.size() * sizeof(uint8_t);
+  return static_cast<double>(bytes) / static_cast<double>(n);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Raycasting.
+
+bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) {
+  const int sz[3] = {size_.x(), size_.y(), size_.z()};
+  double a[3] = {s_vox[0], s_vox[1], s_vox[2]};
+  double b[3] = {e_vox[0], e_vox[1], e_vox[2]};
+  const bool inside = a[0] >= 0 && a[1] >= 0 && a[2] >= 0 && a[0] < sz[0] && a[1] < sz[1] && a[2] < sz[2] &&
+                      b[0] >= 0 && b[1] >= 0 && b[2] >= 0 && b[0] < sz[0] && b[1] < sz[1] && b[2] < sz[2];
+  if (!inside) {
+    // Liang-Barsky clip of a->b to [0, size]^3. A clipped end is not the measured surface: free.
+    double t0 = 0.0, t1 = 1.0;
+    for (int k = 0; k < 3; ++k) {
+      const double d = b[k] - a[k];
+      if (std::fabs(d) < 1e-12) {
+        if (!(a[k] >= 0 && a[k] <= sz[k])) return false;
+        continue;
+      }
+      double ta = (0.0 - a[k]) / d, tb = (sz[k] - a[k]) / d;
+      if (ta > tb) std::swap(ta, tb);
+      t0 = std::max(t0, ta);
+      t1 = std::min(t1, tb);
+    }
+    if (!(t0 <= t1)) return false;
+    if (t1 < 1.0) hit = false;
+    double na[3], nb[3];
+    for (int k = 0; k < 3; ++k) {
+      const double d = b[k] - a[k];
+      na[k] = std::clamp(a[k] + t0 * d, 0.0, static_cast<double>(sz[k]));
+      nb[k] = std::clamp(a[k] + t1 * d, 0.0, static_cast<double>(sz[k]));
+    }
+    for (int k = 0; k < 3; ++k) {
+      a[k] = na[k];
+      b[k] = nb[k];
+      upd_min_[k] = std::min(upd_min_[k], a[k]);
+      upd_max_[k] = std::max(upd_max_[k], a[k]);
+    }
+  }
+  for (int k = 0; k < 3; ++k) {
+    upd_min_[k] = std::min(upd_min_[k], b[k]);
+    upd_max_[k] = std::max(upd_max_[k], b[k]);
+  }
+
+  // Amanatides-Woo in voxel units. Each axis gets exactly |end - start| steps, so the walk ends in
+  // the end voxel whatever the rounding, and never leaves the grid.
+  int c[3], n[3];
+  int64_t step[3];
+  double tmax[3], tdelta[3];
+  const int64_t stride[3] = {static_cast<int64_t>(stride_x_), sz[2], 1};
+  int64_t idx = 0;
+  for (int k = 0; k < 3; ++k) {
+    c[k] = std::min(static_cast<int>(a[k]), sz[k] - 1);  // a >= 0: truncation is floor
+    const int e = std::min(static_cast<int>(b[k]), sz[k] - 1);
+    idx += c[k] * stride[k];
+    const double d = b[k] - a[k];
+    n[k] = std::abs(e - c[k]);
+    if (n[k] == 0 || d == 0.0) {
+      n[k] = 0;
+      step[k] = 0;
+      tmax[k] = kInf;
+      tdelta[k] = 0.0;
+    } else if (d > 0) {
+      step[k] = stride[k];
+      tdelta[k] = 1.0 / d;
+      tmax[k] = (c[k] + 1 - a[k]) * tdelta[k];
+    } else {
+      step[k] = -stride[k];
+      tdelta[k] = -1.0 / d;
+      tmax[k] = (a[k] - c[k]) * tdelta[k];
+    }
+  }
+
+  uint8_t* marks = frame_marks_.data();
+  auto mark = [&](int64_t i) {
+    uint8_t& m = marks[i];
+    if (m == 0) {
+      m = kMarkMiss;
+      touched_.push_back(static_cast<uint32_t>(i));
+    }
+  };
+  mark(idx);
+  int nx = n[0], ny = n[1], nz = n[2];
+  double tx = tmax[0], ty = tmax[1], tz = tmax[2];
+  for (int left = nx + ny + nz; left > 0; --left) {
+    if (tx <= ty && tx <= tz) {
+      idx += step[0];
+      tx = --nx == 0 ? kInf : tx + tdelta[0];
+    } else if (ty <= tz) {
+      idx += step[1];
+      ty = --ny == 0 ? kInf : ty + tdelta[1];
+    } else {
+      idx += step[2];
+      tz = --nz == 0 ? kInf : tz + tdelta[2];
+    }
+    mark(idx);
+  }
+  if (hit) marks[idx] |= kMarkHit;  // hit takes precedence over any miss this frame
+  return true;
+}
+
+void OccupancyMap::applyMarks() {
+  for (const uint32_t lin : touched_) {
+    const uint8_t m = frame_marks_[lin];
+    frame_marks_[lin] = 0;
+    const int16_t old = log_odds_[lin];
+    // First observation starts from the prior p = 0.5 (log-odds 0).
+    const int base = old == kUnknownLogOdds ? 0 : old;
+    const int v = std::clamp(base + ((m & kMarkHit) ? hit_fx_ : miss_fx_), min_fx_, max_fx_);
+    if (v == old) continue;
+    if (old == kUnknownLogOdds || (old >= occ_fx_) != (v >= occ_fx_)) {
+      setLogOddsFixed(lin, fromLinear(lin), static_cast<int16_t>(v));
+    } else {
+      log_odds_[lin] = static_cast<int16_t>(v);
+    }
+  }
+  touched_.clear();
+}
+
+IntegrationResult OccupancyMap::finishIntegration(IntegrationResult result) {
+  applyMarks();
+  const double res = config_.resolution_m;
+  for (int k = 0; k < 3; ++k) {
+    result.updated_box.min_m[k] = map_box_.min_m[k] + upd_min_[k] * res;
+    result.updated_box.max_m[k] = map_box_.min_m[k] + upd_max_[k] * res;
+  }
+  return result;
+}
+
+IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
+                                               const sensing::PinholeCamera& camera, const Pose& T_W_C,
+                                               const IntegrationConfig& config) {
+  IntegrationResult result;
+  std::string why;
+  if (!config.IsValid(&why) || !camera.IsValid(&why) || !depth.IsValid(&why)) {
+    result.ok = false;
+    result.message = why;
+    return result;
+  }
+  if (depth.width_px != camera.width_px || depth.height_px != camera.height_px) {
+    std::ostringstream os;
+    os << "depth image is " << depth.width_px << "x" << depth.height_px << " but the camera is "
+       << camera.width_px << "x" << camera.height_px;
+    result.ok = false;
+    result.message = os.str();
+    return result;
+  }
+
+  RayCache& rc = ray_cache_;
+  if (rc.width != camera.width_px || rc.height != camera.height_px || rc.skip != config.pixel_skip ||
+      rc.fx != camera.fx_px || rc.fy != camera.fy_px || rc.cx != camera.cx_px || rc.cy != camera.cy_px) {
+    rc.width = camera.width_px;
+    rc.height = camera.height_px;
+    rc.skip = config.pixel_skip;
+    rc.fx = camera.fx_px;
+    rc.fy = camera.fy_px;
+    rc.cx = camera.cx_px;
+    rc.cy = camera.cy_px;
+    rc.pixel_offset.clear();
+    rc.rays.clear();
+    for (int v = 0; v < rc.height; v += rc.skip) {
+      for (int u = 0; u < rc.width; u += rc.skip) {
+        const double x = (u - rc.cx) / rc.fx, y = (v - rc.cy) / rc.fy;
+        rc.pixel_offset.push_back(v * rc.width + u);
+        rc.rays.push_back(static_cast<float>(x));
+        rc.rays.push_back(static_cast<float>(y));
+        rc.rays.push_back(static_cast<float>(1.0 / std::sqrt(x * x + y * y + 1.0)));
+      }
+    }
+  }
+
+  // Camera frame -> voxel units of the grid.
+  const Eigen::Matrix3d R = T_W_C.linear() * inv_res_;
+  const Vec3 o = (T_W_C.translation() - map_box_.min_m) * inv_res_;
+  const double s[3] = {o.x(), o.y(), o.z()};
+  for (int k = 0; k < 3; ++k) upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
+  const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2),
+               r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+
+  const double min_r = config.min_range_m, max_r = config.max_range_m;
+  const bool free_no_return = config.no_return_as_free;
+  const bool is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
+  const uint8_t* data = depth.data.data();
+  const size_t count = rc.pixel_offset.size();
+  for (size_t i = 0; i < count; ++i) {
+    const int off = rc.pixel_offset[i];
+    double d;
+    if (is16) {
+      uint16_t mm;
+      std::memcpy(&mm, data + 2 * static_cast<size_t>(off), 2);
+      d = mm * 0.001;
+    } else {
+      float f;
+      std::memcpy(&f, data + 4 * static_cast<size_t>(off), 4);
+      d = (std::isfinite(f) && f > 0.0f) ? f : 0.0;
+    }
+    const double rx = rc.rays[3 * i], ry = rc.rays[3 * i + 1];
+    double len;  // multiple of the unit-depth ray
+    bool hit = true;
+    if (d <= 0.0) {
+      ++result.pixels_no_return;
+      if (!free_no_return) continue;
+      hit = false;
+      len = max_r * rc.rays[3 * i + 2];  // free ray of Euclidean length max_range
+    } else if (d < min_r) {
+      ++result.pixels_out_of_range;
+      continue;
+    } else if (d > max_r) {
+      ++result.pixels_out_of_range;
+      if (!free_no_return) continue;
+      hit = false;
+      len = max_r * rc.rays[3 * i + 2];
+    } else {
+      len = d * (1.0 + kHitPush);
+    }
+    const double e[3] = {s[0] + len * (r00 * rx + r01 * ry + r02), s[1] + len * (r10 * rx + r11 * ry + r12),
+                         s[2] + len * (r20 * rx + r21 * ry + r22)};
+    if (traceRay(s, e, hit)) ++result.rays_cast;
+  }
+  return finishIntegration(result);
+}
+
+IntegrationResult OccupancyMap::integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W,
+                                                const IntegrationConfig& config) {
+  IntegrationResult result;
+  std::string why;
+  if (!config.IsValid(&why)) {
+    result.ok = false;
+    result.message = why;
+    return result;
+  }
+  const Vec3 o = (origin_W - map_box_.min_m) * inv_res_;
+  const double s[3] = {o.x(), o.y(), o.z()};
+  for (int k = 0; k < 3; ++k) upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
+  const double min_r = config.min_range_m, max_r = config.max_range_m;
+  for (const Vec3& p : points_W) {
+    if (!p.allFinite()) {
+      ++result.pixels_no_return;  // no direction: nothing to clear
+      continue;
+    }
+    const Vec3 diff = p - origin_W;
+    const double dist = diff.norm();
+    bool hit = true;
+    double scale = 1.0 + kHitPush;
+    if (dist < min_r) {
+      ++result.pixels_out_of_range;
+      continue;
+    } else if (dist > max_r) {
+      ++result.pixels_out_of_range;
+      if (!config.no_return_as_free) continue;
+      hit = false;
+      scale = max_r / dist;
+    }
+    const Vec3 dv = diff * (scale * inv_res_);
+    const double e[3] = {s[0] + dv.x(), s[1] + dv.y(), s[2] + dv.z()};
+    if (traceRay(s, e, hit)) ++result.rays_cast;
+  }
+  return finishIntegration(result);
+}
+
+}  // namespace faep::map
