@@ -156,6 +156,27 @@ TEST_F(OccupancyMapTest, PixelSkipReducesRays) {
   EXPECT_EQ(map_.integrateDepth(depth, cam_, pose_, c).rays_cast, 48);
 }
 
+TEST_F(OccupancyMapTest, RepeatedRayEndsCastOnce) {
+  // f = 300 px: at 3 m neighbouring pixels are 1 cm apart, so all 48 rays end in the axis voxel.
+  sensing::PinholeCamera narrow = cam_;
+  narrow.fx_px = narrow.fy_px = 300.0;
+  const auto depth = constantDepth(narrow, sensing::DepthEncoding::k16UC1, 3.0f);
+  IntegrationConfig c = skip1();
+  EXPECT_EQ(map_.integrateDepth(depth, narrow, pose_, c).rays_cast, 1);
+  map_.integrateDepth(depth, narrow, pose_, c);
+  map_.integrateDepth(depth, narrow, pose_, c);
+  EXPECT_EQ(countState(map_, Occupancy::kOccupied), 1u);
+  EXPECT_EQ(map_.occupancy(Vec3(3.05, 0, 0)), Occupancy::kOccupied);
+
+  OccupancyMap exact(makeConfig(), makeBox());
+  c.skip_repeated_ray_ends = false;
+  EXPECT_EQ(exact.integrateDepth(depth, narrow, pose_, c).rays_cast, 48);
+  exact.integrateDepth(depth, narrow, pose_, c);
+  exact.integrateDepth(depth, narrow, pose_, c);
+  EXPECT_EQ(countState(exact, Occupancy::kOccupied), 1u);
+  EXPECT_EQ(countState(exact, Occupancy::kFree), countState(map_, Occupancy::kFree));
+}
+
 TEST_F(OccupancyMapTest, MinRangePixelsIgnored) {
   const auto depth = constantDepth(cam_, sensing::DepthEncoding::k16UC1, 0.3f);
   const IntegrationResult r = map_.integrateDepth(depth, cam_, pose_, skip1());
@@ -207,7 +228,9 @@ TEST_F(OccupancyMapTest, RaysLeavingTheMapAreClipped) {
   const Pose pose = sensing::cameraPoseFromBody(Vec3(4.5, 0, 0), 0.0);
   const auto depth = constantDepth(cam_, sensing::DepthEncoding::k16UC1, 3.0f);
   IntegrationResult r;
-  for (int i = 0; i < 3; ++i) r = map_.integrateDepth(depth, cam_, pose, skip1());
+  IntegrationConfig every_ray = skip1();
+  every_ray.skip_repeated_ray_ends = false;  // clipped ends share voxels; trace them all here
+  for (int i = 0; i < 3; ++i) r = map_.integrateDepth(depth, cam_, pose, every_ray);
   EXPECT_EQ(r.rays_cast, 48);
   EXPECT_EQ(countState(map_, Occupancy::kOccupied), 0u);  // clipped ends are not surfaces
   EXPECT_EQ(map_.occupancy(Vec3(4.95, 0, 0)), Occupancy::kFree);

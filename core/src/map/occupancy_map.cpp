@@ -240,7 +240,8 @@ double OccupancyMap::bytesPerVoxel() const {
 // ---------------------------------------------------------------------------------------------
 // Raycasting.
 
-bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) {
+OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit,
+                                           bool skip_repeated_end) {
   const int sz[3] = {size_.x(), size_.y(), size_.z()};
   double a[3] = {s_vox[0], s_vox[1], s_vox[2]};
   double b[3] = {e_vox[0], e_vox[1], e_vox[2]};
@@ -252,7 +253,7 @@ bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) 
     for (int k = 0; k < 3; ++k) {
       const double d = b[k] - a[k];
       if (std::fabs(d) < 1e-12) {
-        if (!(a[k] >= 0 && a[k] <= sz[k])) return false;
+        if (!(a[k] >= 0 && a[k] <= sz[k])) return Trace::kMissedGrid;
         continue;
       }
       double ta = (0.0 - a[k]) / d, tb = (sz[k] - a[k]) / d;
@@ -260,7 +261,7 @@ bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) 
       t0 = std::max(t0, ta);
       t1 = std::min(t1, tb);
     }
-    if (!(t0 <= t1)) return false;
+    if (!(t0 <= t1)) return Trace::kMissedGrid;
     if (t1 < 1.0) hit = false;
     double na[3], nb[3];
     for (int k = 0; k < 3; ++k) {
@@ -282,17 +283,25 @@ bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) 
 
   // Amanatides-Woo in voxel units. Each axis gets exactly |end - start| steps, so the walk ends in
   // the end voxel whatever the rounding, and never leaves the grid.
-  int c[3], n[3];
+  int c[3], n[3], e[3];
   int64_t step[3];
   double tmax[3], tdelta[3];
   const int64_t stride[3] = {static_cast<int64_t>(stride_x_), sz[2], 1};
-  int64_t idx = 0;
+  int64_t idx = 0, end_idx = 0;
   for (int k = 0; k < 3; ++k) {
     c[k] = std::min(static_cast<int>(a[k]), sz[k] - 1);  // a >= 0: truncation is floor
-    const int e = std::min(static_cast<int>(b[k]), sz[k] - 1);
+    e[k] = std::min(static_cast<int>(b[k]), sz[k] - 1);
     idx += c[k] * stride[k];
+    end_idx += e[k] * stride[k];
+  }
+  uint8_t* marks = frame_marks_.data();
+  if (skip_repeated_end && (marks[end_idx] & kMarkRayEnd)) {
+    if (hit) marks[end_idx] |= kMarkHit;  // already in touched_
+    return Trace::kRepeatedEnd;
+  }
+  for (int k = 0; k < 3; ++k) {
     const double d = b[k] - a[k];
-    n[k] = std::abs(e - c[k]);
+    n[k] = std::abs(e[k] - c[k]);
     if (n[k] == 0 || d == 0.0) {
       n[k] = 0;
       step[k] = 0;
@@ -309,7 +318,6 @@ bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) 
     }
   }
 
-  uint8_t* marks = frame_marks_.data();
   auto mark = [&](int64_t i) {
     uint8_t& m = marks[i];
     if (m == 0) {
@@ -333,8 +341,9 @@ bool OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit) 
     }
     mark(idx);
   }
-  if (hit) marks[idx] |= kMarkHit;  // hit takes precedence over any miss this frame
-  return true;
+  // Any non-zero mark means "observed this frame"; a hit takes precedence over misses.
+  marks[idx] |= hit ? (kMarkRayEnd | kMarkHit) : kMarkRayEnd;
+  return Trace::kCast;
 }
 
 void OccupancyMap::applyMarks() {
@@ -394,17 +403,10 @@ IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
     rc.fy = camera.fy_px;
     rc.cx = camera.cx_px;
     rc.cy = camera.cy_px;
-    rc.pixel_offset.clear();
-    rc.rays.clear();
-    for (int v = 0; v < rc.height; v += rc.skip) {
-      for (int u = 0; u < rc.width; u += rc.skip) {
-        const double x = (u - rc.cx) / rc.fx, y = (v - rc.cy) / rc.fy;
-        rc.pixel_offset.push_back(v * rc.width + u);
-        rc.rays.push_back(static_cast<float>(x));
-        rc.rays.push_back(static_cast<float>(y));
-        rc.rays.push_back(static_cast<float>(1.0 / std::sqrt(x * x + y * y + 1.0)));
-      }
-    }
+    rc.column_x.clear();
+    rc.row_y.clear();
+    for (int u = 0; u < rc.width; u += rc.skip) rc.column_x.push_back((u - rc.cx) / rc.fx);
+    for (int v = 0; v < rc.height; v += rc.skip) rc.row_y.push_back((v - rc.cy) / rc.fy);
   }
 
   // Camera frame -> voxel units of the grid.
@@ -412,48 +414,73 @@ IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
   const Vec3 o = (T_W_C.translation() - map_box_.min_m) * inv_res_;
   const double s[3] = {o.x(), o.y(), o.z()};
   for (int k = 0; k < 3; ++k) upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
-  const double r00 = R(0, 0), r01 = R(0, 1), r02 = R(0, 2), r10 = R(1, 0), r11 = R(1, 1), r12 = R(1, 2),
-               r20 = R(2, 0), r21 = R(2, 1), r22 = R(2, 2);
+  const double r00 = R(0, 0), r10 = R(1, 0), r20 = R(2, 0);
+  const double sx = size_.x(), sy = size_.y(), sz = size_.z();
+  const int64_t stride_x = static_cast<int64_t>(stride_x_), stride_y = size_.z();
+  uint8_t* marks = frame_marks_.data();
 
   const double min_r = config.min_range_m, max_r = config.max_range_m;
   const bool free_no_return = config.no_return_as_free;
+  const bool skip_repeated = config.skip_repeated_ray_ends;
   const bool is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
   const uint8_t* data = depth.data.data();
-  const size_t count = rc.pixel_offset.size();
-  for (size_t i = 0; i < count; ++i) {
-    const int off = rc.pixel_offset[i];
-    double d;
-    if (is16) {
-      uint16_t mm;
-      std::memcpy(&mm, data + 2 * static_cast<size_t>(off), 2);
-      d = mm * 0.001;
-    } else {
-      float f;
-      std::memcpy(&f, data + 4 * static_cast<size_t>(off), 4);
-      d = (std::isfinite(f) && f > 0.0f) ? f : 0.0;
+  const int step = rc.skip;
+  const size_t ncols = rc.column_x.size();
+  for (size_t row = 0; row < rc.row_y.size(); ++row) {
+    const double ry = rc.row_y[row];
+    // Direction of the row's rays at unit depth (voxel units), minus the column term.
+    const double b0 = R(0, 1) * ry + R(0, 2), b1 = R(1, 1) * ry + R(1, 2), b2 = R(2, 1) * ry + R(2, 2);
+    const size_t row_offset = row * step * static_cast<size_t>(rc.width);
+    for (size_t col = 0; col < ncols; ++col) {
+      const size_t off = row_offset + col * step;
+      double d;
+      if (is16) {
+        uint16_t mm;
+        std::memcpy(&mm, data + 2 * off, 2);
+        d = mm * 0.001;
+      } else {
+        float f;
+        std::memcpy(&f, data + 4 * off, 4);
+        d = (std::isfinite(f) && f > 0.0f) ? f : 0.0;
+      }
+      const double rx = rc.column_x[col];
+      double len;  // multiple of the unit-depth ray
+      bool hit = true;
+      if (d <= 0.0) {
+        ++result.pixels_no_return;
+        if (!free_no_return) continue;
+        hit = false;
+        len = max_r / std::sqrt(rx * rx + ry * ry + 1.0);  // free ray of Euclidean length max_range
+      } else if (d < min_r) {
+        ++result.pixels_out_of_range;
+        continue;
+      } else if (d > max_r) {
+        ++result.pixels_out_of_range;
+        if (!free_no_return) continue;
+        hit = false;
+        len = max_r / std::sqrt(rx * rx + ry * ry + 1.0);
+      } else {
+        len = d * (1.0 + kHitPush);
+      }
+      const double e[3] = {s[0] + len * (r00 * rx + b0), s[1] + len * (r10 * rx + b1), s[2] + len * (r20 * rx + b2)};
+      // Fast path for a repeated end voxel inside the grid: no call, no traversal.
+      if (skip_repeated && e[0] >= 0 && e[1] >= 0 && e[2] >= 0 && e[0] < sx && e[1] < sy && e[2] < sz) {
+        const int64_t end = static_cast<int64_t>(e[0]) * stride_x + static_cast<int64_t>(e[1]) * stride_y +
+                            static_cast<int64_t>(e[2]);
+        if (marks[end] & kMarkRayEnd) {
+          // Inside the grid, so the end is the measured point itself.
+          if (hit) marks[end] |= kMarkHit;
+          if (e[0] < upd_min_[0]) upd_min_[0] = e[0];
+          if (e[1] < upd_min_[1]) upd_min_[1] = e[1];
+          if (e[2] < upd_min_[2]) upd_min_[2] = e[2];
+          if (e[0] > upd_max_[0]) upd_max_[0] = e[0];
+          if (e[1] > upd_max_[1]) upd_max_[1] = e[1];
+          if (e[2] > upd_max_[2]) upd_max_[2] = e[2];
+          continue;
+        }
+      }
+      if (traceRay(s, e, hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
     }
-    const double rx = rc.rays[3 * i], ry = rc.rays[3 * i + 1];
-    double len;  // multiple of the unit-depth ray
-    bool hit = true;
-    if (d <= 0.0) {
-      ++result.pixels_no_return;
-      if (!free_no_return) continue;
-      hit = false;
-      len = max_r * rc.rays[3 * i + 2];  // free ray of Euclidean length max_range
-    } else if (d < min_r) {
-      ++result.pixels_out_of_range;
-      continue;
-    } else if (d > max_r) {
-      ++result.pixels_out_of_range;
-      if (!free_no_return) continue;
-      hit = false;
-      len = max_r * rc.rays[3 * i + 2];
-    } else {
-      len = d * (1.0 + kHitPush);
-    }
-    const double e[3] = {s[0] + len * (r00 * rx + r01 * ry + r02), s[1] + len * (r10 * rx + r11 * ry + r12),
-                         s[2] + len * (r20 * rx + r21 * ry + r22)};
-    if (traceRay(s, e, hit)) ++result.rays_cast;
   }
   return finishIntegration(result);
 }
@@ -491,7 +518,7 @@ IntegrationResult OccupancyMap::integratePoints(const std::vector<Vec3>& points_
     }
     const Vec3 dv = diff * (scale * inv_res_);
     const double e[3] = {s[0] + dv.x(), s[1] + dv.y(), s[2] + dv.z()};
-    if (traceRay(s, e, hit)) ++result.rays_cast;
+    if (traceRay(s, e, hit, config.skip_repeated_ray_ends) == Trace::kCast) ++result.rays_cast;
   }
   return finishIntegration(result);
 }

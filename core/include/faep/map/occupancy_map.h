@@ -44,6 +44,11 @@ struct IntegrationConfig {
   // across large rooms, and without this those spaces would stay unknown and keep frontiers
   // alive forever. Turn it off for sensors whose dropouts happen in front of real surfaces.
   bool no_return_as_free = true;
+  // Cast one ray per end voxel and frame, as FUEL does: a later ray ending in a voxel that already
+  // ended a ray this frame only adds its hit there. A 640x480 frame at skip 2 then casts about a
+  // tenth of its rays; the voxels the skipped rays would cross are almost all crossed by the first
+  // ray to that voxel. Off: every ray is traced (exact, several times slower).
+  bool skip_repeated_ray_ends = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -134,10 +139,12 @@ class OccupancyMap {
   // Per-frame marks in frame_marks_ (all zero between integrations).
   static constexpr uint8_t kMarkMiss = 1;
   static constexpr uint8_t kMarkHit = 2;
+  static constexpr uint8_t kMarkRayEnd = 4;
+  enum class Trace { kMissedGrid, kCast, kRepeatedEnd };
 
   // Traces one segment in voxel coordinates (clipped to the grid), marking misses along it and a
-  // hit at its end when `hit`. Grows the updated box (voxel coordinates). False if it missed the grid.
-  bool traceRay(const double* s_vox, const double* e_vox, bool hit);
+  // hit at its end when `hit`. Grows the updated box (voxel coordinates).
+  Trace traceRay(const double* s_vox, const double* e_vox, bool hit, bool skip_repeated_end);
   // Applies the marks of this frame to the log-odds (one update per voxel), keeps inflation and the
   // explored counter in step, and clears the marks.
   void applyMarks();
@@ -185,12 +192,13 @@ class OccupancyMap {
   double upd_min_[3] = {0, 0, 0};
   double upd_max_[3] = {0, 0, 0};
 
-  // Rays at unit depth (x/z, y/z) of the sampled pixels, cached per camera and pixel skip.
+  // Rays at unit depth of the sampled pixels, cached per camera and pixel skip. A pinhole ray is
+  // separable: (x/z, y/z, 1) = (column_x[u / skip], row_y[v / skip], 1).
   struct RayCache {
     int width = 0, height = 0, skip = 0;
     double fx = 0, fy = 0, cx = 0, cy = 0;
-    std::vector<int> pixel_offset;  // v * width + u
-    std::vector<float> rays;        // 3 per sampled pixel: x/z, y/z, 1/norm(x/z, y/z, 1)
+    std::vector<double> column_x;  // (u - cx) / fx for u = 0, skip, 2 skip, ...
+    std::vector<double> row_y;     // (v - cy) / fy for v = 0, skip, 2 skip, ...
   };
   RayCache ray_cache_;
 };
