@@ -6,6 +6,7 @@
 // integers, so the passes are exact integer arithmetic; only parabola intersections use doubles.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 #include "faep/map/occupancy_map.h"
@@ -14,35 +15,62 @@ namespace faep::map {
 namespace {
 
 // 1-D squared distance transform of f (values >= sat are "no site") into out, clamped to sat.
-// v (n ints) and zb (n + 1 doubles) are scratch.
-void edt1d(const int* f, int n, int sat, int* out, int* v, double* zb) {
+// Parabola intersections are kept as exact fractions zn / zd (zd > 0), so there is no division.
+// v, zn, zd are scratch of n entries.
+void edt1d(const int* f, int n, int sat, int* out, int* v, int64_t* zn, int64_t* zd) {
   int k = -1;
   for (int q = 0; q < n; ++q) {
     const int fq = f[q];
     if (fq >= sat) continue;  // a saturated site never beats sat: skipping it is exact
-    const double hq = fq + static_cast<double>(q) * q;
-    double s = -1e300;
-    while (k >= 0) {
-      const int p = v[k];
-      s = (hq - (f[p] + static_cast<double>(p) * p)) / (2.0 * (q - p));
-      if (s > zb[k]) break;
-      --k;
+    if (k < 0) {
+      k = 0;
+      v[0] = q;  // its left boundary is -infinity
+      continue;
     }
-    if (k < 0) s = -1e300;
+    const int64_t hq = fq + static_cast<int64_t>(q) * q;
+    int64_t num, den;
+    for (;;) {
+      const int p = v[k];
+      num = hq - (f[p] + static_cast<int64_t>(p) * p);
+      den = 2 * static_cast<int64_t>(q - p);
+      // Pop parabola k while the new one already wins at its left boundary: num/den <= zn/zd.
+      if (k > 0 && num * zd[k] <= zn[k] * den) {
+        --k;
+        continue;
+      }
+      break;
+    }
     ++k;
     v[k] = q;
-    zb[k] = s;
+    zn[k] = num;
+    zd[k] = den;
   }
   if (k < 0) {
     std::fill(out, out + n, sat);
     return;
   }
-  zb[k + 1] = 1e300;
   int j = 0;
   for (int q = 0; q < n; ++q) {
-    while (zb[j + 1] < q) ++j;
+    while (j < k && zn[j + 1] < static_cast<int64_t>(q) * zd[j + 1]) ++j;
     const int dq = q - v[j];
     out[q] = std::min(dq * dq + f[v[j]], sat);
+  }
+}
+
+// The first pass sees only obstacles (0) and free voxels: the squared distance to the nearest
+// obstacle of the line, by one sweep each way.
+void edt1dBinary(const uint8_t* obstacle, int n, int sat, int* out) {
+  const int far = 1 << 20;
+  int last = -far;
+  for (int q = 0; q < n; ++q) {
+    if (obstacle[q]) last = q;
+    out[q] = q - last;
+  }
+  last = n - 1 + far;
+  for (int q = n - 1; q >= 0; --q) {
+    if (obstacle[q]) last = q;
+    const int d = std::min(out[q], last - q);
+    out[q] = d >= far / 2 ? sat : std::min(d * d, sat);
   }
 }
 
@@ -88,14 +116,15 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
   const int sat = esdf_sat_;
   const int nmax = gs.maxCoeff();
   std::vector<int> f(nmax), out(nmax), v(nmax);
-  std::vector<double> zb(nmax + 1);
+  std::vector<int64_t> zn(nmax), zd(nmax);
+  std::vector<uint8_t> obstacle(nmax);
 
   // Pass 1, along z (contiguous in both buffers): obstacles -> 0, else "no site".
   for (int x = glo.x(); x <= ghi.x(); ++x) {
     for (int y = glo.y(); y <= ghi.y(); ++y) {
       const size_t base = linearIndex(Vec3i(x, y, glo.z()));
-      for (int k = 0; k < gs.z(); ++k) f[k] = isObstacleForEsdf(base + k) ? 0 : sat;
-      edt1d(f.data(), gs.z(), sat, out.data(), v.data(), zb.data());
+      for (int k = 0; k < gs.z(); ++k) obstacle[k] = isObstacleForEsdf(base + k);
+      edt1dBinary(obstacle.data(), gs.z(), sat, out.data());
       uint16_t* t = tmp + (x - glo.x()) * gyz + static_cast<size_t>(y - glo.y()) * gs.z();
       for (int k = 0; k < gs.z(); ++k) t[k] = static_cast<uint16_t>(out[k]);
     }
@@ -105,7 +134,7 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
     uint16_t* slab = tmp + x * gyz;
     for (int z = lo.z() - glo.z(); z <= hi.z() - glo.z(); ++z) {
       for (int k = 0; k < gs.y(); ++k) f[k] = slab[static_cast<size_t>(k) * gs.z() + z];
-      edt1d(f.data(), gs.y(), sat, out.data(), v.data(), zb.data());
+      edt1d(f.data(), gs.y(), sat, out.data(), v.data(), zn.data(), zd.data());
       for (int k = 0; k < gs.y(); ++k) slab[static_cast<size_t>(k) * gs.z() + z] = static_cast<uint16_t>(out[k]);
     }
   }
@@ -118,7 +147,7 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
       for (int z = 0; z < nz; ++z) block[static_cast<size_t>(z) * gs.x() + x] = t[z];
     }
     for (int z = 0; z < nz; ++z) {
-      edt1d(block.data() + static_cast<size_t>(z) * gs.x(), gs.x(), sat, out.data(), v.data(), zb.data());
+      edt1d(block.data() + static_cast<size_t>(z) * gs.x(), gs.x(), sat, out.data(), v.data(), zn.data(), zd.data());
       for (int x = lo.x(); x <= hi.x(); ++x)
         esdf_sq_[linearIndex(Vec3i(x, y, lo.z() + z))] = static_cast<uint16_t>(out[x - glo.x()]);
     }
