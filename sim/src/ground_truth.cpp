@@ -73,11 +73,13 @@ bool GroundTruth::occupied(const Vec3i& idx) const {
 
 void GroundTruth::setOccupied(const Vec3i& idx, bool occ) {
   if (!isInside(idx)) return;
+  skip_.clear();
   occ_[idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z())] = occ ? 1 : 0;
 }
 
 void GroundTruth::fillBox(const Box3& box_W) {
   if (occ_.empty() || box_W.empty()) return;
+  skip_.clear();
   Vec3i lo, hi;
   for (int a = 0; a < 3; ++a) {
     // Voxel k has its centre at min + (k + 0.5) res; keep centres inside the (closed) box.
@@ -96,6 +98,7 @@ void GroundTruth::fillBox(const Box3& box_W) {
 
 void GroundTruth::fillTriangle(const Vec3& a_W, const Vec3& b_W, const Vec3& c_W) {
   if (occ_.empty()) return;
+  skip_.clear();
   const Vec3 tri_min = a_W.cwiseMin(b_W).cwiseMin(c_W);
   const Vec3 tri_max = a_W.cwiseMax(b_W).cwiseMax(c_W);
   if (!tri_min.allFinite() || !tri_max.allFinite()) return;
@@ -156,6 +159,43 @@ Box3 GroundTruth::occupiedBounds() const {
   return b;
 }
 
+void GroundTruth::buildSkipField() {
+  // Multi-source BFS over 26-neighbours from every occupied voxel gives the Chebyshev (L-inf)
+  // distance in voxels, a lower bound of the Euclidean one, capped at 255.
+  const size_t n = occ_.size();
+  skip_.assign(n, 255);
+  std::vector<uint32_t> frontier, next;
+  for (size_t i = 0; i < n; ++i)
+    if (occ_[i]) {
+      skip_[i] = 0;
+      frontier.push_back(static_cast<uint32_t>(i));
+    }
+  const long sx = 1, sy = size_[0], sz = static_cast<long>(size_[0]) * size_[1];
+  for (int dist = 1; dist < 255 && !frontier.empty(); ++dist) {
+    next.clear();
+    for (uint32_t i : frontier) {
+      const int x = static_cast<int>(i % size_[0]);
+      const int y = static_cast<int>((i / size_[0]) % size_[1]);
+      const int z = static_cast<int>(i / sz);
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (z + dz < 0 || z + dz >= size_[2]) continue;
+        for (int dy = -1; dy <= 1; ++dy) {
+          if (y + dy < 0 || y + dy >= size_[1]) continue;
+          for (int dx = -1; dx <= 1; ++dx) {
+            if (x + dx < 0 || x + dx >= size_[0]) continue;
+            const size_t j = i + dx * sx + dy * sy + dz * sz;
+            if (skip_[j] > dist) {
+              skip_[j] = static_cast<uint8_t>(dist);
+              next.push_back(static_cast<uint32_t>(j));
+            }
+          }
+        }
+      }
+    }
+    frontier.swap(next);
+  }
+}
+
 double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_range_m) const {
   if (occ_.empty() || !(max_range_m >= 0)) return -1.0;
   const double norm = dir_W.norm();
@@ -178,56 +218,76 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
   }
   if (t_enter > t_exit) return -1.0;
 
-  // Voxel holding the entry point; the direction breaks ties on faces.
-  const Vec3 p = origin_W + t_enter * d;
-  long step_cell[3];
-  int steps_left[3];  // voxels the ray may still advance on each axis before leaving the grid
-  double t_max[3], t_delta[3];
   const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
-  long cell_index = 0;
-  for (int a = 0; a < 3; ++a) {
-    const double q = (p[a] - bounds_.min_m[a]) / resolution_m_;
-    int i = static_cast<int>(std::floor(q));
-    if (d[a] < 0 && q == std::floor(q)) --i;  // on a face, moving down: the lower voxel
-    i = std::clamp(i, 0, size_[a] - 1);
-    cell_index += i * stride[a];
-    if (d[a] > 1e-15) {
-      step_cell[a] = stride[a];
-      steps_left[a] = size_[a] - 1 - i;
-      t_delta[a] = resolution_m_ / d[a];
-      t_max[a] = (bounds_.min_m[a] + (i + 1) * resolution_m_ - origin_W[a]) / d[a];
-    } else if (d[a] < -1e-15) {
-      step_cell[a] = -stride[a];
-      steps_left[a] = i;
-      t_delta[a] = -resolution_m_ / d[a];
-      t_max[a] = (bounds_.min_m[a] + i * resolution_m_ - origin_W[a]) / d[a];
-    } else {
-      step_cell[a] = 0;
-      steps_left[a] = 1 << 30;
-      t_delta[a] = kInf;
-      t_max[a] = kInf;
-    }
-  }
-  // Branchless Amanatides-Woo: the axis choice is unpredictable, so select with masks.
-  const uint8_t* cell = occ_.data() + cell_index;
-  double tx = t_max[0], ty = t_max[1], tz = t_max[2];
-  int nx = steps_left[0], ny = steps_left[1], nz = steps_left[2];
+  const double max_dir = std::max({std::fabs(d.x()), std::fabs(d.y()), std::fabs(d.z())});
+  const bool skipping = !skip_.empty();
   double t = t_enter;
   for (;;) {
-    if (*cell) return t;
-    const bool bx = tx <= ty && tx <= tz;
-    const bool by = !bx && ty <= tz;
-    const bool bz = !bx && !by;
-    t = bx ? tx : (by ? ty : tz);
-    if (t > t_exit) return -1.0;
-    nx -= bx;
-    ny -= by;
-    nz -= bz;
-    if ((nx | ny | nz) < 0) return -1.0;
-    cell += (bx ? step_cell[0] : 0) + (by ? step_cell[1] : 0) + (bz ? step_cell[2] : 0);
-    tx += bx ? t_delta[0] : 0.0;
-    ty += by ? t_delta[1] : 0.0;
-    tz += bz ? t_delta[2] : 0.0;
+    // Voxel holding the point at t; the direction breaks ties on faces.
+    const Vec3 p = origin_W + t * d;
+    long step_cell[3];
+    int steps_left[3];  // voxels the ray may still advance on each axis before leaving the grid
+    double t_max[3], t_delta[3];
+    long cell_index = 0;
+    for (int a = 0; a < 3; ++a) {
+      const double q = (p[a] - bounds_.min_m[a]) / resolution_m_;
+      int i = static_cast<int>(std::floor(q));
+      if (d[a] < 0 && q == std::floor(q)) --i;  // on a face, moving down: the lower voxel
+      i = std::clamp(i, 0, size_[a] - 1);
+      cell_index += i * stride[a];
+      if (d[a] > 1e-15) {
+        step_cell[a] = stride[a];
+        steps_left[a] = size_[a] - 1 - i;
+        t_delta[a] = resolution_m_ / d[a];
+        t_max[a] = (bounds_.min_m[a] + (i + 1) * resolution_m_ - origin_W[a]) / d[a];
+      } else if (d[a] < -1e-15) {
+        step_cell[a] = -stride[a];
+        steps_left[a] = i;
+        t_delta[a] = -resolution_m_ / d[a];
+        t_max[a] = (bounds_.min_m[a] + i * resolution_m_ - origin_W[a]) / d[a];
+      } else {
+        step_cell[a] = 0;
+        steps_left[a] = 1 << 30;
+        t_delta[a] = kInf;
+        t_max[a] = kInf;
+      }
+    }
+    // Empty-space skipping: every voxel within Chebyshev distance c - 1 of this one is free, so
+    // the ray may advance until one coordinate has moved c - 1 voxels.
+    if (skipping) {
+      const int c = skip_[cell_index];
+      if (c >= 3) {
+        t += (c - 1 - 1e-6) * resolution_m_ / max_dir;
+        if (t > t_exit) return -1.0;
+        continue;
+      }
+    }
+    // Amanatides-Woo near obstacles; back to skipping once the ray is clear of them again.
+    const uint8_t* cell = occ_.data() + cell_index;
+    double tx = t_max[0], ty = t_max[1], tz = t_max[2];
+    int nx = steps_left[0], ny = steps_left[1], nz = steps_left[2];
+    bool resume_skipping = false;
+    for (;;) {
+      if (*cell) return t;
+      if (skipping && skip_[cell - occ_.data()] >= 4) {
+        resume_skipping = true;
+        break;
+      }
+      const bool bx = tx <= ty && tx <= tz;
+      const bool by = !bx && ty <= tz;
+      const bool bz = !bx && !by;
+      t = bx ? tx : (by ? ty : tz);
+      if (t > t_exit) return -1.0;
+      nx -= bx;
+      ny -= by;
+      nz -= bz;
+      if ((nx | ny | nz) < 0) return -1.0;
+      cell += (bx ? step_cell[0] : 0) + (by ? step_cell[1] : 0) + (bz ? step_cell[2] : 0);
+      tx += bx ? t_delta[0] : 0.0;
+      ty += by ? t_delta[1] : 0.0;
+      tz += bz ? t_delta[2] : 0.0;
+    }
+    if (!resume_skipping) return -1.0;
   }
 }
 

@@ -117,11 +117,11 @@ TEST_F(FrontierFinderTest, IncrementalUpdateReplacesOnlyTouchedClusters) {
 TEST(FrontierFinder, SmallClustersAreDropped) {
   MapConfig mc;
   OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));
-  // A known 5 x 5 x 4 block of free voxels inside unknown space: its surface cells are frontier.
-  // 5*5*4 = 100 cells, all of them frontier (every one touches the unknown) -> not > 100: dropped.
-  for (int x = 10; x < 15; ++x)
+  // A known 10 x 5 x 2 slab of free voxels inside unknown space: every cell touches the unknown
+  // above or below, so all 10*5*2 = 100 cells are frontier -> not > 100: dropped.
+  for (int x = 10; x < 20; ++x)
     for (int y = 10; y < 15; ++y)
-      for (int z = 10; z < 14; ++z) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
+      for (int z = 10; z < 12; ++z) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
   faep::sensing::FovModel fov;
   FrontierFinder finder(FrontierConfig{}, fov);
   finder.update(map, map.explorationBox());

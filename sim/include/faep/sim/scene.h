@@ -50,12 +50,16 @@ class GroundTruth {
   // be unit length. A ray starting inside an occupied voxel returns 0; a ray starting outside the
   // grid is clipped to it first.
   double raycast(const Vec3& origin_W, const Vec3& dir_W, double max_range_m) const;
+  // Precomputes the Chebyshev distance to the nearest occupied voxel, which lets raycast skip
+  // empty space (same results, several times faster). Call again after changing the grid.
+  void buildSkipField();
 
  private:
   Box3 bounds_;
   double resolution_m_ = 0.1;
   Vec3i size_ = Vec3i::Zero();
   std::vector<uint8_t> occ_;
+  std::vector<uint8_t> skip_;  // Chebyshev distance to the nearest occupied voxel (voxels, <= 255)
 };
 
 struct Scene {
