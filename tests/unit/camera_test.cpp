@@ -34,7 +34,7 @@ TEST(PinholeCamera, ProjectInvertsRay) {
   EXPECT_NEAR(cam.halfFovYRad(), 30.0 * M_PI / 180, 1e-4);
 }
 
-TEST(FovModel, InsideHandCases) {
+TEST(CameraFovModel, InsideHandCases) {
   const FovModel fov;  // 30 deg up/down, 40 deg left/right, 4.5 m
   const Vec3 c(0, 0, 1);
   EXPECT_TRUE(fov.inside(c, 0.0, Vec3(2, 0, 1)));
@@ -55,7 +55,7 @@ TEST(FovModel, InsideHandCases) {
   EXPECT_FALSE(fov.inside(c, M_PI / 2, Vec3(2, 0, 1)));
 }
 
-TEST(FovModel, FromDefaultCamera) {
+TEST(CameraFovModel, FromDefaultCamera) {
   const FovModel fov = FovModel::FromCamera(PinholeCamera(), 4.5);
   EXPECT_NEAR(fov.left_half_angle_rad, 40.0 * M_PI / 180, 1e-4);
   EXPECT_NEAR(fov.right_half_angle_rad, 40.0 * M_PI / 180, 1e-4);
@@ -63,7 +63,7 @@ TEST(FovModel, FromDefaultCamera) {
   EXPECT_DOUBLE_EQ(fov.max_range_m, 4.5);
 }
 
-TEST(DepthImage, SizeMismatchMessage) {
+TEST(CameraDepthImage, SizeMismatchMessage) {
   DepthImage img = DepthImage::Make(4, 3, DepthEncoding::k16UC1);
   std::string why;
   EXPECT_TRUE(img.IsValid(&why));
@@ -76,7 +76,7 @@ TEST(DepthImage, SizeMismatchMessage) {
   EXPECT_NE(why.find("0x0"), std::string::npos) << why;
 }
 
-TEST(DepthImage, EncodingsAndNoReturn) {
+TEST(CameraDepthImage, EncodingsAndNoReturn) {
   DepthImage mm = DepthImage::Make(2, 1, DepthEncoding::k16UC1);
   mm.setDepthM(0, 0, 3.0f);
   EXPECT_NEAR(mm.depthM(0, 0), 3.0f, 1e-6);

@@ -1,5 +1,17 @@
 // Dense log-odds occupancy grid over the exploration box plus a margin, raycast fusion of depth
 // frames and point clouds (Amanatides-Woo), obstacle inflation and an exact ESDF.
+//
+// Semantics worth knowing (details at each declaration):
+// - A voxel is unknown until first observed; its first update starts from log-odds 0 (p = 0.5).
+//   With FUEL's numbers one hit gives logit(0.65) = 0.62 (known, free: p < p_occ); three hits in
+//   three frames give 1.86 >= logit(0.8) = 1.39: occupied. One miss makes a voxel known and free.
+// - One update per voxel and integration call; a hit in that call beats any miss.
+// - Inflation is a ball of radius ceil(inflation_m / res) voxels (centre-to-centre), kept as a
+//   per-voxel count of occupied voxels within the ball, so queries are O(1).
+// - ESDF values are centre-to-centre distances to the nearest obstacle voxel (0 inside obstacles;
+//   unsigned), saturated at esdf_max_distance_m. Outside the map the distance is 0 (obstacle); the
+//   trilinear interpolation uses 0 for voxel centres outside the map too.
+// - Not thread-safe: one writer, no concurrent readers during integrate*/updateEsdf*.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +47,9 @@ struct MapConfig {
 };
 
 struct IntegrationConfig {
+  // Depth camera: depth (optical z) below min_range_m is ignored, above max_range_m is "too far".
+  // Point clouds: the same with the Euclidean distance from the origin. Free rays for no-return or
+  // too-far measurements have Euclidean length max_range_m along the pixel's ray.
   double min_range_m = 0.5;
   double max_range_m = 4.5;
   // Use every n-th pixel in u and v.
@@ -57,7 +72,9 @@ enum class Occupancy : uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
 
 struct IntegrationResult {
   // AABB of everything this integration touched (sensor origin and ray ends), clamped to the map.
+  // Rays are clipped where they leave the map; a clipped end is free, never occupied.
   Box3 updated_box = Box3::Empty();
+  // Rays actually traced (see skip_repeated_ray_ends); pixels_* also count point-cloud points.
   int rays_cast = 0;
   int pixels_no_return = 0;
   int pixels_out_of_range = 0;
@@ -101,17 +118,21 @@ class OccupancyMap {
   Occupancy occupancy(const Vec3i& idx) const;
   Occupancy occupancy(const Vec3& p_W) const { return occupancy(worldToIndex(p_W)); }
   bool isKnown(const Vec3i& idx) const { return occupancy(idx) != Occupancy::kUnknown; }
-  // Occupied after growing obstacles by inflation_m.
+  // Occupied after growing obstacles by inflation_m (a ball, see above). False outside the map.
   bool isInflatedOccupied(const Vec3i& idx) const;
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
-  // Log-odds value of a voxel (for tests and export).
+  // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;
-  // Directly sets a voxel (tests, .bt import, snapshots).
+  // Directly sets a voxel (tests, .bt import, snapshots): free = p_min, occupied = p_max.
+  // Keeps inflation and the explored volume consistent. Outside the map: ignored.
   void setOccupancy(const Vec3i& idx, Occupancy occ);
 
   // ESDF: distance (m) from p_W to the nearest obstacle, saturated at esdf_max_distance_m,
   // trilinear interpolation; the gradient is the derivative of that interpolation.
-  // updateEsdf recomputes the exact transform inside box (grown by esdf_max_distance_m).
+  // updateEsdf recomputes the exact transform for the voxels inside box, reading obstacles up to
+  // esdf_max_distance_m around it; voxels outside box keep their previous values. Obstacles are
+  // occupied voxels, plus unknown ones unless esdf_unknown_as_free. Before any update every
+  // voxel reads 0 (all unknown = obstacle), or the saturation value when unknown counts as free.
   void updateEsdf(const Box3& box);
   void updateEsdfAll();
   double distance(const Vec3& p_W) const;
@@ -123,7 +144,9 @@ class OccupancyMap {
   // Bytes of the per-voxel buffers divided by the voxel count.
   double bytesPerVoxel() const;
 
-  // OctoMap export (.bt, binary: free and occupied leaves at the map resolution).
+  // OctoMap export (.bt, binary: free and occupied leaves at the map resolution). Voxels map one to
+  // one onto OctoMap's lattice when mapBox().min_m is a multiple of the resolution; otherwise each
+  // voxel goes to the OctoMap voxel holding its centre, and a round trip may shift voxels.
   bool writeBt(const std::string& path, std::string* why) const;
 
   // Added: number of voxels in the grid, and the radius (voxels) of the inflation ball.
