@@ -80,6 +80,24 @@ void BM_IntegrateDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_IntegrateDepth)->ArgName("skip")->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// Every ray traced (skip_repeated_ray_ends = false): the exact, slower mode.
+void BM_IntegrateDepthEveryRay(benchmark::State& state) {
+  const PinholeCamera cam = benchCamera();
+  const Pose T_W_C = benchPose();
+  const DepthImage depth = roomFrame(cam, T_W_C);
+  OccupancyMap map(MapConfig(), benchBox());
+  IntegrationConfig cfg;
+  cfg.pixel_skip = static_cast<int>(state.range(0));
+  cfg.skip_repeated_ray_ends = false;
+  faep::map::IntegrationResult r;
+  for (auto _ : state) {
+    r = map.integrateDepth(depth, cam, T_W_C, cfg);
+    benchmark::DoNotOptimize(r.rays_cast);
+  }
+  state.counters["rays"] = r.rays_cast;
+}
+BENCHMARK(BM_IntegrateDepthEveryRay)->ArgName("skip")->Arg(2)->Unit(benchmark::kMillisecond);
+
 // The same rays as BM_IntegrateDepth/skip:2, as world points for OctoMap. No-return and too-far
 // pixels become points beyond max range, which OctoMap (like us) turns into free rays of 4.5 m.
 void BM_OctomapInsertPointCloud(benchmark::State& state) {
