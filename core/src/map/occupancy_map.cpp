@@ -135,7 +135,7 @@ OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
   // Before the first update everything is unknown: an obstacle unless unknown counts as free.
   esdf_sq_.assign(n, config_.esdf_unknown_as_free ? esdf_sat_ : 0);
 
-  touched_.reserve(1 << 16);
+  touched_.resize(1 << 16);
 }
 
 Vec3i OccupancyMap::worldToIndex(const Vec3& p_W) const {
@@ -318,15 +318,19 @@ OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_
     }
   }
 
+  int nx = n[0], ny = n[1], nz = n[2];
+  // Room for every voxel of this ray, so marking needs no branch.
+  const size_t need = touched_count_ + static_cast<size_t>(nx + ny + nz) + 1;
+  if (touched_.size() < need) touched_.resize(std::max(need, 2 * touched_.size()));
+  uint32_t* touched = touched_.data();
+  size_t count = touched_count_;
   auto mark = [&](int64_t i) {
-    uint8_t& m = marks[i];
-    if (m == 0) {
-      m = kMarkMiss;
-      touched_.push_back(static_cast<uint32_t>(i));
-    }
+    const uint8_t m = marks[i];
+    touched[count] = static_cast<uint32_t>(i);
+    count += m == 0;
+    marks[i] = m | kMarkMiss;
   };
   mark(idx);
-  int nx = n[0], ny = n[1], nz = n[2];
   double tx = tmax[0], ty = tmax[1], tz = tmax[2];
   for (int left = nx + ny + nz; left > 0; --left) {
     if (tx <= ty && tx <= tz) {
@@ -341,13 +345,15 @@ OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_
     }
     mark(idx);
   }
+  touched_count_ = count;
   // Any non-zero mark means "observed this frame"; a hit takes precedence over misses.
   marks[idx] |= hit ? (kMarkRayEnd | kMarkHit) : kMarkRayEnd;
   return Trace::kCast;
 }
 
 void OccupancyMap::applyMarks() {
-  for (const uint32_t lin : touched_) {
+  for (size_t i = 0; i < touched_count_; ++i) {
+    const uint32_t lin = touched_[i];
     const uint8_t m = frame_marks_[lin];
     frame_marks_[lin] = 0;
     const int16_t old = log_odds_[lin];
@@ -361,7 +367,7 @@ void OccupancyMap::applyMarks() {
       log_odds_[lin] = static_cast<int16_t>(v);
     }
   }
-  touched_.clear();
+  touched_count_ = 0;
 }
 
 IntegrationResult OccupancyMap::finishIntegration(IntegrationResult result) {

@@ -211,7 +211,8 @@ class OccupancyMap {
   std::vector<uint16_t> esdf_tmp_;  // scratch of one ESDF chunk (not per map voxel)
 
   // Per-integration scratch.
-  std::vector<uint32_t> touched_;
+  std::vector<uint32_t> touched_;  // first touched_count_ entries are this frame's voxels
+  size_t touched_count_ = 0;
   double upd_min_[3] = {0, 0, 0};
   double upd_max_[3] = {0, 0, 0};
 
