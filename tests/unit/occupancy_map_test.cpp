@@ -3,6 +3,7 @@
 #include "faep/map/occupancy_map.h"
 
 #include <gtest/gtest.h>
+#include <octomap/OcTree.h>
 
 #include <cmath>
 #include <cstdio>
@@ -391,6 +392,30 @@ TEST(OccupancyMapOctomap, BtRoundTripPreservesCounts) {
       for (int z = 0; z < s.z(); ++z) differ += map.occupancy(Vec3i(x, y, z)) != back.occupancy(Vec3i(x, y, z));
   EXPECT_EQ(differ, 0);
   EXPECT_NEAR(back.exploredVolumeM3(), map.exploredVolumeM3(), 1e-9);
+  std::remove(path.c_str());
+}
+
+// A 0.2 m OctoMap read into a 0.1 m map: each coarse leaf fills the 2 x 2 x 2 voxels it covers.
+TEST(OccupancyMapOctomap, CoarseLeavesAreExpanded) {
+  const std::string path = ::testing::TempDir() + "faep_map_coarse.bt";
+  {
+    octomap::OcTree coarse(0.2);
+    coarse.updateNode(octomap::point3d(1.1f, 1.1f, 1.1f), true);    // leaf [1.0, 1.2)^3
+    coarse.updateNode(octomap::point3d(0.5f, 0.1f, 0.3f), false);   // leaf [0.4,0.6)x[0,0.2)x[0.2,0.4)
+    ASSERT_TRUE(coarse.writeBinary(path));
+  }
+  MapConfig c;
+  c.margin_m = 0.0;
+  Box3 b;
+  b.max_m = Vec3(2, 2, 2);
+  OccupancyMap map(c, b);
+  std::string why;
+  ASSERT_TRUE(readBtIntoMap(path, &map, &why)) << why;
+  EXPECT_EQ(countState(map, Occupancy::kOccupied), 8u);
+  EXPECT_EQ(countState(map, Occupancy::kFree), 8u);
+  EXPECT_EQ(map.occupancy(Vec3(1.05, 1.15, 1.05)), Occupancy::kOccupied);
+  EXPECT_EQ(map.occupancy(Vec3(1.25, 1.15, 1.05)), Occupancy::kUnknown);
+  EXPECT_EQ(map.occupancy(Vec3(0.45, 0.15, 0.25)), Occupancy::kFree);
   std::remove(path.c_str());
 }
 
