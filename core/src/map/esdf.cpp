@@ -18,6 +18,16 @@ namespace {
 // Parabola intersections are kept as exact fractions zn / zd (zd > 0), so there is no division.
 // v, zn, zd are scratch of n entries.
 void edt1d(const int* f, int n, int sat, int* out, int* v, int64_t* zn, int64_t* zd) {
+  // Lines inside unknown space (all obstacle) or open space (all saturated) are common.
+  int zeros = 0, sats = 0;
+  for (int q = 0; q < n; ++q) {
+    zeros += f[q] == 0;
+    sats += f[q] >= sat;
+  }
+  if (zeros == n || sats == n) {
+    std::fill(out, out + n, zeros == n ? 0 : sat);
+    return;
+  }
   int k = -1;
   for (int q = 0; q < n; ++q) {
     const int fq = f[q];
@@ -76,12 +86,6 @@ void edt1dBinary(const uint8_t* obstacle, int n, int sat, int* out) {
 
 }  // namespace
 
-bool OccupancyMap::isObstacleForEsdf(size_t linear) const {
-  const int16_t v = log_odds_[linear];
-  if (v == kUnknownLogOdds) return !config_.esdf_unknown_as_free;
-  return v >= occ_fx_;
-}
-
 void OccupancyMap::updateEsdfAll() { updateEsdf(map_box_); }
 
 void OccupancyMap::updateEsdf(const Box3& box) {
@@ -119,11 +123,16 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
   std::vector<int64_t> zn(nmax), zd(nmax);
   std::vector<uint8_t> obstacle(nmax);
 
+  const bool unknown_is_obstacle = !config_.esdf_unknown_as_free;
   // Pass 1, along z (contiguous in both buffers): obstacles -> 0, else "no site".
   for (int x = glo.x(); x <= ghi.x(); ++x) {
     for (int y = glo.y(); y <= ghi.y(); ++y) {
       const size_t base = linearIndex(Vec3i(x, y, glo.z()));
-      for (int k = 0; k < gs.z(); ++k) obstacle[k] = isObstacleForEsdf(base + k);
+      const int16_t* lo_odds = log_odds_.data() + base;
+      for (int k = 0; k < gs.z(); ++k) {
+        const int16_t lv = lo_odds[k];
+        obstacle[k] = lv >= occ_fx_ || (unknown_is_obstacle && lv == kUnknownLogOdds);
+      }
       edt1dBinary(obstacle.data(), gs.z(), sat, out.data());
       uint16_t* t = tmp + (x - glo.x()) * gyz + static_cast<size_t>(y - glo.y()) * gs.z();
       for (int k = 0; k < gs.z(); ++k) t[k] = static_cast<uint16_t>(out[k]);
@@ -147,9 +156,15 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
       for (int z = 0; z < nz; ++z) block[static_cast<size_t>(z) * gs.x() + x] = t[z];
     }
     for (int z = 0; z < nz; ++z) {
-      edt1d(block.data() + static_cast<size_t>(z) * gs.x(), gs.x(), sat, out.data(), v.data(), zn.data(), zd.data());
-      for (int x = lo.x(); x <= hi.x(); ++x)
-        esdf_sq_[linearIndex(Vec3i(x, y, lo.z() + z))] = static_cast<uint16_t>(out[x - glo.x()]);
+      int* line = block.data() + static_cast<size_t>(z) * gs.x();
+      edt1d(line, gs.x(), sat, out.data(), v.data(), zn.data(), zd.data());
+      std::copy(out.begin(), out.begin() + gs.x(), line);  // the line is not read again
+    }
+    // Write back z-contiguous.
+    for (int x = lo.x(); x <= hi.x(); ++x) {
+      uint16_t* dst = esdf_sq_.data() + linearIndex(Vec3i(x, y, lo.z()));
+      const int* src = block.data() + (x - glo.x());
+      for (int z = 0; z < nz; ++z) dst[z] = static_cast<uint16_t>(src[static_cast<size_t>(z) * gs.x()]);
     }
   }
 }

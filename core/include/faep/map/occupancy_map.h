@@ -175,7 +175,6 @@ class OccupancyMap {
   void setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value);
   void addInflation(const Vec3i& idx, int delta);
   Vec3i fromLinear(size_t linear) const;
-  bool isObstacleForEsdf(size_t linear) const;
   void updateEsdfChunk(const Vec3i& lo, const Vec3i& hi);
   IntegrationResult finishIntegration(IntegrationResult result);
   double esdfCorner(int x, int y, int z) const;
