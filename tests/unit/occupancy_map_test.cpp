@@ -178,6 +178,59 @@ TEST_F(OccupancyMapTest, RepeatedRayEndsCastOnce) {
   EXPECT_EQ(countState(exact, Occupancy::kFree), countState(map_, Occupancy::kFree));
 }
 
+// A 160 x 120 frame of a room (front wall 4.2 m, side walls 2.2 / 3.0 m, floor 1 m below):
+// casting one ray per end voxel finds the same occupied voxels and nearly all free ones.
+TEST(OccupancyMapRepeatedEnds, CloseToTracingEveryRay) {
+  sensing::PinholeCamera cam;
+  cam.width_px = 160;
+  cam.height_px = 120;
+  cam.fx_px = 95.34;
+  cam.fy_px = 103.92;
+  cam.cx_px = 80;
+  cam.cy_px = 60;
+  const Vec3 c_W(0.0, 0.0, 1.0);
+  const Pose pose = sensing::cameraPoseFromBody(c_W, 0.3);
+  auto depth = sensing::DepthImage::Make(cam.width_px, cam.height_px, sensing::DepthEncoding::k32FC1);
+  for (int v = 0; v < cam.height_px; ++v)
+    for (int u = 0; u < cam.width_px; ++u) {
+      const Vec3 d = pose.linear() * cam.rayAtUnitDepth(u, v);
+      double t = 1e9;
+      if (d.x() > 1e-9) t = std::min(t, (4.2 - c_W.x()) / d.x());
+      if (d.y() > 1e-9) t = std::min(t, (2.2 - c_W.y()) / d.y());
+      if (d.y() < -1e-9) t = std::min(t, (-3.0 - c_W.y()) / d.y());
+      if (d.z() < -1e-9) t = std::min(t, (0.0 - c_W.z()) / d.z());
+      depth.setDepthM(u, v, static_cast<float>(std::min(t, 6.0)));
+    }
+  MapConfig mc;
+  Box3 box;
+  box.min_m = Vec3(-5, -5, 0);
+  box.max_m = Vec3(5, 5, 2);
+  OccupancyMap fast(mc, box), exact(mc, box);
+  IntegrationConfig c;
+  c.pixel_skip = 1;
+  IntegrationConfig every = c;
+  every.skip_repeated_ray_ends = false;
+  for (int i = 0; i < 3; ++i) {
+    fast.integrateDepth(depth, cam, pose, c);
+    exact.integrateDepth(depth, cam, pose, every);
+  }
+  size_t occ_differ = 0, known_fast_only = 0, known_exact = 0, known_exact_only = 0;
+  const Vec3i s = fast.sizeVoxels();
+  for (int x = 0; x < s.x(); ++x)
+    for (int y = 0; y < s.y(); ++y)
+      for (int z = 0; z < s.z(); ++z) {
+        const Vec3i i(x, y, z);
+        occ_differ += (fast.occupancy(i) == Occupancy::kOccupied) != (exact.occupancy(i) == Occupancy::kOccupied);
+        known_exact += exact.isKnown(i);
+        known_fast_only += fast.isKnown(i) && !exact.isKnown(i);
+        known_exact_only += exact.isKnown(i) && !fast.isKnown(i);
+      }
+  EXPECT_EQ(occ_differ, 0u);
+  EXPECT_EQ(known_fast_only, 0u);
+  EXPECT_GT(known_exact, 10000u);
+  EXPECT_LT(static_cast<double>(known_exact_only), 0.01 * known_exact) << known_exact_only << " of " << known_exact;
+}
+
 TEST_F(OccupancyMapTest, MinRangePixelsIgnored) {
   const auto depth = constantDepth(cam_, sensing::DepthEncoding::k16UC1, 0.3f);
   const IntegrationResult r = map_.integrateDepth(depth, cam_, pose_, skip1());
