@@ -60,9 +60,10 @@ struct IntegrationConfig {
   // alive forever. Turn it off for sensors whose dropouts happen in front of real surfaces.
   bool no_return_as_free = true;
   // Cast one ray per end voxel and frame, as FUEL does: a later ray ending in a voxel that already
-  // ended a ray this frame only adds its hit there. A 640x480 frame at skip 2 then casts about a
-  // tenth of its rays; the voxels the skipped rays would cross are almost all crossed by the first
-  // ray to that voxel. Off: every ray is traced (exact, several times slower).
+  // ended a ray this frame only adds its hit there. In a room, a 640x480 frame at skip 2 then casts
+  // about 1/17 of its rays (bench/map_bench.cpp). Occupied voxels are the same as with every ray;
+  // the skipped rays' own free voxels are missed (under 1 % of the frame's observed voxels in
+  // tests/unit/occupancy_map_test.cpp). Off: every ray is traced (exact, about 7x slower).
   bool skip_repeated_ray_ends = true;
 
   bool IsValid(std::string* why) const;
