@@ -61,8 +61,8 @@ struct IntegrationConfig {
   bool no_return_as_free = true;
   // Cast one ray per end voxel and frame, as FUEL does: a later ray ending in a voxel that already
   // ended a ray this frame only adds its hit there. In a room, a 640x480 frame at skip 2 then casts
-  // about 1/17 of its rays (bench/map_bench.cpp). Occupied voxels are the same as with every ray;
-  // the skipped rays' own free voxels are missed (under 1 % of the frame's observed voxels in
+  // about 1/17 of its rays (bench/map_bench.cpp). Every hit is still recorded; only the misses of
+  // skipped rays off the first ray's path are lost (under 1 % of a frame's observed voxels in
   // tests/unit/occupancy_map_test.cpp). Off: every ray is traced (exact, about 7x slower).
   bool skip_repeated_ray_ends = true;
 
