@@ -1,5 +1,17 @@
 // Dense log-odds occupancy grid over the exploration box plus a margin, raycast fusion of depth
 // frames and point clouds (Amanatides-Woo), obstacle inflation and an exact ESDF.
+//
+// Semantics worth knowing (details at each declaration):
+// - A voxel is unknown until first observed; its first update starts from log-odds 0 (p = 0.5).
+//   With FUEL's numbers one hit gives logit(0.65) = 0.62 (known, free: p < p_occ); three hits in
+//   three frames give 1.86 >= logit(0.8) = 1.39: occupied. One miss makes a voxel known and free.
+// - One update per voxel and integration call; a hit in that call beats any miss.
+// - Inflation is a ball of radius ceil(inflation_m / res) voxels (centre-to-centre), kept as a
+//   per-voxel count of occupied voxels within the ball, so queries are O(1).
+// - ESDF values are centre-to-centre distances to the nearest obstacle voxel (0 inside obstacles;
+//   unsigned), saturated at esdf_max_distance_m. Outside the map the distance is 0 (obstacle); the
+//   trilinear interpolation uses 0 for voxel centres outside the map too.
+// - Not thread-safe: one writer, no concurrent readers during integrate*/updateEsdf*.
 #pragma once
 
 #include <cstdint>
@@ -35,6 +47,9 @@ struct MapConfig {
 };
 
 struct IntegrationConfig {
+  // Depth camera: depth (optical z) below min_range_m is ignored, above max_range_m is "too far".
+  // Point clouds: the same with the Euclidean distance from the origin. Free rays for no-return or
+  // too-far measurements have Euclidean length max_range_m along the pixel's ray.
   double min_range_m = 0.5;
   double max_range_m = 4.5;
   // Use every n-th pixel in u and v.
@@ -45,9 +60,10 @@ struct IntegrationConfig {
   // alive forever. Turn it off for sensors whose dropouts happen in front of real surfaces.
   bool no_return_as_free = true;
   // Cast one ray per end voxel and frame, as FUEL does: a later ray ending in a voxel that already
-  // ended a ray this frame only adds its hit there. A 640x480 frame at skip 2 then casts about a
-  // tenth of its rays; the voxels the skipped rays would cross are almost all crossed by the first
-  // ray to that voxel. Off: every ray is traced (exact, several times slower).
+  // ended a ray this frame only adds its hit there. In a room, a 640x480 frame at skip 2 then casts
+  // about 1/17 of its rays (bench/map_bench.cpp). Every hit is still recorded; only the misses of
+  // skipped rays off the first ray's path are lost (under 1 % of a frame's observed voxels in
+  // tests/unit/occupancy_map_test.cpp). Off: every ray is traced (exact, about 7x slower).
   bool skip_repeated_ray_ends = true;
 
   bool IsValid(std::string* why) const;
@@ -57,7 +73,9 @@ enum class Occupancy : uint8_t { kUnknown = 0, kFree = 1, kOccupied = 2 };
 
 struct IntegrationResult {
   // AABB of everything this integration touched (sensor origin and ray ends), clamped to the map.
+  // Rays are clipped where they leave the map; a clipped end is free, never occupied.
   Box3 updated_box = Box3::Empty();
+  // Rays actually traced (see skip_repeated_ray_ends); pixels_* also count point-cloud points.
   int rays_cast = 0;
   int pixels_no_return = 0;
   int pixels_out_of_range = 0;
@@ -101,17 +119,21 @@ class OccupancyMap {
   Occupancy occupancy(const Vec3i& idx) const;
   Occupancy occupancy(const Vec3& p_W) const { return occupancy(worldToIndex(p_W)); }
   bool isKnown(const Vec3i& idx) const { return occupancy(idx) != Occupancy::kUnknown; }
-  // Occupied after growing obstacles by inflation_m.
+  // Occupied after growing obstacles by inflation_m (a ball, see above). False outside the map.
   bool isInflatedOccupied(const Vec3i& idx) const;
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
-  // Log-odds value of a voxel (for tests and export).
+  // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;
-  // Directly sets a voxel (tests, .bt import, snapshots).
+  // Directly sets a voxel (tests, .bt import, snapshots): free = p_min, occupied = p_max.
+  // Keeps inflation and the explored volume consistent. Outside the map: ignored.
   void setOccupancy(const Vec3i& idx, Occupancy occ);
 
   // ESDF: distance (m) from p_W to the nearest obstacle, saturated at esdf_max_distance_m,
   // trilinear interpolation; the gradient is the derivative of that interpolation.
-  // updateEsdf recomputes the exact transform inside box (grown by esdf_max_distance_m).
+  // updateEsdf recomputes the exact transform for the voxels inside box, reading obstacles up to
+  // esdf_max_distance_m around it; voxels outside box keep their previous values. Obstacles are
+  // occupied voxels, plus unknown ones unless esdf_unknown_as_free. Before any update every
+  // voxel reads 0 (all unknown = obstacle), or the saturation value when unknown counts as free.
   void updateEsdf(const Box3& box);
   void updateEsdfAll();
   double distance(const Vec3& p_W) const;
@@ -123,7 +145,9 @@ class OccupancyMap {
   // Bytes of the per-voxel buffers divided by the voxel count.
   double bytesPerVoxel() const;
 
-  // OctoMap export (.bt, binary: free and occupied leaves at the map resolution).
+  // OctoMap export (.bt, binary: free and occupied leaves at the map resolution). Voxels map one to
+  // one onto OctoMap's lattice when mapBox().min_m is a multiple of the resolution; otherwise each
+  // voxel goes to the OctoMap voxel holding its centre, and a round trip may shift voxels.
   bool writeBt(const std::string& path, std::string* why) const;
 
   // Added: number of voxels in the grid, and the radius (voxels) of the inflation ball.
@@ -152,7 +176,6 @@ class OccupancyMap {
   void setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value);
   void addInflation(const Vec3i& idx, int delta);
   Vec3i fromLinear(size_t linear) const;
-  bool isObstacleForEsdf(size_t linear) const;
   void updateEsdfChunk(const Vec3i& lo, const Vec3i& hi);
   IntegrationResult finishIntegration(IntegrationResult result);
   double esdfCorner(int x, int y, int z) const;
@@ -188,7 +211,8 @@ class OccupancyMap {
   std::vector<uint16_t> esdf_tmp_;  // scratch of one ESDF chunk (not per map voxel)
 
   // Per-integration scratch.
-  std::vector<uint32_t> touched_;
+  std::vector<uint32_t> touched_;  // first touched_count_ entries are this frame's voxels
+  size_t touched_count_ = 0;
   double upd_min_[3] = {0, 0, 0};
   double upd_max_[3] = {0, 0, 0};
 
