@@ -221,6 +221,8 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
   const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
   const double max_dir = std::max({std::fabs(d.x()), std::fabs(d.y()), std::fabs(d.z())});
   const bool skipping = !skip_.empty();
+  // Skipping costs a re-initialisation of the traversal; it pays only across wide empty space.
+  constexpr int kSkipMin = 6, kSkipResume = 8;
   double t = t_enter;
   for (;;) {
     // Voxel holding the point at t; the direction breaks ties on faces.
@@ -256,7 +258,7 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     // the ray may advance until one coordinate has moved c - 1 voxels.
     if (skipping) {
       const int c = skip_[cell_index];
-      if (c >= 3) {
+      if (c >= kSkipMin) {
         t += (c - 1 - 1e-6) * resolution_m_ / max_dir;
         if (t > t_exit) return -1.0;
         continue;
@@ -269,7 +271,7 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     bool resume_skipping = false;
     for (;;) {
       if (*cell) return t;
-      if (skipping && skip_[cell - occ_.data()] >= 4) {
+      if (skipping && skip_[cell - occ_.data()] >= kSkipResume) {
         resume_skipping = true;
         break;
       }

@@ -12,6 +12,8 @@ struct DepthRendererConfig {
   sensing::PinholeCamera camera;
   // Beyond this range the camera returns nothing (pixel value 0).
   double max_range_m = 4.5;
+  // Rendering threads (1 or 2): the frame is split in two halves of rows.
+  int threads = 2;
 };
 
 // One ray per pixel through pixel coordinates (u, v) exactly (the ray rayAtUnitDepth(u, v), the
