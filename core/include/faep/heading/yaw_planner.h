@@ -1,0 +1,132 @@
+// Yaw planning: a 1-D cubic B-spline optimised for smoothness, boundary yaws and yaw rate /
+// acceleration feasibility (FAEP Eq. (10), solved as penalised linear least squares), FUEL's single-stage heading, and FAEP's two-stage
+// heading through a middle yaw (Algorithm 1, Eq. (7)-(9)).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "faep/common/types.h"
+#include "faep/motion/uniform_bspline.h"
+
+namespace faep::heading {
+
+struct HeadingConfig {
+  // Yaw rate and acceleration limits (FUEL yd / ydd).
+  double yaw_rate_max_radps = 1.0;
+  double yaw_acc_max_radps2 = 1.571;
+  // FAEP Eq. (9): T_min = tau (T1 + T2).
+  double tau = 1.3;
+  // ViewpointsInLocal: viewpoints closer than d_thr to p0 and within max_bearing_deg of the bearing
+  // to the next viewpoint V_n count.
+  double local_radius_m = 3.0;
+  double max_bearing_deg = 90.0;
+  // Yaw B-spline knot span: the largest span <= knot_span_s that divides the duration, with at
+  // least min_segments spans.
+  double knot_span_s = 0.25;
+  int min_segments = 6;
+  // FAEP Eq. (10) weights: gamma1 smoothness (squared third differences of the control points),
+  // gamma2 start (yaw and yaw rate), gamma3 end (yaw and zero yaw rate), gamma4 feasibility:
+  // quadratic hinges (|V_i| - w)^2, (|A_i| - a)^2 on the rate / acceleration control points beyond
+  // the limits shrunk by feasibility_margin (so the problem stays piecewise quadratic);
+  // gamma_middle: the two-stage middle yaw at T_real R.
+  double gamma_smooth = 1.0;
+  double gamma_start = 200.0;
+  double gamma_end = 200.0;
+  double gamma_feasi = 200.0;
+  double gamma_middle = 200.0;
+  double feasibility_margin = 0.95;
+  // Active-set iterations of the penalised least-squares solve (see planYaw).
+  int max_active_set_iterations = 30;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct Viewpoint {
+  Vec3 p_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+};
+
+// Whether two points see each other (e.g. motion::lineOfSight on the map).
+using LineOfSightFn = std::function<bool(const Vec3& a_W, const Vec3& b_W)>;
+
+// Algorithm 1, ViewpointsInLocal: the viewpoints V_k of `viewpoints` with |V_k - p0| < d_thr,
+// line of sight p0 -> V_k, and angle(V_k - p0, V_n - p0) < max_bearing_deg (a viewpoint at p0 or a
+// V_n at p0 passes the angle test). V_n itself counts if it is in the list. Returns their indices.
+std::vector<int> viewpointsInLocal(const Vec3& p0_W, const Viewpoint& next, const std::vector<Viewpoint>& viewpoints,
+                                   const LineOfSightFn& line_of_sight, const HeadingConfig& config);
+// Algorithm 1, FindMiddleYaw: the yaw of viewpoints[ids] with the largest angleDistance from yaw0
+// (first on ties). Requires non-empty ids.
+double findMiddleYaw(double yaw0_rad, const std::vector<Viewpoint>& viewpoints, const std::vector<int>& ids);
+
+struct TwoMinTime {
+  double t1_s = 0.0;
+  double t2_s = 0.0;
+};
+// FAEP Eq. (7)-(8): T1 = min(|xm - x0|, 2 pi - |xm - x0|) / rate, T2 likewise from xm to xn; the
+// differences are taken modulo 2 pi, so inputs need not be wrapped.
+TwoMinTime calculateTwoMinTime(double yaw0_rad, double yaw_m_rad, double yaw_n_rad, double yaw_rate_max_radps);
+// Single-stage counterpart: the shortest turn from yaw0 to yaw_n over the rate limit.
+double calculateMinTime(double yaw0_rad, double yaw_n_rad, double yaw_rate_max_radps);
+
+struct TwoStageTime {
+  double t_min_s = 0.0;
+  // R = T1 / (T1 + T2): the share of T_real given to the first turn.
+  double ratio = 0.0;
+  // The paper's literal R = T1 / T_min = ratio / tau (kept for reference, not used).
+  double ratio_paper = 0.0;
+};
+// FAEP Eq. (9): T_min = tau (T1 + T2). The paper writes R = T1 / T_min, but then Y1 would get
+// exactly its rate-limited minimum T1 at T_real = T_min (infeasible once acceleration is limited)
+// and Y2 all the slack, and R + (1 - R) splits of a symmetric turn would be 0.385 / 0.615. We use
+// the proportional split R = T1 / (T1 + T2), which gives both stages the same margin tau
+// (symmetric case: R = 0.5). R = 0 when T1 + T2 = 0.
+TwoStageTime twoStageMinTime(const TwoMinTime& t, double tau);
+
+// Lines 1-5 of Algorithm 1 (and 12): whether to use two stages, the middle yaw and the time lower
+// bound T_min to hand to trajectory planning.
+struct HeadingDecision {
+  int num_local = 0;
+  bool two_stage = false;
+  double yaw_middle_rad = 0.0;
+  TwoMinTime times;
+  // T_min: two-stage Eq. (9) if two_stage, else the single-stage calculateMinTime.
+  double t_min_s = 0.0;
+  double ratio = 0.0;
+};
+HeadingDecision decideHeading(const Vec3& p0_W, double yaw0_rad, const Viewpoint& next,
+                              const std::vector<Viewpoint>& viewpoints, const LineOfSightFn& line_of_sight,
+                              const HeadingConfig& config);
+
+enum class HeadingStatus { kSuccess, kInvalidInput, kOptimizerError };
+const char* toString(HeadingStatus s);
+
+struct YawPlan {
+  HeadingStatus status = HeadingStatus::kInvalidInput;
+  std::string message;
+  // Unwrapped yaw over [0, duration]; sample it through motion::BsplineTrajectory.
+  motion::UniformBspline yaw;
+  bool two_stage = false;
+  // Unwrapped targets actually used (shortest turns) and the middle time T_real R.
+  double yaw_end_rad = 0.0;
+  double yaw_middle_rad = 0.0;
+  double t_middle_s = 0.0;
+  int iterations = 0;  // active-set iterations
+  bool ok() const { return status == HeadingStatus::kSuccess; }
+};
+
+// FUEL-style single stage: yaw0 (with rate yaw_rate0) to the shortest-turn equivalent of yaw_end,
+// at rest, over duration_s, optimising Eq. (10).
+YawPlan planYaw(double yaw0_rad, double yaw_end_rad, double duration_s, const HeadingConfig& config,
+                double yaw_rate0_radps = 0.0);
+
+// Lines 7-15 of Algorithm 1: with decision.two_stage and T_real >= T_min, one spline over T_real
+// that passes yaw_m at T_real R and ends at yaw_n, i.e. Y1 on [0, T_real R] followed by Y2 on
+// [T_real R, T_real], C2 at the junction (one optimisation with the middle yaw as a waypoint
+// instead of two separate ones, which would need equal knot spans and would stop the turn at xm);
+// otherwise the single-stage planYaw(yaw0, yaw_n, T_real).
+YawPlan planTwoStageHeading(const HeadingDecision& decision, double yaw0_rad, double yaw_n_rad, double t_real_s,
+                            const HeadingConfig& config, double yaw_rate0_radps = 0.0);
+
+}  // namespace faep::heading

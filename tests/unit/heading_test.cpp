@@ -1,0 +1,185 @@
+// Yaw planning: FAEP Eq. (7)-(10), Algorithm 1 (two-stage heading) and the single-stage fallback.
+#include "faep/heading/yaw_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using faep::Vec3;
+using namespace faep::heading;
+
+namespace {
+
+struct YawStats {
+  double max_rate = 0;
+  double max_acc = 0;
+};
+
+YawStats yawStats(const faep::motion::UniformBspline& yaw) {
+  YawStats s;
+  const auto rate = yaw.derivative();
+  const auto acc = rate.derivative();
+  for (double t = 0; t <= yaw.durationS(); t += 0.005) {
+    s.max_rate = std::max(s.max_rate, std::fabs(rate.evaluate(t)(0)));
+    s.max_acc = std::max(s.max_acc, std::fabs(acc.evaluate(t)(0)));
+  }
+  return s;
+}
+
+}  // namespace
+
+TEST(Heading, TwoMinTimeSymmetricCase) {
+  // x0 = 0, xm = pi/2, xn = pi, rate 1 rad/s: T1 = T2 = pi/2 = 1.5708 s (Eq. (7), (8));
+  // T_min = 1.3 * pi = 4.0841 s (Eq. (9)), R = T1 / (T1 + T2) = 0.5 (the paper's literal
+  // T1 / T_min would be 1 / 2.6 = 0.3846; see yaw_planner.h).
+  const TwoMinTime t = calculateTwoMinTime(0.0, M_PI / 2, M_PI, 1.0);
+  EXPECT_NEAR(t.t1_s, 1.5708, 1e-4);
+  EXPECT_NEAR(t.t2_s, 1.5708, 1e-4);
+  const TwoStageTime ts = twoStageMinTime(t, 1.3);
+  EXPECT_NEAR(ts.t_min_s, 4.0841, 1e-4);
+  EXPECT_NEAR(ts.ratio, 0.5, 1e-12);
+  EXPECT_NEAR(ts.ratio_paper, 0.5 / 1.3, 1e-12);
+}
+
+TEST(Heading, TwoMinTimeAsymmetricCase) {
+  // x0 = 0, xm = pi/3, xn = -pi/2: T1 = pi/3 = 1.0472 s, T2 = |-pi/2 - pi/3| = 5 pi/6 = 2.6180 s;
+  // T_min = 1.3 * 7 pi / 6 = 4.7647 s; R = (pi/3) / (7 pi/6) = 2/7 = 0.28571.
+  const TwoMinTime t = calculateTwoMinTime(0.0, M_PI / 3, -M_PI / 2, 1.0);
+  EXPECT_NEAR(t.t1_s, 1.0472, 1e-4);
+  EXPECT_NEAR(t.t2_s, 2.6180, 1e-4);
+  const TwoStageTime ts = twoStageMinTime(t, 1.3);
+  EXPECT_NEAR(ts.t_min_s, 4.7647, 1e-4);
+  EXPECT_NEAR(ts.ratio, 2.0 / 7.0, 1e-12);
+  // Halve the rate limit: every time doubles, R is unchanged.
+  const TwoMinTime slow = calculateTwoMinTime(0.0, M_PI / 3, -M_PI / 2, 0.5);
+  EXPECT_NEAR(slow.t1_s, 2.0944, 1e-4);
+}
+
+TEST(Heading, TwoMinTimeWrapsAround) {
+  // x0 = 3.0, xm = -3.0: the short way is through pi, 2 pi - 6 = 0.28319 rad, not 6 rad.
+  const TwoMinTime t = calculateTwoMinTime(3.0, -3.0, 3.0, 1.0);
+  EXPECT_NEAR(t.t1_s, 2 * M_PI - 6.0, 1e-12);
+  EXPECT_NEAR(t.t2_s, 2 * M_PI - 6.0, 1e-12);
+  EXPECT_NEAR(calculateTwoMinTime(3.0, -3.0, 3.0, 2.0).t1_s, (2 * M_PI - 6.0) / 2, 1e-12);
+  EXPECT_NEAR(calculateMinTime(3.0, -3.0, 1.0), 0.28319, 1e-5);
+}
+
+TEST(Heading, ViewpointsInLocalAndMiddleYaw) {
+  // p0 at the origin, V_n = (2, 0, 0). Candidates:
+  //   0 A (1, 1, 0)    45 deg, 1.41 m, visible        -> counts
+  //   1 B (-1, 0.5, 0) behind (153 deg)                -> no
+  //   2 C (4, 0, 0)    4 m > d_thr = 3 m               -> no
+  //   3 D (0, 2, 0)    exactly 90 deg (not < 90)       -> no
+  //   4 E (1.5, -1, 0) line of sight blocked (y < 0)   -> no
+  //   5 V_n itself     0 deg, 2 m                      -> counts
+  const Viewpoint next{Vec3(2, 0, 0), 0.0};
+  const std::vector<Viewpoint> vps = {{Vec3(1, 1, 0), 2.0},  {Vec3(-1, 0.5, 0), 3.0}, {Vec3(4, 0, 0), -3.0},
+                                      {Vec3(0, 2, 0), 1.5},  {Vec3(1.5, -1, 0), -2.5}, next};
+  const LineOfSightFn los = [](const Vec3&, const Vec3& b) { return b.y() >= 0; };
+  const HeadingConfig cfg;
+  const std::vector<int> ids = viewpointsInLocal(Vec3::Zero(), next, vps, los, cfg);
+  ASSERT_EQ(ids, (std::vector<int>{0, 5}));
+  EXPECT_NEAR(findMiddleYaw(0.0, vps, ids), 2.0, 1e-12);
+  // Algorithm 1 lines 1-5: N_v = 2 > 1 -> two stages through xm = 2.0:
+  // T1 = T2 = 2.0 s, T_min = 1.3 * 4 = 5.2 s, R = 0.5.
+  const HeadingDecision d = decideHeading(Vec3::Zero(), 0.0, next, vps, los, cfg);
+  EXPECT_EQ(d.num_local, 2);
+  EXPECT_TRUE(d.two_stage);
+  EXPECT_NEAR(d.t_min_s, 5.2, 1e-12);
+  EXPECT_NEAR(d.ratio, 0.5, 1e-12);
+  // Only V_n in range: single stage, T_min = |0 - 0| / rate = 0.
+  const HeadingDecision single = decideHeading(Vec3::Zero(), 0.0, next, {next}, los, cfg);
+  EXPECT_FALSE(single.two_stage);
+  EXPECT_EQ(single.num_local, 1);
+}
+
+TEST(Heading, TwoStagePlanPassesTheMiddleYawAndRespectsTheRate) {
+  // The symmetric case at T_real = T_min = 4.0841 s: xm = pi/2 at T_real R = 2.042 s, pi at the end.
+  const HeadingConfig cfg;
+  HeadingDecision d;
+  d.two_stage = true;
+  d.num_local = 2;
+  d.yaw_middle_rad = M_PI / 2;
+  d.times = calculateTwoMinTime(0.0, M_PI / 2, M_PI, cfg.yaw_rate_max_radps);
+  const TwoStageTime ts = twoStageMinTime(d.times, cfg.tau);
+  d.t_min_s = ts.t_min_s;
+  d.ratio = ts.ratio;
+  const YawPlan p = planTwoStageHeading(d, 0.0, M_PI, ts.t_min_s, cfg);
+  ASSERT_TRUE(p.ok()) << p.message;
+  ASSERT_TRUE(p.two_stage) << p.message;
+  EXPECT_NEAR(p.yaw.durationS(), 4.0841, 1e-4);
+  EXPECT_NEAR(p.t_middle_s, 4.0841 / 2, 1e-4);
+  EXPECT_NEAR(p.yaw.evaluate(p.t_middle_s)(0), M_PI / 2, 0.05);
+  EXPECT_NEAR(p.yaw.evaluate(0)(0), 0.0, 0.02);
+  EXPECT_NEAR(p.yaw.evaluate(p.yaw.durationS())(0), M_PI, 0.05);
+  const YawStats s = yawStats(p.yaw);
+  EXPECT_LE(s.max_rate, 1.05 * cfg.yaw_rate_max_radps);
+  EXPECT_LE(s.max_acc, 1.1 * cfg.yaw_acc_max_radps2);
+  RecordProperty("max_rate", std::to_string(s.max_rate));
+  RecordProperty("yaw_mid", std::to_string(p.yaw.evaluate(p.t_middle_s)(0)));
+  RecordProperty("yaw_end", std::to_string(p.yaw.evaluate(p.yaw.durationS())(0)));
+}
+
+TEST(Heading, AsymmetricTwoStagePlanTurnsBack) {
+  // x0 = 0 -> xm = pi/3 -> xn = -pi/2. At T_real = T_min the reversal at xm is not feasible with
+  // the 1.571 rad/s^2 acceleration limit (stopping and turning back costs time Eq. (9)'s 30 % margin
+  // does not cover), so fly slower: T_real = 1.5 T_min = 7.147 s, t_m = R T_real = 2.042 s.
+  const HeadingConfig cfg;
+  HeadingDecision d;
+  d.two_stage = true;
+  d.yaw_middle_rad = M_PI / 3;
+  d.times = calculateTwoMinTime(0.0, M_PI / 3, -M_PI / 2, cfg.yaw_rate_max_radps);
+  const TwoStageTime ts = twoStageMinTime(d.times, cfg.tau);
+  d.t_min_s = ts.t_min_s;
+  d.ratio = ts.ratio;
+  const double t_real = 1.5 * ts.t_min_s;
+  const YawPlan p = planTwoStageHeading(d, 0.0, -M_PI / 2, t_real, cfg);
+  ASSERT_TRUE(p.ok()) << p.message;
+  EXPECT_NEAR(p.t_middle_s, t_real * 2.0 / 7.0, 1e-9);
+  EXPECT_NEAR(p.yaw.evaluate(p.t_middle_s)(0), M_PI / 3, 0.1);
+  EXPECT_NEAR(p.yaw.evaluate(t_real)(0), -M_PI / 2, 0.05);
+  EXPECT_LE(yawStats(p.yaw).max_rate, 1.05 * cfg.yaw_rate_max_radps);
+}
+
+TEST(Heading, FallsBackToSingleStage) {
+  const HeadingConfig cfg;
+  HeadingDecision d;
+  d.two_stage = true;
+  d.yaw_middle_rad = M_PI / 2;
+  d.t_min_s = 4.0841;
+  d.ratio = 0.5;
+  // T_real < T_min: single stage 0 -> pi... the shortest turn to pi is +pi (wrapAngle(pi) = pi).
+  const YawPlan p = planTwoStageHeading(d, 0.0, M_PI, 3.9, cfg);
+  ASSERT_TRUE(p.ok()) << p.message;
+  EXPECT_FALSE(p.two_stage);
+  EXPECT_NEAR(p.yaw.durationS(), 3.9, 1e-12);
+  d.two_stage = false;
+  EXPECT_FALSE(planTwoStageHeading(d, 0.0, 1.0, 5.0, cfg).two_stage);
+}
+
+TEST(Heading, SingleStageTakesTheShortTurnAcrossPi) {
+  // 3.0 -> -3.0 rad: turn +0.2832 rad through pi, ending at the unwrapped 3.2832 rad.
+  const HeadingConfig cfg;
+  const YawPlan p = planYaw(3.0, -3.0, 1.0, cfg);
+  ASSERT_TRUE(p.ok()) << p.message;
+  EXPECT_NEAR(p.yaw_end_rad, 2 * M_PI - 3.0, 1e-12);
+  EXPECT_NEAR(p.yaw.evaluate(1.0)(0), 2 * M_PI - 3.0, 0.02);
+  for (double t = 0; t <= 1.0; t += 0.05) {
+    EXPECT_GE(p.yaw.evaluate(t)(0), 3.0 - 0.02);
+    EXPECT_LE(p.yaw.evaluate(t)(0), 2 * M_PI - 3.0 + 0.02);
+  }
+  // Rest-to-rest pi/2 over 3 s: within limits, ends at pi/2.
+  const YawPlan q = planYaw(0.0, M_PI / 2, 3.0, cfg);
+  ASSERT_TRUE(q.ok());
+  EXPECT_NEAR(q.yaw.evaluate(3.0)(0), M_PI / 2, 0.02);
+  EXPECT_LE(yawStats(q.yaw).max_rate, 1.05 * cfg.yaw_rate_max_radps);
+}
+
+TEST(Heading, InvalidInputIsAStatus) {
+  HeadingConfig cfg;
+  EXPECT_EQ(planYaw(0.0, 1.0, 0.0, cfg).status, HeadingStatus::kInvalidInput);
+  cfg.yaw_rate_max_radps = -1;
+  std::string why;
+  EXPECT_FALSE(cfg.IsValid(&why));
+  EXPECT_EQ(planYaw(0.0, 1.0, 2.0, cfg).status, HeadingStatus::kInvalidInput);
+}
