@@ -1,5 +1,5 @@
-// B-spline optimisation: clearance from a wall, boundary states, gradients, time scaling, and
-// failures reported as statuses.
+// B-spline optimisation: clearance from a wall, boundary states, gradients, time scaling,
+// failures reported as statuses, and the search -> fit -> optimise -> yaw pipeline.
 #include "faep/motion/bspline_optimizer.h"
 
 #include <gtest/gtest.h>
@@ -8,6 +8,8 @@
 #include <stdexcept>
 
 #include "analytic_env.h"
+#include "faep/heading/yaw_planner.h"
+#include "faep/motion/kinodynamic_astar.h"
 
 using faep::Vec3;
 using faep::testing::BoxWorld;
@@ -196,4 +198,35 @@ TEST(Optimizer, StartInsideAnObstacleIsACollision) {
   const OptimizerResult r = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, init, start, pts.back(), Vec3::Zero());
   EXPECT_EQ(r.status, OptimizerStatus::kCollision) << r.message;
   EXPECT_NE(r.message.find("collision at t = 0"), std::string::npos) << r.message;
+}
+
+TEST(Optimizer, PipelineKinodynamicPathToOptimisedTrajectory) {
+  // Kinodynamic search around the wall of the 6 m room, B-spline fit of its samples, optimisation,
+  // yaw, and the trajectory a vehicle would fly.
+  const BoxWorld env = faep::testing::wallRoom();
+  KinoConfig kcfg;
+  kcfg.horizon_m = 50;
+  const Vec3 start_p(1, 1, 1), goal(5, 1, 1);
+  const KinoResult path = KinodynamicAstar(kcfg).search(env, start_p, Vec3::Zero(), Vec3::Zero(), goal, Vec3::Zero());
+  ASSERT_EQ(path.status, KinoStatus::kReachEnd) << path.message;
+  double dt = 0;
+  const std::vector<Vec3> pts = path.samplePositions(0.3, &dt);
+  const KinoState s0 = path.stateAt(0), s1 = path.stateAt(path.durationS());
+  const UniformBspline init = UniformBspline::fromPoints(pts, s0.v_W, s1.v_W, s0.a_W, s1.a_W, dt);
+  BoundaryState start;
+  start.p_W = start_p;
+  const OptimizerResult r = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, init, start, goal, Vec3::Zero());
+  ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
+  EXPECT_LT(r.end_error_m, 0.3);
+  const faep::heading::YawPlan yaw = faep::heading::planYaw(0.0, M_PI / 2, r.spline.durationS(), faep::heading::HeadingConfig{});
+  ASSERT_TRUE(yaw.ok()) << yaw.message;
+  const BsplineTrajectory traj(r.spline, yaw.yaw, 5.0);
+  for (double t = 5.0; t <= traj.endTimeS(); t += 0.01) {
+    const auto tp = traj.sample(t);
+    EXPECT_GT(env.distance(tp.p_W, nullptr), env.inflation_m - 0.02) << "t = " << t;
+    EXPECT_LE(tp.v_W.norm(), 1.05 * 2.0);
+    EXPECT_LE(std::fabs(tp.yaw_rate_radps), 1.05 * 1.0);
+  }
+  EXPECT_NEAR(traj.sample(traj.endTimeS()).yaw_rad, M_PI / 2, 0.02);
+  EXPECT_LT(traj.sample(5.0).v_W.norm(), 1e-9);
 }
