@@ -137,7 +137,10 @@ struct GuideProjection {
 GuideProjection projectOnGuide(const std::vector<Vec3>& guide_W, const Vec3& p_W);
 // Interior vertices where the direction turns by more than min_turn_rad.
 int countInflectionPoints(const std::vector<Vec3>& guide_W, double min_turn_rad);
-// h_c of FAEP Eq. (14) for a node (p, v); see kinodynamic_astar.cpp for the exact definitions.
+// h_c of FAEP Eq. (14) for a node (p, v): lambda_de d_e + lambda_dg d_g + lambda_dtheta d_theta with
+// d_g = distance from p to the nearest point of the guide, d_e = guide length remaining from that
+// point to p_e, d_theta = angle between v and the guide direction there (0 if |v| < 0.1 m/s).
+// Why arc length for d_e: see kinodynamic_astar.cpp.
 double guidedHeuristic(const std::vector<Vec3>& guide_W, const Vec3& p_W, const Vec3& v_W, const KinoConfig& config);
 
 class KinodynamicAstar {
