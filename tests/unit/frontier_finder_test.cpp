@@ -119,9 +119,10 @@ TEST(FrontierFinder, SmallClustersAreDropped) {
   OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));
   // A known 10 x 5 x 2 slab of free voxels inside unknown space: every cell touches the unknown
   // above or below, so all 10*5*2 = 100 cells are frontier -> not > 100: dropped.
-  for (int x = 10; x < 20; ++x)
-    for (int y = 10; y < 15; ++y)
-      for (int z = 10; z < 12; ++z) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
+  const Vec3i base = map.worldToIndex(Vec3(1.05, 1.05, 1.05));
+  for (int x = 0; x < 10; ++x)
+    for (int y = 0; y < 5; ++y)
+      for (int z = 0; z < 2; ++z) map.setOccupancy(base + Vec3i(x, y, z), Occupancy::kFree);
   faep::sensing::FovModel fov;
   FrontierFinder finder(FrontierConfig{}, fov);
   finder.update(map, map.explorationBox());
