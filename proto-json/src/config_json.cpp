@@ -100,6 +100,78 @@ void bindTour(B& b, tour::TourConfig& c) {
 }
 
 template <class B>
+void bindKino(B& b, motion::KinoConfig& c) {
+  b("max_tau_s", c.max_tau_s);
+  b("init_max_tau_s", c.init_max_tau_s);
+  b("vel_margin_mps", c.vel_margin_mps);
+  b("w_time", c.w_time);
+  b("horizon_m", c.horizon_m);
+  b("lambda_heu", c.lambda_heu);
+  b("resolution_m", c.resolution_m);
+  b("check_num", c.check_num);
+  b("max_nodes", c.max_nodes);
+  b("shot_radius_m", c.shot_radius_m);
+  b("lambda_de", c.lambda_de);
+  b("lambda_dg", c.lambda_dg);
+  b("lambda_dtheta", c.lambda_dtheta);
+  b("direct_max_dist_m", c.direct_max_dist_m);
+  b("min_inflections", c.min_inflections);
+  b("inflection_angle_deg", c.inflection_angle_deg);
+}
+
+template <class B>
+void bindOptimizer(B& b, motion::BsplineOptimizerConfig& c) {
+  b("ld_smooth", c.ld_smooth);
+  b("ld_dist", c.ld_dist);
+  b("ld_feasi", c.ld_feasi);
+  b("ld_start", c.ld_start);
+  b("ld_end", c.ld_end);
+  b("dist0_m", c.dist0_m);
+  b("hard_start", c.hard_start);
+  b("hard_end", c.hard_end);
+  b("max_evaluations", c.max_evaluations);
+  b("max_time_s", c.max_time_s);
+  b("max_rounds", c.max_rounds);
+}
+
+template <class B>
+void bindMotion(B& b, planner::MotionConfig& c) {
+  b("guided_search", c.guided_search);
+  b("max_goal_distance_m", c.max_goal_distance_m);
+  b("short_path_m", c.short_path_m);
+  b("knot_span_s", c.knot_span_s);
+  b.section("kino", [&](B& s) { bindKino(s, c.kino); });
+  b.section("optimizer", [&](B& s) { bindOptimizer(s, c.optimizer); });
+}
+
+template <class B>
+void bindHeading(B& b, planner::PlannerConfig& c) {
+  b("two_stage", c.heading_two_stage);
+  b("tau", c.heading.tau);
+  b("local_radius_m", c.heading.local_radius_m);
+  b("max_bearing_deg", c.heading.max_bearing_deg);
+  b("knot_span_s", c.heading.knot_span_s);
+  b("gamma_smooth", c.heading.gamma_smooth);
+  b("gamma_start", c.heading.gamma_start);
+  b("gamma_end", c.heading.gamma_end);
+  b("gamma_feasi", c.heading.gamma_feasi);
+  b("gamma_middle", c.heading.gamma_middle);
+}
+
+template <class B>
+void bindReplan(B& b, planner::ReplanConfig& c) {
+  b("adaptive_start", c.adaptive_start);
+  b("rho", c.rho);
+  b("t_min_s", c.t_min_s);
+  b("faep_end_threshold_s", c.faep_end_threshold_s);
+  b("end_threshold_s", c.end_threshold_s);
+  b("covered_threshold_s", c.covered_threshold_s);
+  b("periodic_s", c.periodic_s);
+  b("start_offset_s", c.start_offset_s);
+  b("safety_horizon_s", c.safety_horizon_s);
+}
+
+template <class B>
 void bindPlanner(B& b, planner::PlannerConfig& c) {
   b("max_segment_length_m", c.max_segment_length_m);
 }
@@ -133,6 +205,9 @@ void bindAll(B& b, sim::RunConfig& c) {
   b.section("frontier", [&](B& s) { bindFrontier(s, c.planner.frontier); });
   b.section("astar", [&](B& s) { bindAstar(s, c.planner.astar); });
   b.section("tour", [&](B& s) { bindTour(s, c.planner.tour); });
+  b.section("motion", [&](B& s) { bindMotion(s, c.planner.motion); });
+  b.section("heading", [&](B& s) { bindHeading(s, c.planner); });
+  b.section("replan", [&](B& s) { bindReplan(s, c.planner.replan); });
   b.section("planner", [&](B& s) { bindPlanner(s, c.planner); });
   b.section("sim", [&](B& s) { bindSim(s, c.sim); });
 }
@@ -271,6 +346,7 @@ json reportToJson(const sim::RunReport& r) {
   j["collisions"] = r.collisions;
   j["replans"] = r.replans;
   j["plan_failures"] = r.plan_failures;
+  j["late_plans"] = r.late_plans;
   j["stops"] = r.stops;
   json stages = json::object();
   for (const auto& [name, s] : r.stage_ms)

@@ -88,6 +88,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   double pending_activation_s = 0.0;
   double last_success_s = 0.0, next_retry_s = 0.0, next_progress_s = 0.0;
   bool in_collision = false;
+  Box3 esdf_dirty = Box3::Empty();  // map changes the ESDF has not seen yet
   double slow_since_s = -1.0;
   Vec3 prev_v = Vec3::Zero();
   report.termination = "time_limit";
@@ -170,11 +171,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     const double integrate_ms = sw_map.elapsedMs();
     ++report.frames_integrated;
     StageTimes frame_times;
-    if (planner_->needsEsdf()) {
-      sw_map.restart();
-      map_->updateEsdf(integ.updated_box);
-      frame_times["esdf"] = sw_map.elapsedMs();
-    }
+    esdf_dirty.expand(integ.updated_box);
     for (const auto& [stage, ms] : planner_->onMapUpdate(*map_, integ.updated_box)) frame_times[stage] = ms;
     frame_times["render"] = render_ms;
     frame_times["integrate"] = integrate_ms;
@@ -189,13 +186,27 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     if (pending || t < next_retry_s) continue;
     if (!planner_->wantsReplan(*map_, state, current.get())) continue;
     Stopwatch sw_plan;
+    if (planner_->needsEsdf() && !esdf_dirty.empty()) {
+      // The ESDF is brought up to date lazily, only before planning (FUEL updates it at 20 Hz).
+      map_->updateEsdf(esdf_dirty);
+      esdf_dirty = Box3::Empty();
+    }
+    const double esdf_ms = sw_plan.elapsedMs();
     planner::PlanResult plan = planner_->plan(*map_, state, current.get());
+    plan.stage_ms["esdf"] = esdf_ms;
     const double plan_wall_s = sw_plan.elapsedMs() / 1000.0;
     if (plan.stage_ms.count("total") == 0) plan.stage_ms["total"] = plan_wall_s * 1000.0;
     timings.add(plan.stage_ms);
     double charged_s = 0.0;
     if (options_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
     if (options_.compute_time == ComputeTimeMode::kFixed) charged_s = options_.compute_time_fixed_s;
+    planner_->setLastPlanningTime(charged_s);
+    if (plan.status == planner::PlanStatus::kOk && planner_->dropLatePlans() &&
+        t + charged_s > plan.trajectory->startTimeS() + 1e-9) {
+      // FAEP: planning took longer than the start offset; drop the plan and plan again.
+      ++report.late_plans;
+      continue;
+    }
     if (plan.status == planner::PlanStatus::kOk) {
       pending = plan.trajectory;
       pending_activation_s = std::max(t + charged_s, pending->startTimeS());

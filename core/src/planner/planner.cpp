@@ -1,6 +1,7 @@
 // Planner configuration checks and the planner factory.
 #include "faep/planner/planner.h"
 
+#include <algorithm>
 #include <sstream>
 
 #include "faep/planner/classic_planner.h"
@@ -22,7 +23,13 @@ bool Limits::IsValid(std::string* why) const {
 }
 
 bool PlannerConfig::IsValid(std::string* why) const {
-  if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why) || !tour.IsValid(why)) return false;
+  if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why) || !tour.IsValid(why) ||
+      !motion.IsValid(why) || !replan.IsValid(why)) return false;
+  std::string sub;
+  if (!heading.IsValid(&sub)) {
+    if (why) *why = "heading: " + sub;
+    return false;
+  }
   if (!(max_segment_length_m >= 1.0)) {
     if (why) {
       std::ostringstream os;
@@ -32,6 +39,24 @@ bool PlannerConfig::IsValid(std::string* why) const {
     return false;
   }
   return true;
+}
+
+bool ReplanConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(end_threshold_s >= 0 && covered_threshold_s >= 0 && periodic_s > 0 && start_offset_s >= 0))
+    os << "replan.end_threshold_s/covered_threshold_s/start_offset_s must be >= 0 and replan.periodic_s > 0";
+  else if (!(rho >= 1.0 && rho <= 5.0)) os << "replan.rho = " << rho << " must be in [1, 5]";
+  else if (!(t_min_s > 0 && t_min_s <= 2.0)) os << "replan.t_min_s = " << t_min_s << " must be in (0, 2]";
+  else if (!(faep_end_threshold_s >= 0)) os << "replan.faep_end_threshold_s = " << faep_end_threshold_s << " must be >= 0";
+  else if (!(safety_horizon_s > 0)) os << "replan.safety_horizon_s = " << safety_horizon_s << " must be > 0";
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+// FAEP Eq. (15)
+double adaptiveStartOffset(double previous_planning_time_s, double rho, double t_min_s) {
+  return std::max(rho * previous_planning_time_s, t_min_s);
 }
 
 const char* toString(PlanStatus s) {

@@ -1,18 +1,35 @@
-// FUEL / FAEP planners over the shared frontier, tour and motion stages.
+// FUEL / FAEP planners over the shared frontier, tour, motion and heading stages.
 #include "faep/planner/tour_exploration_planner.h"
 
 #include <cmath>
 
-#include "faep/planner/classic_planner.h"
-
 namespace faep::planner {
+
+static PlannerConfig effectiveConfig(TourExplorationPlanner::Method method, PlannerConfig c) {
+  const bool faep = method == TourExplorationPlanner::Method::kFaep;
+  if (!faep) {
+    c.tour.edge_priority = false;
+    c.tour.small_area_priority = false;
+    c.motion.guided_search = false;
+    c.heading_two_stage = false;
+    c.replan.adaptive_start = false;
+  }
+  c.motion.kino.max_vel_mps = c.limits.max_vel_mps;
+  c.motion.kino.max_acc_mps2 = c.limits.max_acc_mps2;
+  c.motion.optimizer.max_vel_mps = c.limits.max_vel_mps;
+  c.motion.optimizer.max_acc_mps2 = c.limits.max_acc_mps2;
+  c.heading.yaw_rate_max_radps = c.limits.yaw_rate_max_radps;
+  c.heading.yaw_acc_max_radps2 = c.limits.yaw_acc_max_radps2;
+  return c;
+}
 
 TourExplorationPlanner::TourExplorationPlanner(Method method, const PlannerConfig& config,
                                                const sensing::FovModel& fov)
     : method_(method),
-      config_(config),
-      finder_(config.frontier, fov),
-      tour_(config.tour, config.limits.max_vel_mps, config.limits.yaw_rate_max_radps, method == Method::kFaep) {}
+      config_(effectiveConfig(method, config)),
+      adaptive_start_(config_.replan.adaptive_start),
+      finder_(config_.frontier, fov),
+      tour_(config_.tour, config_.limits.max_vel_mps, config_.limits.yaw_rate_max_radps, method == Method::kFaep) {}
 
 StageTimes TourExplorationPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) {
   const frontier::FrontierUpdate u = finder_.update(map, updated_box_W);
@@ -21,17 +38,26 @@ StageTimes TourExplorationPlanner::onMapUpdate(const map::OccupancyMap& map, con
   return t;
 }
 
-static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, double t_s) {
-  for (double t = t_s; t < traj.endTimeS(); t += 0.05)
-    if (!motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W))) return false;
-  return true;
+double TourExplorationPlanner::startOffsetS() const {
+  if (adaptive_start_)
+    return adaptiveStartOffset(last_planning_time_s_, config_.replan.rho, config_.replan.t_min_s);  // FAEP Eq. (15)
+  return config_.replan.start_offset_s;
 }
 
 bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state,
                                          const Trajectory* current) {
-  if (current == nullptr || state.t_s >= current->endTimeS()) return true;
-  if (!remainderSafe(map, *current, state.t_s)) return true;
-  if (!finishing_segment_ && finder_.isCovered(map, target_uid_)) return true;
+  if (current == nullptr) return true;
+  const ReplanConfig& r = config_.replan;
+  const double flown = state.t_s - current->startTimeS();
+  const double remaining = current->endTimeS() - state.t_s;
+  const double end_threshold = adaptive_start_ ? r.faep_end_threshold_s : r.end_threshold_s;
+  if (remaining < end_threshold) return true;
+  if (flown > r.covered_threshold_s && finder_.isCovered(map, target_uid_)) return true;
+  if (flown > r.periodic_s) return true;
+  // Safety: the part about to be flown must stay clear of the (grown) map's inflated obstacles.
+  const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);
+  for (double t = state.t_s; t < horizon; t += 0.05)
+    if (!motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W))) return true;
   return false;
 }
 
@@ -40,65 +66,68 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   PlanResult result;
   Stopwatch sw_total;
   result.frontier_count = frontierCount();
-  // Target covered mid-flight: finish the segment being flown (it ends at rest), then replan.
-  const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
-  if (piecewise != nullptr && state.t_s < current->endTimeS() && !finishing_segment_ &&
-      remainderSafe(map, *current, state.t_s)) {
-    auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
-    double t = piecewise->startTimeS();
-    for (const auto& seg : piecewise->segments()) {
-      cut->addSegment(seg);
-      t += seg.duration_s;
-      if (t >= state.t_s) break;
-    }
-    finishing_segment_ = true;
-    result.status = PlanStatus::kOk;
-    result.trajectory = cut;
-    return result;
-  }
-  finishing_segment_ = false;
   if (finder_.frontiers().empty()) {
     result.status = PlanStatus::kNoFrontier;
     result.message = "no frontier with a viewpoint left";
     return result;
   }
-  const tour::TourDecision d = tour_.plan(map, finder_, {state.p_W, state.v_W, state.yaw_rad});
+  // Start point: on the current trajectory, ahead by the start offset (FUEL: 0.2 s; FAEP: Eq. (15)),
+  // unless the trajectory ends before that.
+  MotionRequest req;
+  req.start_time_s = state.t_s;
+  req.p_W = state.p_W;
+  req.v_W = state.v_W;
+  req.a_W = state.a_W;
+  req.yaw_rad = state.yaw_rad;
+  req.yaw_rate_radps = state.yaw_rate_radps;
+  if (current != nullptr) {
+    const double t_start = state.t_s + startOffsetS();
+    if (t_start < current->endTimeS()) {
+      const TrajectoryPoint s = current->sample(t_start);
+      req.start_time_s = t_start;
+      req.p_W = s.p_W;
+      req.v_W = s.v_W;
+      req.a_W = s.a_W;
+      req.yaw_rad = s.yaw_rad;
+      req.yaw_rate_radps = s.yaw_rate_radps;
+    } else {
+      const TrajectoryPoint s = current->sample(current->endTimeS());
+      req.start_time_s = std::max(state.t_s, current->endTimeS());
+      req.p_W = s.p_W;
+      req.v_W = Vec3::Zero();
+      req.a_W = Vec3::Zero();
+      req.yaw_rad = s.yaw_rad;
+      req.yaw_rate_radps = 0.0;
+    }
+  }
+
+  const tour::TourDecision d = tour_.plan(map, finder_, {req.p_W, req.v_W, req.yaw_rad});
   for (const auto& [k, v] : d.stage_ms) result.stage_ms[k] = v;
   if (!d.ok) {
     result.status = PlanStatus::kFailed;
     result.message = d.message;
     return result;
   }
-  Stopwatch sw;
-  motion::PathResult path = motion::searchPath(map, state.p_W, d.next.p_W, config_.astar);
-  if (path.status != motion::SearchStatus::kFound) {
-    result.status = PlanStatus::kNoPath;
-    result.message = std::string("no path to the next viewpoint: ") + motion::toString(path.status);
-    result.stage_ms["trajectory"] = sw.elapsedMs();
+  req.goal_W = d.next.p_W;
+  req.goal_yaw_rad = d.next.yaw_rad;
+  req.two_stage_heading = config_.heading_two_stage;
+  if (req.two_stage_heading) {
+    // Candidates for ViewpointsInLocal: the other refined viewpoints and each cluster's best one.
+    for (size_t i = 1; i < d.refined.size(); ++i) req.nearby_viewpoints.push_back({d.refined[i].p_W, d.refined[i].yaw_rad});
+    for (const auto& f : finder_.frontiers())
+      if (f.uid != d.target_uid) req.nearby_viewpoints.push_back({f.viewpoints.front().p_W, f.viewpoints.front().yaw_rad});
+  }
+  const motion::MapEnv env(map);
+  MotionOutcome m = planMotion(map, env, req, config_.motion, config_.astar, config_.heading);
+  for (const auto& [k, v] : m.stage_ms) result.stage_ms[k] = v;
+  result.stage_ms["total"] = sw_total.elapsedMs();
+  if (m.status != MotionStatus::kOk) {
+    result.status = m.status == MotionStatus::kNoGuidePath ? PlanStatus::kNoPath : PlanStatus::kFailed;
+    result.message = m.message;
     return result;
   }
-  std::vector<Vec3> pruned = motion::prunePath(map, path.path_W);
-  double final_yaw = d.next.yaw_rad;
-  if (motion::pathLength(pruned) > config_.max_segment_length_m) {
-    std::vector<Vec3> cut{pruned.front()};
-    double left = config_.max_segment_length_m;
-    for (size_t i = 1; i < pruned.size(); ++i) {
-      const double len = (pruned[i] - pruned[i - 1]).norm();
-      if (len >= left) {
-        cut.push_back(pruned[i - 1] + (pruned[i] - pruned[i - 1]) * (left / len));
-        const Vec3 dir = pruned[i] - pruned[i - 1];
-        final_yaw = std::atan2(dir.y(), dir.x());
-        break;
-      }
-      cut.push_back(pruned[i]);
-      left -= len;
-    }
-    pruned.swap(cut);
-  }
-  result.trajectory = timeParametrisePolyline(pruned, state.yaw_rad, final_yaw, state.t_s, config_.limits);
-  result.stage_ms["trajectory"] = sw.elapsedMs();
-  result.stage_ms["total"] = sw_total.elapsedMs();
   target_uid_ = d.target_uid;
+  result.trajectory = m.trajectory;
   result.status = PlanStatus::kOk;
   return result;
 }

@@ -12,6 +12,8 @@
 #include "faep/map/occupancy_map.h"
 #include "faep/motion/astar.h"
 #include "faep/planner/trajectory.h"
+#include "faep/heading/yaw_planner.h"
+#include "faep/planner/motion_pipeline.h"
 #include "faep/tour/tour_planner.h"
 
 namespace faep::planner {
@@ -26,12 +28,42 @@ struct Limits {
   bool IsValid(std::string* why) const;
 };
 
+// When to replan and from which start point (FUEL's FSM thresholds; FAEP's adaptive start).
+struct ReplanConfig {
+  // FUEL: replan when less than end_threshold_s of the trajectory remains, when the target cluster
+  // got covered after covered_threshold_s of flight, and every periodic_s; the new trajectory
+  // starts at traj(t + start_offset_s).
+  double end_threshold_s = 0.5;
+  double covered_threshold_s = 0.5;
+  double periodic_s = 1.5;
+  double start_offset_s = 0.2;
+  // FAEP Eq. (15): start at traj(t + t_i), t_i = max(rho t_{i-1}, t_min) with t_{i-1} the previous
+  // planning time; a plan that took longer than t_i is dropped and planning starts again; replan
+  // when less than faep_end_threshold_s remains.
+  bool adaptive_start = true;
+  double rho = 1.3;
+  double t_min_s = 0.1;
+  double faep_end_threshold_s = 1.0;
+  // Replan when the remaining trajectory (at most this far ahead) enters the inflated obstacles.
+  double safety_horizon_s = 3.0;
+
+  bool IsValid(std::string* why) const;
+};
+
+// FAEP Eq. (15): the start-time offset of the i-th plan from the previous planning time.
+double adaptiveStartOffset(double previous_planning_time_s, double rho, double t_min_s);
+
 // Everything a planner needs to know (map config aside).
 struct PlannerConfig {
   Limits limits;
   frontier::FrontierConfig frontier;
   motion::AstarConfig astar;
   tour::TourConfig tour;
+  MotionConfig motion;
+  heading::HeadingConfig heading;
+  // FAEP's two-stage heading (Algorithm 1); off = FUEL's single stage.
+  bool heading_two_stage = true;
+  ReplanConfig replan;
   // A target whose path is longer than this is approached in pieces: the trajectory ends
   // after this distance and the planner replans from there (m).
   double max_segment_length_m = 8.0;
@@ -73,8 +105,14 @@ class ExplorationPlanner {
   // (a dynamic start point); the caller keeps flying `current` until then.
   virtual PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) = 0;
 
-  // Whether the planner queries the ESDF (then the caller keeps it updated after each frame).
+  // Whether the planner queries the ESDF (then the caller brings it up to date before plan()).
   virtual bool needsEsdf() const { return false; }
+  // The caller reports the planning time charged for the last plan() call (FAEP's adaptive start
+  // uses it; measured, zero or fixed as the run decides).
+  virtual void setLastPlanningTime(double seconds) {}
+  // Whether a trajectory whose planning took longer than its start offset must be dropped (FAEP)
+  // rather than joined late.
+  virtual bool dropLatePlans() const { return false; }
   virtual int frontierCount() const = 0;
   virtual const frontier::FrontierFinder& frontiers() const = 0;
 };

@@ -1,5 +1,7 @@
 // FUEL and FAEP exploration planners: the frontier information structure, the global ATSP tour
-// (FAEP adds its frontier-level terms) with local refinement, and motion to the next viewpoint.
+// (FAEP adds its frontier-level terms) with local refinement, motion to the next viewpoint
+// (kinodynamic search or FAEP's guided search, B-spline optimisation, heading) and the replanning
+// policy (FUEL's thresholds or FAEP's adaptive dynamic start).
 #pragma once
 
 #include "faep/planner/planner.h"
@@ -10,23 +12,33 @@ namespace faep::planner {
 class TourExplorationPlanner final : public ExplorationPlanner {
  public:
   enum class Method { kFuel, kFaep };
+  // The FAEP features follow config (tour.edge_priority, tour.small_area_priority,
+  // motion.guided_search, heading_two_stage, replan.adaptive_start) for kFaep and are all off for
+  // kFuel. limits.* override the limits inside the motion and heading configs.
   TourExplorationPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov);
 
   std::string name() const override { return method_ == Method::kFaep ? "faep" : "fuel"; }
   StageTimes onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) override;
   bool wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
   PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
+  bool needsEsdf() const override { return true; }
+  void setLastPlanningTime(double seconds) override { last_planning_time_s_ = seconds; }
+  bool dropLatePlans() const override { return adaptive_start_; }
   int frontierCount() const override { return static_cast<int>(finder_.frontiers().size()); }
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
   const tour::TourPlanner& tour() const { return tour_; }
+  const PlannerConfig& config() const { return config_; }
 
  private:
+  double startOffsetS() const;
+
   Method method_;
   PlannerConfig config_;
+  bool adaptive_start_ = false;
   frontier::FrontierFinder finder_;
   tour::TourPlanner tour_;
   uint64_t target_uid_ = 0;
-  bool finishing_segment_ = false;
+  double last_planning_time_s_ = 0.0;
 };
 
 }  // namespace faep::planner

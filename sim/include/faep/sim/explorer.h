@@ -82,6 +82,7 @@ struct RunReport {
   int collisions = 0;
   int replans = 0;
   int plan_failures = 0;
+  int late_plans = 0;  // plans dropped because planning outlasted their start offset (FAEP)
   int stops = 0;
   std::map<std::string, StageStats> stage_ms;
   double max_speed_mps = 0.0;

@@ -1,0 +1,178 @@
+// Motion to the next viewpoint (FUEL's planExploreMotion, with FAEP's guided search and heading).
+#include "faep/planner/motion_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+namespace faep::planner {
+
+bool MotionConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(max_goal_distance_m >= 1.0)) os << "motion.max_goal_distance_m = " << max_goal_distance_m << " must be >= 1";
+  else if (!(short_path_m >= 0)) os << "motion.short_path_m = " << short_path_m << " must be >= 0";
+  else if (!(knot_span_s >= 0.02 && knot_span_s <= 1.0)) os << "motion.knot_span_s = " << knot_span_s << " must be in [0.02, 1]";
+  if (!os.str().empty()) {
+    if (why) *why = os.str();
+    return false;
+  }
+  std::string sub;
+  if (!kino.IsValid(&sub)) {
+    if (why) *why = "motion.kino: " + sub;
+    return false;
+  }
+  if (!optimizer.IsValid(&sub)) {
+    if (why) *why = "motion.optimizer: " + sub;
+    return false;
+  }
+  return true;
+}
+
+const char* toString(MotionStatus s) {
+  switch (s) {
+    case MotionStatus::kOk: return "ok";
+    case MotionStatus::kNoGuidePath: return "no_guide_path";
+    case MotionStatus::kSearchFailed: return "search_failed";
+    case MotionStatus::kOptimizerFailed: return "optimizer_failed";
+    case MotionStatus::kHeadingFailed: return "heading_failed";
+  }
+  return "unknown";
+}
+
+// The polyline cut at `length` along it.
+static std::vector<Vec3> truncatePath(const std::vector<Vec3>& path, double length) {
+  std::vector<Vec3> out{path.front()};
+  double left = length;
+  for (size_t i = 1; i < path.size(); ++i) {
+    const double seg = (path[i] - path[i - 1]).norm();
+    if (seg >= left) {
+      out.push_back(path[i - 1] + (path[i] - path[i - 1]) * (left / std::max(seg, 1e-12)));
+      return out;
+    }
+    out.push_back(path[i]);
+    left -= seg;
+  }
+  return out;
+}
+
+motion::UniformBspline splineFromPolyline(const std::vector<Vec3>& path_W, const Vec3& v0_W, const Vec3& a0_W,
+                                          double speed_mps, double knot_span_s) {
+  const double length = motion::pathLength(path_W);
+  const double duration = std::max(length / std::max(speed_mps, 1e-3), 1.0);
+  // At least 5 samples (7 control points), spans no longer than knot_span_s.
+  const int k = std::max(5, static_cast<int>(std::ceil(duration / knot_span_s)) + 1);
+  const double dt = duration / (k - 1);
+  std::vector<Vec3> pts;
+  pts.reserve(k);
+  size_t seg = 1;
+  double seg_start = 0.0;
+  for (int i = 0; i < k; ++i) {
+    // Smooth-step arc length: starts and ends slowly, so the fit is gentle.
+    const double s = static_cast<double>(i) / (k - 1);
+    const double arc = length * (3 * s * s - 2 * s * s * s);
+    while (seg + 1 < path_W.size() && seg_start + (path_W[seg] - path_W[seg - 1]).norm() < arc) {
+      seg_start += (path_W[seg] - path_W[seg - 1]).norm();
+      ++seg;
+    }
+    if (path_W.size() < 2) {
+      pts.push_back(path_W.front());
+      continue;
+    }
+    const double seg_len = (path_W[seg] - path_W[seg - 1]).norm();
+    const double f = seg_len > 1e-12 ? std::clamp((arc - seg_start) / seg_len, 0.0, 1.0) : 1.0;
+    pts.push_back(path_W[seg - 1] + f * (path_W[seg] - path_W[seg - 1]));
+  }
+  return motion::UniformBspline::fromPoints(pts, v0_W, Vec3::Zero(), a0_W, Vec3::Zero(), dt);
+}
+
+MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEnv& env, const MotionRequest& req,
+                         const MotionConfig& config, const motion::AstarConfig& astar,
+                         const heading::HeadingConfig& heading_config) {
+  MotionOutcome out;
+  Stopwatch sw;
+  // 1. Guide path: geometric A* and pruning, cut at the local goal distance.
+  const motion::PathResult path = motion::searchPath(map, req.p_W, req.goal_W, astar);
+  if (path.status != motion::SearchStatus::kFound) {
+    out.status = MotionStatus::kNoGuidePath;
+    out.message = std::string("no geometric path to the viewpoint: ") + motion::toString(path.status);
+    out.stage_ms["trajectory"] = sw.elapsedMs();
+    return out;
+  }
+  std::vector<Vec3> guide = motion::prunePath(map, path.path_W);
+  if (motion::pathLength(guide) > config.max_goal_distance_m) guide = truncatePath(guide, config.max_goal_distance_m);
+  const Vec3 goal = guide.back();
+
+  // 2. Heading time lower bound: FUEL's single turn, or FAEP's two-stage T_min (Algorithm 1, l. 1-5).
+  heading::HeadingDecision decision;
+  if (req.two_stage_heading) {
+    const heading::Viewpoint next{req.goal_W, req.goal_yaw_rad};
+    decision = heading::decideHeading(
+        req.p_W, req.yaw_rad, next, req.nearby_viewpoints,
+        [&map](const Vec3& a, const Vec3& b) { return motion::lineOfSight(map, a, b); }, heading_config);
+  } else {
+    decision.t_min_s = heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps);
+  }
+  out.t_min_s = decision.t_min_s;
+
+  // 3. Initial trajectory: kinodynamic search (guided for FAEP) or, for short paths, the guide.
+  motion::UniformBspline initial;
+  const double guide_len = motion::pathLength(guide);
+  bool have_initial = false;
+  if (guide_len >= config.short_path_m) {
+    motion::KinoResult kino;
+    if (config.guided_search) {
+      kino = motion::planGuidedKinodynamic(env, req.p_W, req.v_W, req.a_W, goal, Vec3::Zero(), guide, config.kino);
+    } else {
+      kino = motion::KinodynamicAstar(config.kino).search(env, req.p_W, req.v_W, req.a_W, goal, Vec3::Zero());
+    }
+    out.used_direct_solution = kino.used_direct_solution;
+    if (kino.ok() && kino.durationS() > 1e-3) {
+      double dt = config.knot_span_s;
+      const std::vector<Vec3> pts = kino.samplePositions(std::min(config.knot_span_s, kino.durationS() / 5.0), &dt);
+      const motion::KinoState end = kino.stateAt(kino.durationS());
+      initial = motion::UniformBspline::fromPoints(pts, req.v_W, end.v_W, req.a_W, end.a_W, dt);
+      have_initial = true;
+    }
+  }
+  if (!have_initial) {
+    if (guide_len < 1e-3 && decision.t_min_s < 1e-3) {
+      out.status = MotionStatus::kSearchFailed;
+      out.message = "already at the viewpoint";
+      out.stage_ms["trajectory"] = sw.elapsedMs();
+      return out;
+    }
+    initial = splineFromPolyline(guide, req.v_W, req.a_W, 0.6 * config.optimizer.max_vel_mps, config.knot_span_s);
+  }
+
+  // 4. B-spline optimisation (clearance, smoothness, feasibility) with the heading's T_min.
+  const motion::BsplineOptimizer optimizer(config.optimizer);
+  const motion::OptimizerResult opt =
+      optimizer.optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(), decision.t_min_s);
+  out.stage_ms["trajectory"] = sw.elapsedMs();
+  if (!opt.ok()) {
+    out.status = MotionStatus::kOptimizerFailed;
+    out.message = std::string("trajectory optimisation: ") + motion::toString(opt.status) + ": " + opt.message;
+    return out;
+  }
+
+  // 5. Heading over the real duration (Algorithm 1, l. 6-15).
+  sw.restart();
+  const double t_real = opt.spline.durationS();
+  heading::YawPlan yaw = req.two_stage_heading
+                             ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, t_real,
+                                                            heading_config, req.yaw_rate_radps)
+                             : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, t_real, heading_config,
+                                                req.yaw_rate_radps);
+  out.stage_ms["heading"] = sw.elapsedMs();
+  if (!yaw.ok()) {
+    out.status = MotionStatus::kHeadingFailed;
+    out.message = std::string("heading: ") + heading::toString(yaw.status) + ": " + yaw.message;
+    return out;
+  }
+  out.two_stage_used = yaw.two_stage;
+  out.trajectory = std::make_shared<motion::BsplineTrajectory>(opt.spline, yaw.yaw, req.start_time_s);
+  out.status = MotionStatus::kOk;
+  return out;
+}
+
+}  // namespace faep::planner
