@@ -96,6 +96,8 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("pair_step_voxels", c.pair_step_voxels);
   b("pair_max_expansions", c.pair_max_expansions);
   b("pair_fail_penalty_m", c.pair_fail_penalty_m);
+  b("refine_max_expansions", c.refine_max_expansions);
+  b("refine_detour_factor", c.refine_detour_factor);
   b.section("atsp", [&](B& s) { bindAtsp(s, c.atsp); });
 }
 

@@ -25,6 +25,8 @@ bool TourConfig::IsValid(std::string* why) const {
   else if (!(max_decay > 0 && max_decay <= 1)) os << "tour.max_decay = " << max_decay << " must be in (0, 1]";
   else if (pair_step_voxels < 1 || pair_step_voxels > 10) os << "tour.pair_step_voxels = " << pair_step_voxels << " must be in [1, 10]";
   else if (pair_max_expansions < 1) os << "tour.pair_max_expansions = " << pair_max_expansions << " must be >= 1";
+  else if (refine_max_expansions < 1) os << "tour.refine_max_expansions = " << refine_max_expansions << " must be >= 1";
+  else if (!(refine_detour_factor >= 1)) os << "tour.refine_detour_factor = " << refine_detour_factor << " must be >= 1";
   else if (!(pair_fail_penalty_m >= 0)) os << "tour.pair_fail_penalty_m = " << pair_fail_penalty_m << " must be >= 0";
   if (!os.str().empty()) {
     if (why) *why = os.str();
@@ -51,9 +53,19 @@ double TourPlanner::pathLength(const map::OccupancyMap& map, const Vec3& a_W, co
   return (b_W - a_W).norm() + config_.pair_fail_penalty_m;
 }
 
+double TourPlanner::localPathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const {
+  if (motion::lineOfSight(map, a_W, b_W)) return (b_W - a_W).norm();
+  motion::AstarConfig ac;
+  ac.step_voxels = config_.pair_step_voxels;
+  ac.max_expansions = config_.refine_max_expansions;
+  const motion::PathResult r = motion::searchPath(map, a_W, b_W, ac);
+  if (r.status == motion::SearchStatus::kFound) return r.length_m;
+  return config_.refine_detour_factor * (b_W - a_W).norm();
+}
+
 double TourPlanner::viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1,
-                                  const Vec3& p2, double yaw2) const {
-  const double len = pathLength(map, p1, p2);
+                                  const Vec3& p2, double yaw2, bool local) const {
+  const double len = local ? localPathLength(map, p1, p2) : pathLength(map, p1, p2);
   return timeLowerBound(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_) +
          config_.w_c * motionConsistency(p1, v1, p2);
 }
@@ -156,12 +168,13 @@ std::vector<frontier::Viewpoint> TourPlanner::refineLocal(const map::OccupancyMa
     for (size_t j = 0; j < layers[i].size(); ++j) {
       const auto& to = layers[i][j];
       if (i == 0) {
-        cost[0][j] = viewpointCost(map, state.p_W, state.yaw_rad, state.v_W, to.p_W, to.yaw_rad);
+        cost[0][j] = viewpointCost(map, state.p_W, state.yaw_rad, state.v_W, to.p_W, to.yaw_rad, true);
         continue;
       }
       for (size_t k = 0; k < layers[i - 1].size(); ++k) {
         const auto& from = layers[i - 1][k];
-        const double c = cost[i - 1][k] + viewpointCost(map, from.p_W, from.yaw_rad, Vec3::Zero(), to.p_W, to.yaw_rad);
+        const double c =
+            cost[i - 1][k] + viewpointCost(map, from.p_W, from.yaw_rad, Vec3::Zero(), to.p_W, to.yaw_rad, true);
         if (c < cost[i][j]) {
           cost[i][j] = c;
           parent[i][j] = static_cast<int>(k);

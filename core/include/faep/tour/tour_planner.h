@@ -49,6 +49,10 @@ struct TourConfig {
   int pair_step_voxels = 3;
   int pair_max_expansions = 4000;
   double pair_fail_penalty_m = 100.0;
+  // Local refinement evaluates hundreds of edges per plan: a short A* budget there, and a failed
+  // search counts as refine_detour_factor x the straight distance (as FUEL's 1 ms budget does).
+  int refine_max_expansions = 300;
+  double refine_detour_factor = 1.5;
   // The ATSP solver. The default is deterministic (no time limit; iteration caps).
   AtspConfig atsp = [] {
     AtspConfig c;
@@ -90,9 +94,11 @@ class TourPlanner {
   // Cost between two viewpoints with the given velocity at the first (FUEL's computeCost):
   // t_lb + w_c c_c (the consistency term only when v is non-zero).
   double viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1, const Vec3& p2,
-                       double yaw2) const;
+                       double yaw2, bool local = false) const;
   // Path length between two points: straight when in sight, else A*, else straight + penalty.
   double pathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const;
+  // The same with the refinement's small budget.
+  double localPathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const;
   // The full (N+1)^2 matrix for the given clusters, FUEL Eq. (5)-(6) with FAEP Eq. (2) in row 0.
   Eigen::MatrixXd costMatrix(const map::OccupancyMap& map, const std::vector<const frontier::Frontier*>& clusters,
                              const TourState& state) const;
