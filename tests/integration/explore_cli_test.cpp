@@ -71,6 +71,27 @@ TEST(ExploreCli, MazeClassicCompletesDeterministically) {
   fs::remove_all(b);
 }
 
+// FUEL and FAEP on the maze: complete, safe and within the paper's limits (v 2 m/s, a 2 m/s^2,
+// yaw rate 1 rad/s) with the tolerances (1.05 v, 1.1 a, 1.05 yaw rate).
+TEST(ExploreCli, MazeFuelAndFaepCompleteWithinLimits) {
+  for (const std::string planner : {"fuel", "faep"}) {
+    const fs::path dir = tempDir("maze_" + planner);
+    RunResult r = run("explore --scene maze --planner " + planner +
+                      " --seed 1 --compute-time zero --time-limit-s 300 --out " + dir.string());
+    ASSERT_EQ(r.exit_code, 0) << r.output;
+    const json j = readJson(dir / "report.json");
+    EXPECT_EQ(j["termination"], "no_frontier") << planner << " " << j.dump(2);
+    EXPECT_GE(j["coverage_ratio"].get<double>(), 0.95) << planner;
+    EXPECT_EQ(j["collisions"].get<int>(), 0) << planner;
+    EXPECT_LE(j["max_speed_mps"].get<double>(), 1.05 * 2.0) << planner;
+    EXPECT_LE(j["max_acc_mps2"].get<double>(), 1.1 * 2.0) << planner;
+    EXPECT_LE(j["max_yaw_rate_radps"].get<double>(), 1.05 * 1.0) << planner;
+    for (const char* stage : {"frontier", "viewpoints", "cost_matrix", "tour", "refine", "trajectory", "heading"})
+      EXPECT_TRUE(j["stage_ms"].contains(stage)) << planner << " " << stage;
+    fs::remove_all(dir);
+  }
+}
+
 TEST(ExploreCli, BadInputGivesClearErrors) {
   RunResult r = run("explore --scene nowhere --out /tmp/faep_never");
   EXPECT_NE(r.exit_code, 0);
