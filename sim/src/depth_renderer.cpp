@@ -1,8 +1,10 @@
-// DepthRenderer: one ray per pixel through the ground truth, depth along optical z in mm.
+// DepthRenderer: surface faces and a depth buffer (default), or one voxel traversal per pixel.
 #include "faep/sim/depth_renderer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <thread>
 
 namespace faep::sim {
@@ -14,12 +16,75 @@ DepthRenderer::DepthRenderer(const GroundTruth& truth, const DepthRendererConfig
   for (int v = 0; v < cam.height_px; ++v)
     for (int u = 0; u < cam.width_px; ++u)
       unit_dirs_C_[static_cast<size_t>(v) * cam.width_px + u] = cam.rayAtUnitDepth(u, v).normalized();
+  if (config_.use_raycast) return;
+  // Surface faces: faces of occupied voxels whose neighbour inside the grid is free (a face on the
+  // grid boundary can only be entered from outside the grid, where no camera is). Per orientation
+  // and slice, the 2-D mask of faces is merged greedily into rectangles.
+  const Vec3i n = truth_.sizeVoxels();
+  const double res = truth_.resolution();
+  const Vec3 gmin = truth_.bounds().min_m;
+  std::vector<uint8_t> mask;
+  for (int axis = 0; axis < 3; ++axis) {
+    const int a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    for (int sign = 0; sign < 2; ++sign) {
+      const int step = sign ? 1 : -1;
+      for (int slice = 0; slice < n[axis]; ++slice) {
+        const int nb_slice = slice + step;
+        if (nb_slice < 0 || nb_slice >= n[axis]) continue;
+        mask.assign(static_cast<size_t>(n[a1]) * n[a2], 0);
+        bool any = false;
+        for (int j = 0; j < n[a2]; ++j)
+          for (int i = 0; i < n[a1]; ++i) {
+            Vec3i idx;
+            idx[axis] = slice;
+            idx[a1] = i;
+            idx[a2] = j;
+            if (!truth_.occupied(idx)) continue;
+            Vec3i nb = idx;
+            nb[axis] = nb_slice;
+            if (truth_.occupied(nb)) continue;
+            mask[static_cast<size_t>(j) * n[a1] + i] = 1;
+            any = true;
+            ++face_count_;
+          }
+        if (!any) continue;
+        const double plane = gmin[axis] + (slice + (sign ? 1 : 0)) * res;
+        for (int j = 0; j < n[a2]; ++j)
+          for (int i = 0; i < n[a1]; ++i) {
+            if (!mask[static_cast<size_t>(j) * n[a1] + i]) continue;
+            int w = 1;
+            while (i + w < n[a1] && mask[static_cast<size_t>(j) * n[a1] + i + w]) ++w;
+            int h = 1;
+            for (; j + h < n[a2]; ++h) {
+              bool row = true;
+              for (int k = 0; k < w && row; ++k) row = mask[static_cast<size_t>(j + h) * n[a1] + i + k] != 0;
+              if (!row) break;
+            }
+            for (int jj = j; jj < j + h; ++jj)
+              for (int k = 0; k < w; ++k) mask[static_cast<size_t>(jj) * n[a1] + i + k] = 0;
+            Rect r;
+            r.axis = static_cast<uint8_t>(axis);
+            r.positive = sign == 1;
+            r.plane_m = plane;
+            r.lo1 = gmin[a1] + i * res;
+            r.hi1 = gmin[a1] + (i + w) * res;
+            r.lo2 = gmin[a2] + j * res;
+            r.hi2 = gmin[a2] + (j + h) * res;
+            rects_.push_back(r);
+          }
+      }
+    }
+  }
 }
 
 sensing::DepthImage DepthRenderer::render(const Pose& T_W_C, int pixel_stride) const {
+  const int stride = std::max(1, pixel_stride);
+  return config_.use_raycast ? renderRaycast(T_W_C, stride) : renderFaces(T_W_C, stride);
+}
+
+sensing::DepthImage DepthRenderer::renderRaycast(const Pose& T_W_C, int stride) const {
   const auto& cam = config_.camera;
   auto img = sensing::DepthImage::Make(cam.width_px, cam.height_px, sensing::DepthEncoding::k16UC1);
-  const int stride = std::max(1, pixel_stride);
   const Eigen::Matrix3d R_W_C = T_W_C.linear();
   const Vec3 origin_W = T_W_C.translation();
   uint8_t* out = img.data.data();
@@ -37,8 +102,7 @@ sensing::DepthImage DepthRenderer::render(const Pose& T_W_C, int pixel_stride) c
   };
   // Two halves of the rows in parallel (pixels are independent; the result does not depend on
   // the split). The split row is a multiple of the stride so both halves sample the same grid.
-  const int threads = config_.threads > 0 ? config_.threads : 1;
-  if (threads <= 1) {
+  if (config_.threads <= 1) {
     renderRows(0, cam.height_px);
   } else {
     const int mid = (cam.height_px / 2 / stride) * stride;
@@ -46,6 +110,152 @@ sensing::DepthImage DepthRenderer::render(const Pose& T_W_C, int pixel_stride) c
     renderRows(0, mid);
     worker.join();
   }
+  return img;
+}
+
+sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) const {
+  const auto& cam = config_.camera;
+  auto img = sensing::DepthImage::Make(cam.width_px, cam.height_px, sensing::DepthEncoding::k16UC1);
+  const Vec3 o = T_W_C.translation();
+  if (truth_.occupied(o)) return img;  // inside an obstacle: nothing returns
+  const Eigen::Matrix3d R_W_C = T_W_C.linear();
+  const Eigen::Matrix3d R_C_W = R_W_C.transpose();
+  const double range = config_.max_range_m;
+
+  // Sampled pixels: world ray directions and their inverses; depth buffer of ranges.
+  const int cols = (cam.width_px + stride - 1) / stride;
+  const int rows = (cam.height_px + stride - 1) / stride;
+  // Per-thread scratch, reused across frames (fresh buffers every frame cost page faults).
+  thread_local std::vector<Vec3> dir_W, inv_W;
+  thread_local std::vector<double> best;
+  dir_W.resize(static_cast<size_t>(cols) * rows);
+  inv_W.resize(dir_W.size());
+  best.assign(dir_W.size(), std::numeric_limits<double>::infinity());
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const size_t k = static_cast<size_t>(r) * cols + c;
+      dir_W[k] = R_W_C * unit_dirs_C_[static_cast<size_t>(r * stride) * cam.width_px + c * stride];
+      for (int a = 0; a < 3; ++a) inv_W[k][a] = dir_W[k][a] != 0.0 ? 1.0 / dir_W[k][a] : std::numeric_limits<double>::infinity();
+    }
+
+  // Rectangles facing the camera within range, clipped to the range cube around the camera.
+  struct Candidate {
+    const Rect* rect;
+    double lo1, hi1, lo2, hi2;
+    int r0, r1;          // pixel-lattice rows covered
+    int np;              // projected polygon (image coordinates), convex
+    double pu[8], pv[8];
+  };
+  std::vector<Candidate> candidates;
+  for (const Rect& rect : rects_) {
+    const int axis = rect.axis, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+    const double dp = rect.plane_m - o[axis];
+    // Back faces: the camera must be on the free side of the plane.
+    if (rect.positive ? dp >= 0 : dp <= 0) continue;
+    if (std::fabs(dp) > range) continue;
+    Candidate c{&rect, std::max(rect.lo1, o[a1] - range), std::min(rect.hi1, o[a1] + range),
+                std::max(rect.lo2, o[a2] - range), std::min(rect.hi2, o[a2] + range), 0, rows - 1, 0, {}, {}};
+    if (c.lo1 > c.hi1 || c.lo2 > c.hi2) continue;
+    // Nearest point of the clipped rectangle within range?
+    const double d1 = std::max({c.lo1 - o[a1], 0.0, o[a1] - c.hi1});
+    const double d2 = std::max({c.lo2 - o[a2], 0.0, o[a2] - c.hi2});
+    if (dp * dp + d1 * d1 + d2 * d2 > range * range) continue;
+    // Clip the rectangle against the near plane z_C > eps, project, bounding box.
+    Vec3 poly[8];
+    int np = 0;
+    Vec3 corners[4];
+    for (int k = 0; k < 4; ++k) {
+      Vec3 corner;
+      corner[axis] = rect.plane_m;
+      corner[a1] = (k == 1 || k == 2) ? c.hi1 : c.lo1;
+      corner[a2] = (k >= 2) ? c.hi2 : c.lo2;
+      corners[k] = R_C_W * (corner - o);
+    }
+    constexpr double kNear = 1e-3;
+    for (int k = 0; k < 4; ++k) {
+      const Vec3& p = corners[k];
+      const Vec3& q = corners[(k + 1) % 4];
+      if (p.z() > kNear) poly[np++] = p;
+      if ((p.z() > kNear) != (q.z() > kNear)) poly[np++] = p + (q - p) * ((kNear - p.z()) / (q.z() - p.z()));
+    }
+    if (np == 0) continue;
+    double umin = 1e30, umax = -1e30, vmin = 1e30, vmax = -1e30;
+    c.np = np;
+    for (int k = 0; k < np; ++k) {
+      c.pu[k] = cam.fx_px * poly[k].x() / poly[k].z() + cam.cx_px;
+      c.pv[k] = cam.fy_px * poly[k].y() / poly[k].z() + cam.cy_px;
+      umin = std::min(umin, c.pu[k]);
+      umax = std::max(umax, c.pu[k]);
+      vmin = std::min(vmin, c.pv[k]);
+      vmax = std::max(vmax, c.pv[k]);
+    }
+    if (umax + 0.5 < 0 || umin - 0.5 > (cols - 1) * stride) continue;
+    c.r0 = std::max(0, static_cast<int>(std::ceil((vmin - 0.5) / stride)));
+    c.r1 = std::min(rows - 1, static_cast<int>(std::floor((vmax + 0.5) / stride)));
+    if (c.r0 > c.r1) continue;
+    candidates.push_back(c);
+  }
+
+  auto renderRows = [&](int r_begin, int r_end) {
+    for (const Candidate& c : candidates) {
+      const Rect& rect = *c.rect;
+      const int axis = rect.axis, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
+      const double dp = rect.plane_m - o[axis];
+      const int r0 = std::max(c.r0, r_begin), r1 = std::min(c.r1, r_end - 1);
+      for (int r = r0; r <= r1; ++r) {
+        // Span of the convex projected polygon on this row (scanline). Pixels whose ray meets the
+        // rectangle lie inside the projection; half a pixel of slack absorbs round-off, and the
+        // per-pixel test below decides exactly.
+        const double v = r * stride;
+        double ul = 1e30, ur = -1e30;
+        for (int k = 0; k < c.np; ++k) {
+          const int k2 = (k + 1) % c.np;
+          const double va = c.pv[k], vb = c.pv[k2];
+          if (std::fabs(v - va) <= 0.5) {
+            ul = std::min(ul, c.pu[k]);
+            ur = std::max(ur, c.pu[k]);
+          }
+          if (va == vb || v < std::min(va, vb) || v > std::max(va, vb)) continue;
+          const double u = c.pu[k] + (v - va) / (vb - va) * (c.pu[k2] - c.pu[k]);
+          ul = std::min(ul, u);
+          ur = std::max(ur, u);
+        }
+        ul -= 0.5;
+        ur += 0.5;
+        if (ul > ur) continue;
+        const int c0 = std::max(0, static_cast<int>(std::ceil(ul / stride)));
+        const int c1 = std::min(cols - 1, static_cast<int>(std::floor(ur / stride)));
+        const size_t row = static_cast<size_t>(r) * cols;
+        for (int col = c0; col <= c1; ++col) {
+          const size_t k = row + col;
+          const double t = dp * inv_W[k][axis];
+          if (!(t > 0.0) || t >= best[k]) continue;
+          const double h1 = o[a1] + t * dir_W[k][a1];
+          const double h2 = o[a2] + t * dir_W[k][a2];
+          if (h1 < c.lo1 || h1 > c.hi1 || h2 < c.lo2 || h2 > c.hi2) continue;
+          best[k] = t;
+        }
+      }
+    }
+  };
+  if (config_.threads <= 1 || rows < 2) {
+    renderRows(0, rows);
+  } else {
+    std::thread worker(renderRows, rows / 2, rows);
+    renderRows(0, rows / 2);
+    worker.join();
+  }
+
+  uint8_t* out = img.data.data();
+  for (int r = 0; r < rows; ++r)
+    for (int c = 0; c < cols; ++c) {
+      const double t = best[static_cast<size_t>(r) * cols + c];
+      if (!(t <= range)) continue;
+      const size_t i = static_cast<size_t>(r * stride) * cam.width_px + c * stride;
+      const double mm = std::round(t * unit_dirs_C_[i].z() * 1000.0);
+      const uint16_t px = static_cast<uint16_t>(std::min(mm, 65535.0));
+      std::memcpy(out + 2 * i, &px, 2);
+    }
   return img;
 }
 

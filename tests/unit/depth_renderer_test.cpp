@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
 #include "faep/sim/depth_renderer.h"
 
@@ -112,3 +113,28 @@ TEST_F(DepthRendererTest, OfficeStartViewHasReturns) {
 
 }  // namespace
 }  // namespace faep::sim
+
+// The face renderer (default) and the per-pixel voxel traversal give identical frames from random
+// poses in the office (both return the first occupied voxel's entry face).
+TEST(DepthRendererMethods, FacesEqualRaycastInTheOffice) {
+  faep::sim::Scene s;
+  std::string why;
+  ASSERT_TRUE(faep::sim::loadScene("office", faep::sim::SceneOptions{}, &s, &why)) << why;
+  faep::sim::DepthRendererConfig faces_config;
+  faep::sim::DepthRendererConfig ray_config;
+  ray_config.use_raycast = true;
+  faep::sim::DepthRenderer faces(s.truth, faces_config), rays(s.truth, ray_config);
+  EXPECT_GT(faces.rectangleCount(), 0u);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> ux(-14, 14), uy(-7.5, 7.5), uz(0.3, 1.8), uyaw(-3.1, 3.1);
+  int frames = 0;
+  while (frames < 8) {
+    const faep::Vec3 p(ux(rng), uy(rng), uz(rng));
+    if (s.truth.collides(p, 0.2)) continue;
+    const auto T = faep::sensing::cameraPoseFromBody(p, uyaw(rng));
+    const int stride = frames % 2 == 0 ? 2 : 3;
+    const auto a = faces.render(T, stride), b = rays.render(T, stride);
+    ASSERT_EQ(a.data, b.data) << "frame " << frames << " at " << p.transpose();
+    ++frames;
+  }
+}

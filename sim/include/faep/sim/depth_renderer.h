@@ -1,6 +1,7 @@
 // Simulated depth camera: renders 16UC1 frames (mm, 0 = no return) from the ground truth.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "faep/sensing/camera.h"
@@ -12,14 +13,25 @@ struct DepthRendererConfig {
   sensing::PinholeCamera camera;
   // Beyond this range the camera returns nothing (pixel value 0).
   double max_range_m = 4.5;
-  // Rendering threads (1 or 2): the frame is split in two halves of rows.
-  int threads = 2;
+  // Rendering threads (1 or 2): the frame is split in two halves of rows. One is enough for the
+  // face method (about 1.5 ms per 640 x 480 frame at stride 2 in the office).
+  int threads = 1;
+  // Method: false = surface faces with a depth buffer (fast, default); true = one voxel
+  // traversal per pixel. Both give the first occupied voxel's entry face along each pixel ray.
+  bool use_raycast = false;
 };
 
 // One ray per pixel through pixel coordinates (u, v) exactly (the ray rayAtUnitDepth(u, v), the
-// same convention the map integrator uses to back-project), cast through the ground truth; the
-// pixel holds the hit's depth along optical z (range * dir_C.z / |dir_C|) rounded to mm. A hit
-// farther than max_range_m (measured along the ray) gives 0.
+// same convention the map integrator uses to back-project); the pixel holds the depth along optical
+// z (range * dir_C.z / |dir_C|) of the first occupied voxel's entry face, rounded to mm. A hit
+// farther than max_range_m (measured along the ray) gives 0; a camera inside an obstacle sees 0.
+//
+// The default method never marches rays: the first occupied voxel a ray from free space enters is
+// entered through a "surface face" (an occupied voxel's face whose neighbour is free), so the
+// nearest surface face a pixel ray crosses from its free side is that voxel's entry face. The
+// renderer merges coplanar surface faces into rectangles once, and per frame intersects each
+// rectangle in range that faces the camera with the pixel rays inside its projected bounding box
+// (a depth buffer).
 class DepthRenderer {
  public:
   DepthRenderer(const GroundTruth& truth, const DepthRendererConfig& config);
@@ -27,12 +39,28 @@ class DepthRenderer {
   // and v (the others stay 0): the in-process simulator uses it when the integrator skips pixels.
   sensing::DepthImage render(const Pose& T_W_C, int pixel_stride = 1) const;
   const DepthRendererConfig& config() const { return config_; }
+  size_t surfaceFaceCount() const { return face_count_; }
+  size_t rectangleCount() const { return rects_.size(); }
 
  private:
+  // A rectangle of coplanar surface faces (greedy merge of adjacent faces with the same
+  // orientation), axis-aligned: plane `axis` = plane_m, camera-side when the camera coordinate is
+  // beyond the plane in the `positive` direction.
+  struct Rect {
+    uint8_t axis;
+    bool positive;
+    double plane_m;
+    double lo1, hi1, lo2, hi2;  // extent on axes (axis+1)%3 and (axis+2)%3
+  };
+  sensing::DepthImage renderRaycast(const Pose& T_W_C, int stride) const;
+  sensing::DepthImage renderFaces(const Pose& T_W_C, int stride) const;
+
   const GroundTruth& truth_;
   DepthRendererConfig config_;
-  // Per pixel (row-major): unit ray direction in the camera frame and its optical-z component.
+  // Per pixel (row-major): unit ray direction in the camera frame.
   std::vector<Vec3> unit_dirs_C_;
+  std::vector<Rect> rects_;
+  size_t face_count_ = 0;
 };
 
 }  // namespace faep::sim
