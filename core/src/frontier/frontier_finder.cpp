@@ -233,6 +233,27 @@ const Frontier* FrontierFinder::find(uint64_t uid) const {
   return nullptr;
 }
 
+bool FrontierFinder::deactivate(uint64_t uid) {
+  for (auto it = frontiers_.begin(); it != frontiers_.end(); ++it) {
+    if (it->uid != uid) continue;
+    dormant_.push_back(std::move(*it));
+    frontiers_.erase(it);
+    return true;
+  }
+  return false;
+}
+
+int FrontierFinder::deactivateReached(const Vec3& p_W, double yaw_rad, double min_dist_m, double yaw_tol_rad) {
+  std::vector<uint64_t> reached;
+  for (const Frontier& f : frontiers_) {
+    bool all_near = true;
+    for (const Viewpoint& vp : f.viewpoints) all_near = all_near && (vp.p_W - p_W).norm() <= min_dist_m;
+    if (all_near && angleDistance(f.viewpoints.front().yaw_rad, yaw_rad) <= yaw_tol_rad) reached.push_back(f.uid);
+  }
+  for (uint64_t uid : reached) deactivate(uid);
+  return static_cast<int>(reached.size());
+}
+
 bool FrontierFinder::isCovered(const OccupancyMap& map, uint64_t uid) const {
   const Frontier* f = find(uid);
   if (f == nullptr) return true;  // removed: its cells changed

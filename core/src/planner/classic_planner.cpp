@@ -78,6 +78,7 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
     return result;
   }
   target_reached_only_ = false;
+  finder_.deactivateReached(state.p_W, state.yaw_rad, 0.75, 20.0 * M_PI / 180.0);
 
   if (finder_.frontiers().empty()) {
     result.status = PlanStatus::kNoFrontier;

@@ -65,6 +65,7 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
                                         const Trajectory* current) {
   PlanResult result;
   Stopwatch sw_total;
+  finder_.deactivateReached(state.p_W, state.yaw_rad, config_.tour.min_candidate_dist_m, 20.0 * M_PI / 180.0);
   result.frontier_count = frontierCount();
   if (finder_.frontiers().empty()) {
     result.status = PlanStatus::kNoFrontier;

@@ -77,6 +77,13 @@ class FrontierFinder {
   const std::vector<Frontier>& frontiers() const { return frontiers_; }
   const std::vector<Frontier>& dormant() const { return dormant_; }
   const Frontier* find(uint64_t uid) const;
+  // Moves an active cluster to the dormant list (its viewpoints were reached and it did not
+  // change: it cannot be observed from them). It comes back as a new cluster once its cells change.
+  bool deactivate(uint64_t uid);
+  // Deactivates the clusters that the vehicle has reached without clearing them: every viewpoint
+  // lies within min_dist_m of p_W and the vehicle looks within yaw_tol_rad of the best one's yaw.
+  // Without this a planner would pick such a cluster again and again from where it stands.
+  int deactivateReached(const Vec3& p_W, double yaw_rad, double min_dist_m, double yaw_tol_rad);
 
   // Whether a cell is a frontier cell: free, inside the box, above the ignored floor band, with an
   // unknown 6-neighbour inside the box.
