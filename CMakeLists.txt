@@ -29,6 +29,8 @@ target_compile_options(faep_warnings INTERFACE -Wall -Wextra -Wno-unused-paramet
 add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(proto-json)
+add_subdirectory(server)
+add_subdirectory(clients)
 add_subdirectory(cli)
 
 if(BUILD_TESTING)

@@ -1,0 +1,294 @@
+// `faep sim-vehicle`: the simulated vehicle of `faep explore` flown through a faep/1 server. The
+// loop is Explorer::run's (sim/src/explorer.cpp) step for step; the map + planner side is the
+// remote session (lockstep: each frame's reply arrives before the next frame), so with the same
+// planner, seed and compute time the report is the same as in-process (wall times aside).
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+#include "commands.h"
+#include "faep/client/client.h"
+#include "faep/proto/config_json.h"
+#include "faep/proto/messages.h"
+#include "faep/sim/depth_renderer.h"
+#include "report_files.h"
+#include "run_setup.h"
+
+namespace faep::cli {
+namespace {
+
+struct SimVehicleArgs {
+  std::string connect = "127.0.0.1:7447";
+  std::string scene = "office";
+  std::string planner = "classic";
+  uint64_t seed = 1;
+  std::string out = "out/sim-vehicle";
+  double time_limit_s = 600.0;
+  std::string compute_time = "zero";
+  std::string config;
+  std::string mode = "lockstep";
+  std::string token;
+};
+
+json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+
+void runSimVehicle(const SimVehicleArgs& args) {
+  using proto::json;
+  const sim::RunConfig config = loadRunConfig(args.config);
+  sim::RunOptions options;
+  options.planner = args.planner;
+  options.seed = args.seed;
+  options.time_limit_s = args.time_limit_s;
+  parseComputeTime(args.compute_time, &options);
+  if (!(options.time_limit_s > 0)) throw CommandError("--time-limit-s must be > 0");
+  const sim::Scene scene = loadSceneOrThrow(args.scene, config, args.seed);
+
+  std::string host, why;
+  uint16_t port = 0;
+  if (!client::parseHostPort(args.connect, &host, &port)) throw CommandError("--connect: expected HOST:PORT");
+  client::Client cl;
+  if (!cl.connect(host, port, &why, args.token)) throw CommandError(why);
+
+  json create = {{"config", proto::configToJson(config)},
+                 {"planner", args.planner},
+                 {"mode", args.mode},
+                 {"exploration_box", proto::boxToJson(scene.exploration_box)},
+                 {"camera", proto::cameraToJson(config.sim.camera)},
+                 {"body_to_camera", proto::poseToJson(sensing::defaultBodyToCamera(), true)},
+                 {"sample_rate_hz", 20.0}};
+  if (options.compute_time == sim::ComputeTimeMode::kZero) create["compute_time"] = "zero";
+  if (options.compute_time == sim::ComputeTimeMode::kMeasured) create["compute_time"] = "measured";
+  if (options.compute_time == sim::ComputeTimeMode::kFixed) create["compute_time"] = options.compute_time_fixed_s;
+  json created;
+  if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why);
+  const std::string sid = created["session"];
+  if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
+
+  // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
+  // which only the simulator has, and the report's map.bt comes from it.
+  map::OccupancyMap mirror(config.map, scene.exploration_box);
+  std::vector<Vec3i> observable_idx;
+  for (const Vec3& p : sim::observableVoxels(scene)) observable_idx.push_back(mirror.worldToIndex(p));
+  auto coverageRatio = [&] {
+    if (observable_idx.empty()) return 0.0;
+    size_t known = 0;
+    for (const Vec3i& idx : observable_idx) known += mirror.isKnown(idx) ? 1 : 0;
+    return static_cast<double>(known) / observable_idx.size();
+  };
+
+  Stopwatch wall;
+  sim::RunReport report;
+  report.scene = scene.name;
+  report.planner = options.planner;
+  report.seed = options.seed;
+  report.observable_voxels = observable_idx.size();
+  report.box_volume_m3 = scene.exploration_box.volume_m3();
+  sim::DepthRendererConfig render_config;
+  render_config.camera = config.sim.camera;
+  render_config.max_range_m = config.sensing.max_range_m;
+  sim::DepthRenderer renderer(scene.truth, render_config);
+  const Pose T_B_C = sensing::defaultBodyToCamera();
+  const double dt = 1.0 / config.sim.camera_rate_hz;
+  StageTimingLog timings;
+  std::map<int64_t, std::shared_ptr<const planner::Trajectory>> received;
+
+  planner::VehicleState state;
+  state.p_W = scene.start_position_W;
+  state.yaw_rad = scene.start_yaw_rad;
+  std::shared_ptr<const planner::Trajectory> current, pending;
+  double pending_activation_s = 0.0, next_progress_s = 0.0;
+  bool in_collision = false;
+  double slow_since_s = -1.0;
+  Vec3 prev_v = Vec3::Zero();
+  report.termination = "time_limit";
+  double last_volume = 0.0;
+  int last_frontiers = 0;
+  const bool tty = isatty(fileno(stderr));
+
+  auto sampleProgress = [&](double t, double volume, int frontiers) {
+    sim::ProgressSample s;
+    s.t_s = t;
+    s.explored_volume_m3 = volume;
+    s.coverage_ratio = coverageRatio();
+    s.frontiers = frontiers;
+    report.progress.push_back(s);
+    if (tty) {
+      std::fprintf(stderr, "\r[%s/%s via %s] t=%6.1f s  explored %7.1f m3  coverage %5.1f %%  frontiers %3d ",
+                   scene.name.c_str(), args.planner.c_str(), sid.c_str(), t, volume, 100.0 * s.coverage_ratio, frontiers);
+      std::fflush(stderr);
+    }
+  };
+  auto drainNotifications = [&] {
+    while (!cl.pending().empty()) {
+      client::Message m = std::move(cl.pending().front());
+      cl.pending().pop_front();
+      if (m.msg.value("method", "") == "trajectory") {
+        std::string w;
+        auto traj = proto::trajectoryFromJson(m.msg["params"], &w);
+        if (!traj) throw CommandError("trajectory notification: " + w);
+        received[m.msg["params"]["id"].get<int64_t>()] = traj;
+      } else if (m.isError()) {
+        throw CommandError("server error: " + m.msg["error"].dump());
+      }
+    }
+  };
+
+  int step = 0;
+  double t = 0.0;
+  for (;; ++step) {
+    t = step * dt;
+    if (t > options.time_limit_s) {
+      t = options.time_limit_s;
+      break;
+    }
+    if (pending && t >= pending_activation_s) {
+      current = pending;
+      pending.reset();
+    }
+    planner::TrajectoryPoint cmd;
+    if (current) {
+      cmd = current->sample(t);
+    } else {
+      cmd.p_W = state.p_W;
+      cmd.yaw_rad = state.yaw_rad;
+    }
+    const Vec3 prev_p = state.p_W;
+    const double prev_yaw = state.yaw_rad;
+    if (config.sim.tracking_lag_s > 0 && step > 0) {
+      const double k = 1.0 - std::exp(-dt / config.sim.tracking_lag_s);
+      state.p_W += k * (cmd.p_W - state.p_W);
+      state.yaw_rad = wrapAngle(state.yaw_rad + k * wrapAngle(cmd.yaw_rad - state.yaw_rad));
+      state.v_W = (state.p_W - prev_p) / dt;
+      state.yaw_rate_radps = wrapAngle(state.yaw_rad - prev_yaw) / dt;
+    } else {
+      state.p_W = cmd.p_W;
+      state.v_W = cmd.v_W;
+      state.a_W = cmd.a_W;
+      state.yaw_rad = wrapAngle(cmd.yaw_rad);
+      state.yaw_rate_radps = cmd.yaw_rate_radps;
+    }
+    state.t_s = t;
+
+    if (step > 0) {
+      report.flight_distance_m += (state.p_W - prev_p).norm();
+      report.max_acc_mps2 = std::max(report.max_acc_mps2, (state.v_W - prev_v).norm() / dt);
+    }
+    prev_v = state.v_W;
+    const double speed = state.v_W.norm();
+    report.max_speed_mps = std::max(report.max_speed_mps, speed);
+    report.max_yaw_rate_radps = std::max(report.max_yaw_rate_radps, std::fabs(state.yaw_rate_radps));
+    if (speed < 0.1) {
+      if (slow_since_s < 0) slow_since_s = t;
+    } else {
+      if (slow_since_s >= 0 && t - slow_since_s > 0.5) ++report.stops;
+      slow_since_s = -1.0;
+    }
+    const bool colliding = scene.truth.collides(state.p_W, config.sim.vehicle_radius_m);
+    if (colliding && !in_collision) ++report.collisions;
+    in_collision = colliding;
+    report.flown.push_back({t, state.p_W, state.v_W, state.yaw_rad});
+
+    // Sense; the server maps and plans.
+    const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
+    Stopwatch sw;
+    const sensing::DepthImage depth = renderer.render(T_W_C, config.sensing.pixel_skip);
+    const double render_ms = sw.elapsedMs();
+    json odom = {{"session", sid},       {"stamp", t},           {"position", vec(state.p_W)},
+                 {"velocity", vec(state.v_W)}, {"acceleration", vec(state.a_W)}, {"yaw", state.yaw_rad},
+                 {"yaw_rate", state.yaw_rate_radps}};
+    if (!cl.notify("odometry", odom, &why)) throw CommandError(why);
+    json fp = {{"session", sid},
+               {"stamp", t},
+               {"pose", proto::poseToJson(T_W_C, /*as_matrix=*/true)},  // lossless: same map as in-process
+               {"encoding", depth.encoding == sensing::DepthEncoding::k16UC1 ? "16UC1" : "32FC1"},
+               {"width", depth.width_px},
+               {"height", depth.height_px}};
+    client::Message reply;
+    if (!cl.call("frame.depth", fp, &reply, &why, std::string(depth.data.begin(), depth.data.end())))
+      throw CommandError(why);
+    if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump());
+    mirror.integrateDepth(depth, config.sim.camera, T_W_C, config.sensing);
+    ++report.frames_integrated;
+    drainNotifications();
+    const json& r = reply.msg["result"];
+    StageTimes frame_times;
+    for (auto it = r["stage_ms"].begin(); it != r["stage_ms"].end(); ++it) frame_times[it.key()] = it.value();
+    frame_times["render"] = render_ms;
+    timings.add(frame_times);
+    last_volume = r["explored_volume_m3"].get<double>();
+    last_frontiers = r["frontier_count"].get<int>();
+    if (t >= next_progress_s) {
+      sampleProgress(t, last_volume, last_frontiers);
+      next_progress_s += config.sim.progress_interval_s;
+    }
+
+    if (r["plan"].is_null()) continue;
+    const json& plan = r["plan"];
+    StageTimes plan_times;
+    for (auto it = plan["stage_ms"].begin(); it != plan["stage_ms"].end(); ++it) plan_times[it.key()] = it.value();
+    timings.add(plan_times);
+    const std::string status = plan["status"];
+    if (!plan["trajectory_id"].is_null()) {
+      auto it = received.find(plan["trajectory_id"].get<int64_t>());
+      if (it == received.end()) throw CommandError("reply names a trajectory that was never sent");
+      pending = it->second;
+      pending_activation_s = plan["activation_stamp"].get<double>();
+      ++report.replans;
+      continue;
+    }
+    const std::string term = r["termination"].is_null() ? "" : r["termination"].get<std::string>();
+    if (term == "no_frontier") {
+      report.termination = "no_frontier";
+      report.termination_detail = plan["message"];
+      break;
+    }
+    ++report.plan_failures;
+    if (term == "stuck") {
+      report.termination = "stuck";
+      report.termination_detail = plan["message"];
+      break;
+    }
+  }
+  json stats;
+  if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why);
+  report.exploration_time_s = t;
+  if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
+  sampleProgress(t, stats["explored_volume_m3"].get<double>(), stats["frontier_count"].get<int>());
+  if (tty) std::fprintf(stderr, "\n");
+  report.explored_volume_m3 = stats["explored_volume_m3"].get<double>();
+  report.coverage_ratio = coverageRatio();
+  report.stage_ms = timings.summary();
+  report.wall_time_s = wall.elapsedMs() / 1000.0;
+  report.realtime_factor = report.wall_time_s > 0 ? report.exploration_time_s / report.wall_time_s : 0.0;
+  cl.callOk("session.close", {{"session", sid}}, nullptr, &why);
+  cl.close();
+  writeRunFiles(args.out, report, mirror, proto::configToJson(config).dump());
+  std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions; report: %s/report.json\n",
+              scene.name.c_str(), args.connect.c_str(), report.termination.c_str(), report.exploration_time_s,
+              report.flight_distance_m, report.coverage_ratio, report.collisions, args.out.c_str());
+}
+
+void setupSimVehicle(CLI::App& app) {
+  auto args = std::make_shared<SimVehicleArgs>();
+  auto* sub = app.add_subcommand("sim-vehicle", "Fly the simulated vehicle through a faep/1 server and write its report");
+  sub->add_option("--connect", args->connect, "Server HOST:PORT")->capture_default_str();
+  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene path")->capture_default_str();
+  sub->add_option("--planner", args->planner, "Planner of the remote session")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the procedural scene")->capture_default_str();
+  sub->add_option("--out", args->out, "Output folder")->capture_default_str();
+  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")->capture_default_str();
+  sub->add_option("--compute-time", args->compute_time, "Planning latency charged: measured, zero or seconds")
+      ->capture_default_str();
+  sub->add_option("--config", args->config, "JSON configuration override (see faep config --dump)");
+  sub->add_option("--mode", args->mode, "Session mode: lockstep or live")->capture_default_str();
+  sub->add_option("--token", args->token, "Token for the server's hello");
+  sub->callback([args] { runSimVehicle(*args); });
+}
+
+}  // namespace
+
+FAEP_COMMAND(sim_vehicle, setupSimVehicle);
+
+}  // namespace faep::cli

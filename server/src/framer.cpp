@@ -1,0 +1,127 @@
+// The faep/1 framing state machine (framer.h).
+#include "faep/server/framer.h"
+
+#include <algorithm>
+#include <cstring>
+
+namespace faep::server {
+
+using proto::ErrorClass;
+
+void Framer::feed(const char* data, size_t n, std::vector<FramerEvent>* out) {
+  size_t i = 0;
+  while (i < n && state_ != State::kDead) {
+    switch (state_) {
+      case State::kLine: {
+        const char* nl = static_cast<const char*>(std::memchr(data + i, '\n', n - i));
+        const size_t take = nl ? static_cast<size_t>(nl - (data + i)) : n - i;
+        if (line_.size() + take > max_line_) {
+          FramerEvent e;
+          e.kind = FramerEvent::Kind::kError;
+          e.error = proto::makeError(ErrorClass::kLineTooLong,
+                                     "line longer than the limit of " + std::to_string(max_line_) +
+                                         " bytes; skipped to the next newline",
+                                     {{"limit_bytes", max_line_}});
+          out->push_back(std::move(e));
+          line_.clear();
+          state_ = State::kSkipLine;
+          continue;  // re-scan the same bytes in kSkipLine
+        }
+        line_.append(data + i, take);
+        i += take;
+        if (nl) {
+          ++i;
+          onLine(out);
+        }
+        break;
+      }
+      case State::kSkipLine: {
+        const char* nl = static_cast<const char*>(std::memchr(data + i, '\n', n - i));
+        if (!nl) return;
+        i = static_cast<size_t>(nl - data) + 1;
+        state_ = State::kLine;
+        break;
+      }
+      case State::kAttachment: {
+        const size_t take = std::min(remaining_, n - i);
+        pending_.attachment.append(data + i, take);
+        i += take;
+        remaining_ -= take;
+        if (remaining_ == 0) {
+          FramerEvent e;
+          e.message = std::move(pending_);
+          pending_ = FramedMessage();
+          out->push_back(std::move(e));
+          state_ = State::kLine;
+        }
+        break;
+      }
+      case State::kSkipAttachment: {
+        const size_t take = std::min(remaining_, n - i);
+        i += take;
+        remaining_ -= take;
+        if (remaining_ == 0) state_ = State::kLine;
+        break;
+      }
+      case State::kDead: return;
+    }
+  }
+}
+
+void Framer::onLine(std::vector<FramerEvent>* out) {
+  std::string line;
+  line.swap(line_);
+  if (!line.empty() && line.back() == '\r') line.pop_back();
+  if (line.find_first_not_of(" \t") == std::string::npos) return;  // blank lines are keep-alives
+  FramerEvent e;
+  e.kind = FramerEvent::Kind::kError;
+  proto::json msg = proto::json::parse(line, nullptr, /*allow_exceptions=*/false);
+  if (msg.is_discarded()) {
+    e.error = proto::makeError(ErrorClass::kParseError, "malformed JSON line (" + std::to_string(line.size()) + " bytes)");
+    out->push_back(std::move(e));
+    return;
+  }
+  if (!msg.is_object()) {
+    e.error = proto::makeError(ErrorClass::kInvalidRequest, std::string("a message must be a JSON object, got ") + msg.type_name());
+    out->push_back(std::move(e));
+    return;
+  }
+  if (msg.contains("id")) e.id = msg["id"];
+  if (msg.contains("attachment_bytes")) {
+    const auto& a = msg["attachment_bytes"];
+    if (!a.is_number_unsigned() && !(a.is_number_integer() && a.get<int64_t>() >= 0)) {
+      // The byte count that follows is unknown: framing cannot be recovered.
+      e.kind = FramerEvent::Kind::kFatal;
+      e.error = proto::makeError(ErrorClass::kFramingError,
+                                 "attachment_bytes must be a non-negative integer; framing lost, closing",
+                                 {{"field", "attachment_bytes"}});
+      state_ = State::kDead;
+      out->push_back(std::move(e));
+      return;
+    }
+    const size_t bytes = a.get<size_t>();
+    if (bytes > max_attachment_) {
+      e.error = proto::makeError(ErrorClass::kAttachmentTooLarge,
+                                 "attachment_bytes = " + std::to_string(bytes) + " exceeds the limit of " +
+                                     std::to_string(max_attachment_) + " bytes; message and attachment skipped",
+                                 {{"field", "attachment_bytes"}, {"limit_bytes", max_attachment_}});
+      out->push_back(std::move(e));
+      remaining_ = bytes;
+      state_ = State::kSkipAttachment;
+      return;
+    }
+    if (bytes > 0) {
+      pending_.msg = std::move(msg);
+      pending_.attachment.clear();
+      pending_.attachment.reserve(bytes);
+      remaining_ = bytes;
+      state_ = State::kAttachment;
+      return;
+    }
+  }
+  FramerEvent m;
+  m.message.msg = std::move(msg);
+  out->push_back(std::move(m));
+}
+
+}  // namespace faep::server

@@ -1,0 +1,867 @@
+// The faep/1 server: Asio acceptor and connections (one strand each), framing, dispatch, session
+// workers (one thread each, so a busy session never stalls another), recording (server.h).
+#include "faep/server/server.h"
+
+#include <unistd.h>
+
+#include <atomic>
+#include <boost/asio.hpp>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "faep/proto/config_json.h"
+#include "faep/proto/messages.h"
+#include "faep/proto/version.h"
+#include "faep/server/framer.h"
+#include "faep/sim/planning_session.h"
+
+namespace faep::server {
+
+namespace asio = boost::asio;
+using asio::ip::tcp;
+using proto::ErrorClass;
+using proto::json;
+
+namespace {
+
+double unixNowS() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// A line plus its attachment, ready for the socket.
+std::string frame(json msg, const std::string& attachment) {
+  if (!attachment.empty()) msg["attachment_bytes"] = attachment.size();
+  std::string out = msg.dump(-1, ' ', false, json::error_handler_t::replace);
+  out += '\n';
+  out += attachment;
+  return out;
+}
+
+json errorReply(const json& id, const proto::Error& e) { return {{"id", id}, {"error", proto::errorToJson(e)}}; }
+
+// One session's NDJSON recording (PROTOCOL.md, "Recordings").
+class Recorder {
+ public:
+  Recorder(const std::string& path, const std::string& session, double created_unix_s) : out_(path) {
+    start_ = std::chrono::steady_clock::now();
+    json header = {{"format", "faep-recording/1"}, {"protocol", proto::kProtocolName}, {"session", session},
+                   {"created_unix_s", created_unix_s}};
+    out_ << header.dump() << '\n';
+  }
+  bool ok() const { return out_.good(); }
+  void write(const char* dir, const json& msg, const std::string& attachment) {
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    json rec = {{"seq", seq_}, {"t_s", t}, {"dir", dir}, {"msg", msg}};
+    if (!attachment.empty()) rec["attachment_b64"] = proto::base64Encode(attachment);
+    std::lock_guard<std::mutex> lock(mu_);
+    rec["seq"] = seq_++;
+    out_ << rec.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
+    out_.flush();
+  }
+
+ private:
+  std::mutex mu_;
+  std::ofstream out_;
+  uint64_t seq_ = 0;
+  std::chrono::steady_clock::time_point start_;
+};
+
+class Connection;
+
+// A session: a PlanningSession driven by its own worker thread, in message order.
+class Session {
+ public:
+  std::string id;
+  std::string mode;  // live | lockstep
+  std::string planner_name;
+  std::weak_ptr<Connection> owner;
+  std::unique_ptr<sim::PlanningSession> planning;
+  std::unique_ptr<Recorder> recorder;
+  double sample_rate_hz = 20.0;
+  double status_interval_s = 1.0;
+
+  // Worker-thread state.
+  bool exploring = false;
+  bool finished = false;
+  std::string termination, termination_detail;
+  int64_t next_traj_id = 1;
+  double next_status_stamp = 0.0;
+  double last_stamp = 0.0;
+  std::chrono::steady_clock::time_point odom_wall;
+  bool have_odom = false;
+
+  // Shared with the connection thread.
+  std::atomic<int> queued_frames{0};
+  std::atomic<int> frames{0};
+  std::atomic<int> replans{0};
+  std::atomic<bool> exploring_flag{false};
+
+  void startWorker() {
+    worker_ = std::thread([this] { loop(); });
+  }
+  void post(std::function<void()> task) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stop_) return;
+      tasks_.push_back(std::move(task));
+    }
+    cv_.notify_one();
+  }
+  size_t queueDepth() {
+    std::lock_guard<std::mutex> lock(mu_);
+    return tasks_.size();
+  }
+  // Stops after the task being run; queued tasks are dropped.
+  void shutdown() {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      stop_ = true;
+      tasks_.clear();
+    }
+    cv_.notify_one();
+    if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
+  }
+  ~Session() {
+    if (worker_.joinable()) {
+      shutdown();
+      if (worker_.joinable()) worker_.detach();
+    }
+  }
+
+ private:
+  void loop() {
+    for (;;) {
+      std::function<void()> task;
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        cv_.wait(lock, [&] { return stop_ || !tasks_.empty(); });
+        if (stop_) return;
+        task = std::move(tasks_.front());
+        tasks_.pop_front();
+      }
+      task();
+    }
+  }
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> tasks_;
+  bool stop_ = false;
+  std::thread worker_;
+};
+
+}  // namespace
+
+struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
+  explicit Impl(const ServerOptions& o) : options(o), acceptor(io) {}
+  ServerOptions options;
+  asio::io_context io;
+  tcp::acceptor acceptor;
+  std::mutex mu;
+  std::map<std::string, std::shared_ptr<Session>> sessions;
+  std::set<std::shared_ptr<Connection>> connections;
+  uint64_t next_session = 1;
+  std::atomic<bool> stopping{false};
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  void accept();
+  void closeSession(const std::string& id);
+};
+
+namespace {
+
+class Connection : public std::enable_shared_from_this<Connection> {
+ public:
+  Connection(std::shared_ptr<Server::Impl> server, tcp::socket socket)
+      : server_(std::move(server)),
+        socket_(std::move(socket)),
+        strand_(socket_.get_executor()),
+        framer_(server_->options.max_line_bytes, server_->options.max_attachment_bytes),
+        retry_timer_(socket_.get_executor()) {}
+
+  void start() {
+    json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.points", "attachments", "base64",
+                 "map.get:octomap-bt", "frontiers.get", "record"};
+    json hello = {{"method", "hello"},
+                  {"params",
+                   {{"protocol", proto::kProtocolName},
+                    {"server", "faep"},
+                    {"version", server_->options.server_version},
+                    {"capabilities", caps},
+                    {"token_required", !server_->options.token.empty()},
+                    {"limits",
+                     {{"max_line_bytes", server_->options.max_line_bytes},
+                      {"max_attachment_bytes", server_->options.max_attachment_bytes},
+                      {"max_sessions", server_->options.max_sessions}}}}}};
+    send(hello);
+    read();
+  }
+
+  // Thread-safe: queue a message (and attachment) for the socket.
+  void send(json msg, std::string attachment = std::string(), bool droppable = false,
+            const std::shared_ptr<Session>& record_for = nullptr) {
+    if (record_for && record_for->recorder) record_for->recorder->write("out", msg, attachment);
+    auto self = shared_from_this();
+    asio::post(strand_, [self, data = frame(std::move(msg), attachment), droppable]() mutable {
+      self->enqueue(std::move(data), droppable);
+    });
+  }
+
+  // Thread-safe: a final error line, then close.
+  void sendAndClose(const proto::Error& e) {
+    auto self = shared_from_this();
+    asio::post(strand_, [self, data = frame(errorReply(nullptr, e), "")]() mutable {
+      self->enqueue(std::move(data), false);
+      self->close_after_write_ = true;
+      if (!self->writing_) self->close();
+    });
+  }
+
+  void closeFromServer() {
+    auto self = shared_from_this();
+    asio::post(strand_, [self] {
+      self->enqueue(frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, ""), false);
+      self->close_after_write_ = true;
+      if (!self->writing_) self->close();
+    });
+  }
+
+ private:
+  void enqueue(std::string data, bool droppable) {
+    if (closed_) return;
+    const size_t limit = server_->options.max_outgoing_bytes;
+    if (out_bytes_ + data.size() > limit && droppable) {
+      ++dropped_;
+      return;
+    }
+    if (out_bytes_ + data.size() > 2 * limit) {
+      closed_ = true;  // a client that does not read; nothing more can be delivered in order
+      boost::system::error_code ec;
+      socket_.close(ec);
+      cleanup();
+      return;
+    }
+    out_bytes_ += data.size();
+    outq_.push_back(std::move(data));
+    if (!writing_) writeNext();
+  }
+
+  void writeNext() {
+    if (outq_.empty()) {
+      writing_ = false;
+      if (close_after_write_) close();
+      return;
+    }
+    writing_ = true;
+    auto self = shared_from_this();
+    asio::async_write(socket_, asio::buffer(outq_.front()),
+                      asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t) {
+                        self->out_bytes_ -= self->outq_.front().size();
+                        self->outq_.pop_front();
+                        if (ec) {
+                          self->close();
+                          return;
+                        }
+                        self->writeNext();
+                      }));
+  }
+
+  void read() {
+    if (closed_) return;
+    // Back-pressure: while a session of this connection has a long queue, wait before reading.
+    for (const auto& s : sessions_) {
+      if (s->queueDepth() > server_->options.max_session_queue) {
+        auto self = shared_from_this();
+        retry_timer_.expires_after(std::chrono::milliseconds(2));
+        retry_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code) { self->read(); }));
+        return;
+      }
+    }
+    auto self = shared_from_this();
+    socket_.async_read_some(asio::buffer(buf_), asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t n) {
+                              if (ec) {
+                                // EOF or reset; a client vanishing mid-attachment loses that message only.
+                                self->close();
+                                return;
+                              }
+                              std::vector<FramerEvent> events;
+                              self->framer_.feed(self->buf_.data(), n, &events);
+                              for (auto& e : events) {
+                                if (self->closed_) return;
+                                self->onEvent(e);
+                              }
+                              if (self->framer_.dead()) return;
+                              self->read();
+                            }));
+  }
+
+  void onEvent(FramerEvent& e) {
+    switch (e.kind) {
+      case FramerEvent::Kind::kMessage: handle(e.message); break;
+      case FramerEvent::Kind::kError: send(errorReply(e.id, e.error)); break;
+      case FramerEvent::Kind::kFatal: sendAndClose(e.error); break;
+    }
+  }
+
+  void close() {
+    if (closed_) {
+      cleanup();
+      return;
+    }
+    closed_ = true;
+    boost::system::error_code ec;
+    socket_.shutdown(tcp::socket::shutdown_both, ec);
+    socket_.close(ec);
+    retry_timer_.cancel();
+    cleanup();
+  }
+
+  void cleanup() {
+    if (cleaned_) return;
+    cleaned_ = true;
+    for (const auto& s : sessions_) server_->closeSession(s->id);
+    sessions_.clear();
+    std::lock_guard<std::mutex> lock(server_->mu);
+    server_->connections.erase(shared_from_this());
+  }
+
+  std::shared_ptr<Session> findSession(const json& params) {
+    const std::string sid = proto::getString(params, "params", "session");
+    for (const auto& s : sessions_)
+      if (s->id == sid) return s;
+    proto::fail(ErrorClass::kSessionNotFound, "params.session: no session '" + sid + "' on this connection",
+                {{"field", "params.session"}});
+  }
+
+  void handle(FramedMessage& m) {
+    const json& msg = m.msg;
+    const json id = msg.contains("id") ? msg["id"] : json();
+    const bool has_id = msg.contains("id");
+    try {
+      if (has_id && !(id.is_number_integer() || id.is_string()))
+        proto::fail(ErrorClass::kInvalidRequest, "id must be an integer or a string", {{"field", "id"}});
+      if (!msg.contains("method") || !msg["method"].is_string())
+        proto::fail(ErrorClass::kInvalidRequest, "method: missing or not a string", {{"field", "method"}});
+      const std::string method = msg["method"].get<std::string>();
+      const json params = msg.contains("params") ? msg["params"] : json::object();
+      if (!params.is_object())
+        proto::fail(ErrorClass::kInvalidParams, std::string("params: expected an object, got ") + params.type_name(),
+                    {{"field", "params"}});
+      if (method == "hello") return onHello(id, params);
+      if (!server_->options.token.empty() && !authenticated_)
+        proto::fail(ErrorClass::kUnauthorized, "send hello with the server's token first");
+      if (method == "session.create") return onCreate(id, has_id, msg, params);
+      if (method == "session.list") return onList(id);
+      if (method == "stats" && !proto::has(params, "session")) return onServerStats(id);
+      static const std::set<std::string> kSessionMethods = {"session.close", "frame.depth", "frame.points", "odometry",
+                                                            "explore.start", "explore.stop", "map.get",
+                                                            "frontiers.get", "stats"};
+      if (!kSessionMethods.count(method))
+        proto::fail(ErrorClass::kMethodNotFound, "unknown method '" + method + "'", {{"method", method}});
+      auto session = findSession(params);
+      if (session->recorder) session->recorder->write("in", msg, m.attachment);
+      onSessionMethod(session, method, id, has_id, params, m.attachment);
+    } catch (const proto::ProtocolError& e) {
+      send(errorReply(id, e.error));
+    } catch (const std::exception& e) {
+      send(errorReply(id, proto::makeError(ErrorClass::kInternalError, e.what())));
+    }
+  }
+
+  void reply(const std::shared_ptr<Session>& s, const json& id, bool has_id, json result, std::string att = std::string()) {
+    if (!has_id) return;
+    send({{"id", id}, {"result", std::move(result)}}, std::move(att), false, s);
+  }
+
+  void onHello(const json& id, const json& params) {
+    if (proto::has(params, "protocol")) {
+      const std::string p = proto::getString(params, "params", "protocol");
+      if (p != proto::kProtocolName)
+        proto::fail(ErrorClass::kInvalidParams, "params.protocol: server speaks " + std::string(proto::kProtocolName) + ", not " + p,
+                    {{"field", "params.protocol"}});
+    }
+    if (!server_->options.token.empty()) {
+      const std::string t = proto::has(params, "token") ? proto::getString(params, "params", "token") : "";
+      if (t != server_->options.token) proto::fail(ErrorClass::kUnauthorized, "params.token: missing or wrong");
+      authenticated_ = true;
+    }
+    send({{"id", id}, {"result", {{"protocol", proto::kProtocolName}, {"version", server_->options.server_version}}}});
+  }
+
+  void onCreate(const json& id, bool has_id, const json& msg, const json& params) {
+    // Configuration: the format of `faep config --dump`, applied onto the defaults.
+    sim::RunConfig run;
+    if (proto::has(params, "config")) {
+      std::string why;
+      if (!params["config"].is_object())
+        proto::fail(ErrorClass::kInvalidParams, "params.config: expected an object", {{"field", "params.config"}});
+      if (!proto::applyConfigJson(params["config"], &run, &why))
+        proto::fail(ErrorClass::kInvalidConfig, "params.config: " + why, {{"field", "params.config"}});
+    }
+    sim::RunOptions ro;
+    ro.planner = proto::has(params, "planner") ? proto::getString(params, "params", "planner") : "classic";
+    const std::string mode = proto::has(params, "mode") ? proto::getString(params, "params", "mode") : "lockstep";
+    if (mode != "live" && mode != "lockstep")
+      proto::fail(ErrorClass::kInvalidParams, "params.mode: must be \"live\" or \"lockstep\", got \"" + mode + "\"",
+                  {{"field", "params.mode"}});
+    ro.compute_time = mode == "live" ? sim::ComputeTimeMode::kMeasured : sim::ComputeTimeMode::kZero;
+    if (proto::has(params, "compute_time") && mode == "lockstep") {
+      const json& ct = params["compute_time"];
+      if (ct.is_string() && ct == "zero") ro.compute_time = sim::ComputeTimeMode::kZero;
+      else if (ct.is_string() && ct == "measured") ro.compute_time = sim::ComputeTimeMode::kMeasured;
+      else if (ct.is_number() && ct.get<double>() >= 0) {
+        ro.compute_time = sim::ComputeTimeMode::kFixed;
+        ro.compute_time_fixed_s = ct.get<double>();
+      } else {
+        proto::fail(ErrorClass::kInvalidParams, "params.compute_time: \"zero\", \"measured\" or seconds >= 0",
+                    {{"field", "params.compute_time"}});
+      }
+    }
+    const Box3 box = proto::getBox(params, "params", "exploration_box");
+    auto cfg = sim::PlanningSessionConfig::FromRun(run, ro, box);
+    if (proto::has(params, "camera")) {
+      cfg.camera = proto::getCamera(params["camera"], "params.camera");
+      run.sim.camera = cfg.camera;
+    }
+    if (proto::has(params, "body_to_camera")) cfg.T_B_C = proto::getPose(params, "params", "body_to_camera");
+    std::string why;
+    if (!run.IsValid(&why) || !cfg.IsValid(&why))
+      proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
+    auto s = std::make_shared<Session>();
+    s->mode = mode;
+    s->planner_name = ro.planner;
+    s->sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
+    if (!(s->sample_rate_hz >= 0 && s->sample_rate_hz <= 1000))
+      proto::fail(ErrorClass::kInvalidParams, "params.sample_rate_hz: must be in [0, 1000]", {{"field", "params.sample_rate_hz"}});
+    s->status_interval_s = proto::getNumberOr(params, "params", "status_interval_s", 1.0);
+    if (!(s->status_interval_s > 0))
+      proto::fail(ErrorClass::kInvalidParams, "params.status_interval_s: must be > 0", {{"field", "params.status_interval_s"}});
+    s->planning = std::make_unique<sim::PlanningSession>(cfg);
+    if (!s->planning->init(&why)) {
+      const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
+      proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
+    }
+    {
+      std::lock_guard<std::mutex> lock(server_->mu);
+      if (static_cast<int>(server_->sessions.size()) >= server_->options.max_sessions)
+        proto::fail(ErrorClass::kSessionLimit,
+                    "the server already runs " + std::to_string(server_->sessions.size()) + " sessions (--max-sessions)",
+                    {{"max_sessions", server_->options.max_sessions}});
+      s->id = "s" + std::to_string(server_->next_session++);
+      server_->sessions[s->id] = s;
+    }
+    s->owner = weak_from_this();
+    if (!server_->options.record_dir.empty()) {
+      const std::string path = server_->options.record_dir + "/session-" + s->id + ".ndjson";
+      s->recorder = std::make_unique<Recorder>(path, s->id, unixNowS());
+      s->recorder->write("in", msg, "");
+    }
+    sessions_.push_back(s);
+    s->startWorker();
+    reply(s, id, has_id,
+          {{"session", s->id}, {"mode", mode}, {"planner", ro.planner}, {"config", proto::configToJson(run)},
+           {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
+  }
+
+  void onList(const json& id) {
+    json list = json::array();
+    for (const auto& s : sessions_)
+      list.push_back({{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name},
+                      {"state", s->exploring_flag ? "exploring" : "idle"}, {"frames", s->frames.load()},
+                      {"replans", s->replans.load()}});
+    size_t total;
+    {
+      std::lock_guard<std::mutex> lock(server_->mu);
+      total = server_->sessions.size();
+    }
+    send({{"id", id}, {"result", {{"sessions", list}, {"server_sessions", total}}}});
+  }
+
+  void onServerStats(const json& id) {
+    size_t sessions, connections;
+    {
+      std::lock_guard<std::mutex> lock(server_->mu);
+      sessions = server_->sessions.size();
+      connections = server_->connections.size();
+    }
+    const double up = std::chrono::duration<double>(std::chrono::steady_clock::now() - server_->started).count();
+    send({{"id", id},
+          {"result",
+           {{"uptime_s", up}, {"sessions", sessions}, {"connections", connections}, {"dropped_notifications", dropped_}}}});
+  }
+
+  void onSessionMethod(const std::shared_ptr<Session>& s, const std::string& method, const json& id, bool has_id,
+                       const json& params, std::string& attachment) {
+    auto self = shared_from_this();
+    if (method == "session.close") {
+      sessions_.erase(std::remove(sessions_.begin(), sessions_.end(), s), sessions_.end());
+      reply(s, id, has_id, {{"session", s->id}, {"closed", true}});
+      server_->closeSession(s->id);
+      return;
+    }
+    if (method == "odometry") {
+      planner::VehicleState st;
+      st.t_s = proto::getNumber(params, "params", "stamp");
+      st.p_W = proto::getVec3(params, "params", "position");
+      st.v_W = proto::has(params, "velocity") ? proto::getVec3(params, "params", "velocity") : Vec3::Zero();
+      st.a_W = proto::has(params, "acceleration") ? proto::getVec3(params, "params", "acceleration") : Vec3::Zero();
+      st.yaw_rad = proto::getNumber(params, "params", "yaw");
+      st.yaw_rate_radps = proto::getNumberOr(params, "params", "yaw_rate", 0.0);
+      s->post([self, s, st, id, has_id] {
+        s->planning->setState(st);
+        s->have_odom = true;
+        s->odom_wall = std::chrono::steady_clock::now();
+        self->reply(s, id, has_id, {{"stamp", st.t_s}});
+      });
+      return;
+    }
+    if (method == "frame.depth") {
+      const double stamp = proto::getNumber(params, "params", "stamp");
+      const Pose T_W_C = proto::getPose(params, "params", "pose");
+      const std::string enc = proto::getString(params, "params", "encoding");
+      sensing::DepthImage img;
+      if (enc == "16UC1") img.encoding = sensing::DepthEncoding::k16UC1;
+      else if (enc == "32FC1") img.encoding = sensing::DepthEncoding::k32FC1;
+      else
+        proto::fail(ErrorClass::kBadFrame, "params.encoding: must be \"16UC1\" or \"32FC1\", got \"" + enc + "\"",
+                    {{"field", "params.encoding"}});
+      img.width_px = static_cast<int>(proto::getInt(params, "params", "width", 1, 8192));
+      img.height_px = static_cast<int>(proto::getInt(params, "params", "height", 1, 8192));
+      const auto& cam = s->planning->config().camera;
+      if (img.width_px != cam.width_px || img.height_px != cam.height_px)
+        proto::fail(ErrorClass::kBadFrame,
+                    "params.width x params.height = " + std::to_string(img.width_px) + " x " + std::to_string(img.height_px) +
+                        " does not match the session camera " + std::to_string(cam.width_px) + " x " + std::to_string(cam.height_px),
+                    {{"field", "params.width"}});
+      std::string bytes;
+      if (proto::has(params, "data")) {
+        if (!params["data"].is_string() || !proto::base64Decode(params["data"].get<std::string>(), &bytes))
+          proto::fail(ErrorClass::kBadFrame, "params.data: expected base64 text", {{"field", "params.data"}});
+      } else {
+        bytes.swap(attachment);
+      }
+      const size_t expect = static_cast<size_t>(img.width_px) * img.height_px * img.bytesPerPixel();
+      if (bytes.size() != expect)
+        proto::fail(ErrorClass::kBadFrame,
+                    "image data is " + std::to_string(bytes.size()) + " bytes; " + std::to_string(img.width_px) + " x " +
+                        std::to_string(img.height_px) + " " + enc + " needs " + std::to_string(expect),
+                    {{"field", proto::has(params, "data") ? "params.data" : "attachment_bytes"},
+                     {"expected_bytes", expect}, {"got_bytes", bytes.size()}});
+      img.data.assign(bytes.begin(), bytes.end());
+      if (s->mode == "live") ++s->queued_frames;
+      s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id]() mutable {
+        if (s->mode == "live" && --s->queued_frames > 0) {
+          self->reply(s, id, has_id, {{"stamp", stamp}, {"skipped", true}});  // a newer frame waits
+          return;
+        }
+        const sim::FrameUpdate u = s->planning->integrateDepth(img, T_W_C);
+        self->afterFrame(s, stamp, u, id, has_id);
+      });
+      return;
+    }
+    if (method == "frame.points") {
+      const double stamp = proto::getNumber(params, "params", "stamp");
+      const Vec3 origin = proto::getVec3(params, "params", "origin");
+      std::vector<Vec3> pts;
+      if (proto::has(params, "points")) {
+        const json& p = params["points"];
+        if (!p.is_array()) proto::fail(ErrorClass::kInvalidParams, "params.points: expected an array of [x, y, z]", {{"field", "params.points"}});
+        pts.reserve(p.size());
+        for (size_t i = 0; i < p.size(); ++i) {
+          if (!p[i].is_array() || p[i].size() != 3 || !p[i][0].is_number() || !p[i][1].is_number() || !p[i][2].is_number())
+            proto::fail(ErrorClass::kInvalidParams, "params.points[" + std::to_string(i) + "]: expected [x, y, z]",
+                        {{"field", "params.points"}});
+          pts.emplace_back(p[i][0].get<double>(), p[i][1].get<double>(), p[i][2].get<double>());
+        }
+      } else {
+        if (attachment.size() % 12 != 0)
+          proto::fail(ErrorClass::kBadFrame, "attachment of " + std::to_string(attachment.size()) +
+                                                 " bytes is not a whole number of float32 x, y, z triples (12 bytes)",
+                      {{"field", "attachment_bytes"}});
+        const size_t n = attachment.size() / 12;
+        pts.reserve(n);
+        for (size_t i = 0; i < n; ++i) {
+          float f[3];
+          std::memcpy(f, attachment.data() + 12 * i, 12);
+          pts.emplace_back(f[0], f[1], f[2]);
+        }
+      }
+      for (const Vec3& p : pts)
+        if (!p.allFinite()) proto::fail(ErrorClass::kBadFrame, "params.points: every coordinate must be finite", {{"field", "params.points"}});
+      s->post([self, s, stamp, origin, pts = std::move(pts), id, has_id] {
+        const sim::FrameUpdate u = s->planning->integratePoints(pts, origin);
+        self->afterFrame(s, stamp, u, id, has_id);
+      });
+      return;
+    }
+    if (method == "explore.start" || method == "explore.stop") {
+      const bool start = method == "explore.start";
+      s->post([self, s, start, id, has_id] {
+        if (start && s->finished) {
+          self->send(errorReply(id, proto::makeError(ErrorClass::kWrongState, "exploration already finished: " + s->termination)),
+                     "", false, s);
+          return;
+        }
+        s->exploring = start;
+        s->exploring_flag = start;
+        self->reply(s, id, has_id, {{"state", self->stateName(*s)}});
+        self->sendStatus(s, s->last_stamp);
+      });
+      return;
+    }
+    if (method == "map.get") {
+      const bool b64 = proto::has(params, "encoding") && proto::getString(params, "params", "encoding") == "base64";
+      s->post([self, s, id, has_id, b64] {
+        char tmpl[] = "/tmp/faep-map-XXXXXX";
+        const int fd = mkstemp(tmpl);
+        if (fd < 0) {
+          self->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, "cannot create a temporary file")), "", false, s);
+          return;
+        }
+        ::close(fd);
+        const std::string path = std::string(tmpl) + ".bt";
+        std::rename(tmpl, path.c_str());
+        std::string why, bytes;
+        if (s->planning->map().writeBt(path, &why)) {
+          std::ifstream in(path, std::ios::binary);
+          bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+        }
+        std::remove(path.c_str());
+        if (bytes.empty()) {
+          self->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, "map export failed: " + why)), "", false, s);
+          return;
+        }
+        json r = {{"format", "octomap-bt"}, {"bytes", bytes.size()}, {"resolution_m", s->planning->map().resolution()},
+                  {"explored_volume_m3", s->planning->map().exploredVolumeM3()}};
+        if (b64) {
+          r["data"] = proto::base64Encode(bytes);
+          self->reply(s, id, has_id, r);
+        } else {
+          self->reply(s, id, has_id, r, bytes);
+        }
+      });
+      return;
+    }
+    if (method == "frontiers.get") {
+      s->post([self, s, id, has_id] {
+        json clusters = json::array();
+        for (const auto& f : s->planning->planner().frontiers().frontiers()) {
+          json vps = json::array();
+          for (size_t i = 0; i < f.viewpoints.size() && i < 5; ++i)
+            vps.push_back({{"position", {f.viewpoints[i].p_W.x(), f.viewpoints[i].p_W.y(), f.viewpoints[i].p_W.z()}},
+                           {"yaw", f.viewpoints[i].yaw_rad},
+                           {"visible_cells", f.viewpoints[i].visible_cells}});
+          clusters.push_back({{"uid", f.uid}, {"cell_count", f.cells.size()},
+                              {"mean", {f.mean_W.x(), f.mean_W.y(), f.mean_W.z()}}, {"box", proto::boxToJson(f.box_W)},
+                              {"viewpoints", vps}});
+        }
+        self->reply(s, id, has_id, {{"clusters", clusters}, {"frontier_count", s->planning->planner().frontierCount()}});
+      });
+      return;
+    }
+    if (method == "stats") {
+      s->post([self, s, id, has_id] {
+        const auto& p = *s->planning;
+        self->reply(s, id, has_id,
+                    {{"session", s->id}, {"frames", p.framesIntegrated()}, {"replans", p.replans()},
+                     {"plan_failures", p.planFailures()}, {"explored_volume_m3", p.map().exploredVolumeM3()},
+                     {"frontier_count", p.planner().frontierCount()}, {"queue_depth", s->queueDepth()},
+                     {"stage_ms", proto::stageStatsToJson(p.timings().summary())}});
+      });
+      return;
+    }
+  }
+
+  static const char* stateName(const Session& s) {
+    if (s.finished) return "finished";
+    return s.exploring ? "exploring" : "idle";
+  }
+
+  // Worker thread: after a frame, the policy step (when exploring) and the replies.
+  void afterFrame(const std::shared_ptr<Session>& s, double stamp, const sim::FrameUpdate& u, const json& id, bool has_id) {
+    if (!u.ok) {
+      send(errorReply(id, proto::makeError(ErrorClass::kBadFrame, u.message)), "", false, s);
+      return;
+    }
+    ++s->frames;
+    s->last_stamp = stamp;
+    json result = {{"stamp", stamp}, {"explored_volume_m3", u.explored_volume_m3}, {"frontier_count", u.frontier_count},
+                   {"rays_cast", u.rays_cast}, {"stage_ms", proto::stageTimesToJson(u.stage_ms)}, {"plan", nullptr},
+                   {"termination", nullptr}};
+    if (s->exploring && !s->finished) {
+      double t = stamp;
+      if (s->mode == "live" && s->have_odom) {
+        t = s->planning->state().t_s +
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - s->odom_wall).count();
+        planner::VehicleState st = s->planning->state();
+        st.t_s = t;
+        s->planning->setState(st);
+      }
+      const sim::StepResult r = s->planning->step(t);
+      if (r.planned) {
+        json plan = {{"status", planner::toString(r.plan.status)}, {"message", r.plan.message},
+                     {"stage_ms", proto::stageTimesToJson(r.plan.stage_ms)}, {"trajectory_id", nullptr}};
+        if (r.plan.status == planner::PlanStatus::kOk) {
+          ++s->replans;
+          const int64_t tid = s->next_traj_id++;
+          json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
+          tp["session"] = s->id;
+          send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
+          plan["trajectory_id"] = tid;
+          plan["activation_stamp"] = r.activation_s;
+        }
+        result["plan"] = plan;
+      }
+      if (!r.termination.empty()) {
+        s->finished = true;
+        s->exploring = false;
+        s->exploring_flag = false;
+        s->termination = r.termination;
+        s->termination_detail = r.termination_detail;
+        result["termination"] = r.termination;
+      }
+      if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(s, stamp, &u, &r);
+    }
+    reply(s, id, has_id, result);
+  }
+
+  void sendStatus(const std::shared_ptr<Session>& s, double stamp, const sim::FrameUpdate* u = nullptr,
+                  const sim::StepResult* r = nullptr) {
+    s->next_status_stamp = stamp + s->status_interval_s;
+    const auto& p = *s->planning;
+    json st = {{"session", s->id},
+               {"stamp", stamp},
+               {"state", stateName(*s)},
+               {"explored_volume_m3", p.map().exploredVolumeM3()},
+               {"frontier_count", p.planner().frontierCount()},
+               {"frames", p.framesIntegrated()},
+               {"replans", p.replans()},
+               {"plan_failures", p.planFailures()},
+               {"stage_ms", r && r->planned ? proto::stageTimesToJson(r->plan.stage_ms) : json::object()},
+               {"termination", s->finished ? json(s->termination) : json()},
+               {"termination_detail", s->finished ? json(s->termination_detail) : json()}};
+    // Status is droppable: a newer one follows.
+    send({{"method", "status"}, {"params", st}}, "", !s->finished, s);
+  }
+
+  std::shared_ptr<Server::Impl> server_;
+  tcp::socket socket_;
+  asio::strand<tcp::socket::executor_type> strand_;
+  Framer framer_;
+  std::array<char, 1 << 16> buf_{};
+  asio::steady_timer retry_timer_;
+  std::deque<std::string> outq_;
+  size_t out_bytes_ = 0;
+  bool writing_ = false, closed_ = false, cleaned_ = false, close_after_write_ = false, authenticated_ = false;
+  uint64_t dropped_ = 0;
+  std::vector<std::shared_ptr<Session>> sessions_;
+};
+
+}  // namespace
+
+void Server::Impl::accept() {
+  auto self = shared_from_this();
+  acceptor.async_accept(asio::make_strand(io), [self](boost::system::error_code ec, tcp::socket socket) {
+    if (self->stopping) return;
+    if (!ec) {
+      socket.set_option(tcp::no_delay(true), ec);
+      auto c = std::make_shared<Connection>(self, std::move(socket));
+      {
+        std::lock_guard<std::mutex> lock(self->mu);
+        self->connections.insert(c);
+      }
+      c->start();
+    }
+    self->accept();
+  });
+}
+
+void Server::Impl::closeSession(const std::string& id) {
+  std::shared_ptr<Session> s;
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = sessions.find(id);
+    if (it == sessions.end()) return;
+    s = it->second;
+    sessions.erase(it);
+  }
+  s->shutdown();
+}
+
+Server::Server(const ServerOptions& options) : impl_(std::make_shared<Impl>(options)) {}
+
+Server::~Server() {
+  stop();
+  std::vector<std::shared_ptr<Session>> left;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    for (auto& [id, s] : impl_->sessions) left.push_back(s);
+    impl_->sessions.clear();
+    impl_->connections.clear();
+  }
+  for (auto& s : left) s->shutdown();
+}
+
+bool Server::start(std::string* why) {
+  try {
+    boost::system::error_code ec;
+    const auto addr = asio::ip::make_address(impl_->options.host, ec);
+    if (ec) {
+      if (why) *why = "bad listen address '" + impl_->options.host + "': " + ec.message();
+      return false;
+    }
+    tcp::endpoint ep(addr, impl_->options.port);
+    impl_->acceptor.open(ep.protocol());
+    impl_->acceptor.set_option(tcp::acceptor::reuse_address(true));
+    impl_->acceptor.bind(ep);
+    impl_->acceptor.listen();
+    if (!impl_->options.record_dir.empty()) std::filesystem::create_directories(impl_->options.record_dir);
+  } catch (const std::exception& e) {
+    if (why) *why = "cannot listen on " + impl_->options.host + ":" + std::to_string(impl_->options.port) + ": " + e.what();
+    return false;
+  }
+  impl_->accept();
+  return true;
+}
+
+uint16_t Server::port() const {
+  boost::system::error_code ec;
+  return impl_->acceptor.local_endpoint(ec).port();
+}
+
+void Server::run() {
+  auto guard = asio::make_work_guard(impl_->io);
+  std::thread second([this] { impl_->io.run(); });  // two I/O threads; connections are strands
+  impl_->io.run();
+  second.join();
+}
+
+void Server::stop() {
+  if (impl_->stopping.exchange(true)) return;
+  auto impl = impl_;
+  asio::post(impl->io, [impl] {
+    boost::system::error_code ec;
+    impl->acceptor.close(ec);
+    std::vector<std::shared_ptr<Connection>> conns;
+    {
+      std::lock_guard<std::mutex> lock(impl->mu);
+      conns.assign(impl->connections.begin(), impl->connections.end());
+    }
+    for (auto& c : conns) c->closeFromServer();
+    // Give the final lines a moment to leave, then stop the loop.
+    auto timer = std::make_shared<asio::steady_timer>(impl->io, std::chrono::milliseconds(200));
+    timer->async_wait([impl, timer](boost::system::error_code) { impl->io.stop(); });
+  });
+}
+
+}  // namespace faep::server

@@ -1,0 +1,111 @@
+// One vehicle's planning side: its occupancy map, its planner and the replanning policy, driven by
+// depth frames / point clouds and odometry with stamps. The server wraps one per session; the
+// simulated vehicle (`faep sim-vehicle`) and `faep explore` drive it with the same call order:
+//   setState(state at t) -> integrateDepth(frame at t) -> step(t)
+// which is the order of Explorer::run (sim/src/explorer.cpp), so both produce the same plans.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "faep/common/timing.h"
+#include "faep/map/occupancy_map.h"
+#include "faep/planner/planner.h"
+#include "faep/sensing/camera.h"
+#include "faep/sim/explorer.h"
+
+namespace faep::sim {
+
+struct PlanningSessionConfig {
+  map::MapConfig map;
+  map::IntegrationConfig sensing;
+  planner::PlannerConfig planner;
+  // Planner name (planner::plannerNames()).
+  std::string planner_name = "classic";
+  Box3 exploration_box;
+  // Intrinsics of the depth frames this session receives.
+  sensing::PinholeCamera camera;
+  // Camera in the body frame (used by the FOV model's conventions; frames arrive as T_W_C).
+  Pose T_B_C = sensing::defaultBodyToCamera();
+  // After a failed plan, wait this long before asking again (s).
+  double retry_interval_s = 0.5;
+  // Terminate as `stuck` when no plan succeeded for this long while frontiers remain (s).
+  double stuck_timeout_s = 20.0;
+  // Planning latency charged before a new trajectory may start (lockstep); see ComputeTimeMode.
+  ComputeTimeMode compute_time = ComputeTimeMode::kZero;
+  double compute_time_fixed_s = 0.0;
+
+  bool IsValid(std::string* why) const;
+  // From a run configuration (map, sensing, planner, sim.camera/retry/stuck) and run options.
+  static PlanningSessionConfig FromRun(const RunConfig& run, const RunOptions& options, const Box3& box);
+};
+
+// What integrating one frame did.
+struct FrameUpdate {
+  bool ok = true;
+  std::string message;  // why the frame was rejected when !ok
+  StageTimes stage_ms;  // integrate, esdf (when the planner needs it), frontier stages
+  // After the update (before any planning): the measures a progress sample needs.
+  double explored_volume_m3 = 0.0;
+  int frontier_count = 0;
+  int rays_cast = 0;
+};
+
+// What one policy step did.
+struct StepResult {
+  bool planned = false;      // plan() was called
+  planner::PlanResult plan;  // valid when planned
+  // When the trajectory may start flying (>= its start time; later when compute time is charged).
+  double activation_s = 0.0;
+  double plan_wall_ms = 0.0;
+  // Set when the session ended: "no_frontier" or "stuck" (then termination_detail says why).
+  std::string termination;
+  std::string termination_detail;
+};
+
+class PlanningSession {
+ public:
+  explicit PlanningSession(const PlanningSessionConfig& config);
+  // False with a message when the configuration or planner name is invalid.
+  bool init(std::string* why);
+
+  // Odometry: the vehicle state at state.t_s.
+  void setState(const planner::VehicleState& state) { state_ = state; }
+  const planner::VehicleState& state() const { return state_; }
+
+  // Fuses a depth frame taken from T_W_C, then updates the ESDF and the frontiers.
+  FrameUpdate integrateDepth(const sensing::DepthImage& depth, const Pose& T_W_C);
+  // Fuses a point cloud measured from origin_W, then the same updates.
+  FrameUpdate integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W);
+
+  // The replanning policy at time t_s: activates a pending trajectory whose time has come, then
+  // plans when nothing is pending, the retry delay has passed and the planner wants to.
+  StepResult step(double t_s);
+
+  bool terminated() const { return !termination_.empty(); }
+  const std::string& termination() const { return termination_; }
+  const map::OccupancyMap& map() const { return *map_; }
+  const planner::ExplorationPlanner& planner() const { return *planner_; }
+  const PlanningSessionConfig& config() const { return config_; }
+  const StageTimingLog& timings() const { return timings_; }
+  int replans() const { return replans_; }
+  int planFailures() const { return plan_failures_; }
+  int framesIntegrated() const { return frames_; }
+
+ private:
+  FrameUpdate finishUpdate(const map::IntegrationResult& integ, double integrate_ms);
+
+  PlanningSessionConfig config_;
+  std::unique_ptr<map::OccupancyMap> map_;
+  std::unique_ptr<planner::ExplorationPlanner> planner_;
+  planner::VehicleState state_;
+  std::shared_ptr<const planner::Trajectory> current_, pending_;
+  double pending_activation_s_ = 0.0;
+  double last_success_s_ = 0.0, next_retry_s_ = 0.0;
+  std::string termination_;
+  StageTimingLog timings_;
+  int replans_ = 0, plan_failures_ = 0, frames_ = 0;
+};
+
+}  // namespace faep::sim

@@ -1,0 +1,131 @@
+// The per-vehicle planning session (map + planner + replanning policy); see planning_session.h.
+#include "faep/sim/planning_session.h"
+
+#include <algorithm>
+
+namespace faep::sim {
+
+bool PlanningSessionConfig::IsValid(std::string* why) const {
+  if (!map.IsValid(why) || !sensing.IsValid(why) || !planner.IsValid(why)) return false;
+  if (!camera.IsValid(why)) {
+    if (why) *why = "camera." + *why;
+    return false;
+  }
+  auto fail = [&](const std::string& m) {
+    if (why) *why = m;
+    return false;
+  };
+  if (exploration_box.empty() || exploration_box.volume_m3() <= 0)
+    return fail("exploration_box must have min < max on every axis");
+  if (exploration_box.volume_m3() > 1e6) return fail("exploration_box volume must be <= 1e6 m3");
+  if (!(retry_interval_s >= 0)) return fail("retry_interval_s must be >= 0");
+  if (!(stuck_timeout_s > 0)) return fail("stuck_timeout_s must be > 0");
+  if (!(compute_time_fixed_s >= 0)) return fail("compute_time_fixed_s must be >= 0");
+  return true;
+}
+
+PlanningSessionConfig PlanningSessionConfig::FromRun(const RunConfig& run, const RunOptions& options,
+                                                     const Box3& box) {
+  PlanningSessionConfig c;
+  c.map = run.map;
+  c.sensing = run.sensing;
+  c.planner = run.planner;
+  c.planner_name = options.planner;
+  c.exploration_box = box;
+  c.camera = run.sim.camera;
+  c.retry_interval_s = run.sim.retry_interval_s;
+  c.stuck_timeout_s = run.sim.stuck_timeout_s;
+  c.compute_time = options.compute_time;
+  c.compute_time_fixed_s = options.compute_time_fixed_s;
+  return c;
+}
+
+PlanningSession::PlanningSession(const PlanningSessionConfig& config) : config_(config) {}
+
+bool PlanningSession::init(std::string* why) {
+  if (!config_.IsValid(why)) return false;
+  map_ = std::make_unique<map::OccupancyMap>(config_.map, config_.exploration_box);
+  const auto fov = sensing::FovModel::FromCamera(config_.camera, config_.sensing.max_range_m);
+  planner_ = planner::makePlanner(config_.planner_name, config_.planner, fov, why);
+  return planner_ != nullptr;
+}
+
+FrameUpdate PlanningSession::integrateDepth(const sensing::DepthImage& depth, const Pose& T_W_C) {
+  Stopwatch sw;
+  const map::IntegrationResult integ = map_->integrateDepth(depth, config_.camera, T_W_C, config_.sensing);
+  return finishUpdate(integ, sw.elapsedMs());
+}
+
+FrameUpdate PlanningSession::integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W) {
+  Stopwatch sw;
+  const map::IntegrationResult integ = map_->integratePoints(points_W, origin_W, config_.sensing);
+  return finishUpdate(integ, sw.elapsedMs());
+}
+
+FrameUpdate PlanningSession::finishUpdate(const map::IntegrationResult& integ, double integrate_ms) {
+  FrameUpdate out;
+  if (!integ.ok) {
+    out.ok = false;
+    out.message = integ.message;
+    return out;
+  }
+  ++frames_;
+  out.rays_cast = integ.rays_cast;
+  Stopwatch sw;
+  if (planner_->needsEsdf()) {
+    map_->updateEsdf(integ.updated_box);
+    out.stage_ms["esdf"] = sw.elapsedMs();
+  }
+  for (const auto& [stage, ms] : planner_->onMapUpdate(*map_, integ.updated_box)) out.stage_ms[stage] = ms;
+  out.stage_ms["integrate"] = integrate_ms;
+  timings_.add(out.stage_ms);
+  out.explored_volume_m3 = map_->exploredVolumeM3();
+  out.frontier_count = planner_->frontierCount();
+  return out;
+}
+
+StepResult PlanningSession::step(double t) {
+  StepResult out;
+  if (terminated()) {
+    out.termination = termination_;
+    return out;
+  }
+  if (pending_ && t >= pending_activation_s_) {
+    current_ = pending_;
+    pending_.reset();
+  }
+  if (pending_ || t < next_retry_s_) return out;
+  if (!planner_->wantsReplan(*map_, state_, current_.get())) return out;
+  Stopwatch sw;
+  out.plan = planner_->plan(*map_, state_, current_.get());
+  out.planned = true;
+  out.plan_wall_ms = sw.elapsedMs();
+  const double plan_wall_s = out.plan_wall_ms / 1000.0;
+  if (out.plan.stage_ms.count("total") == 0) out.plan.stage_ms["total"] = out.plan_wall_ms;
+  timings_.add(out.plan.stage_ms);
+  double charged_s = 0.0;
+  if (config_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
+  if (config_.compute_time == ComputeTimeMode::kFixed) charged_s = config_.compute_time_fixed_s;
+  if (out.plan.status == planner::PlanStatus::kOk) {
+    pending_ = out.plan.trajectory;
+    pending_activation_s_ = std::max(t + charged_s, pending_->startTimeS());
+    out.activation_s = pending_activation_s_;
+    ++replans_;
+    last_success_s_ = t;
+    return out;
+  }
+  if (out.plan.status == planner::PlanStatus::kNoFrontier) {
+    termination_ = out.termination = "no_frontier";
+    out.termination_detail = out.plan.message;
+    return out;
+  }
+  ++plan_failures_;
+  next_retry_s_ = t + std::max(config_.retry_interval_s, charged_s);
+  if (t - last_success_s_ > config_.stuck_timeout_s) {
+    termination_ = out.termination = "stuck";
+    out.termination_detail = out.plan.message;
+  }
+  return out;
+}
+
+}  // namespace faep::sim
