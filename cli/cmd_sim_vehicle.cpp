@@ -32,7 +32,7 @@ struct SimVehicleArgs {
   std::string token;
 };
 
-json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+proto::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
 void runSimVehicle(const SimVehicleArgs& args) {
   using proto::json;

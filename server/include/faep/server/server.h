@@ -47,8 +47,10 @@ class Server {
   // returns.
   void stop();
 
- private:
+  // Implementation detail (public so that the connection code can name it).
   struct Impl;
+
+ private:
   std::shared_ptr<Impl> impl_;
 };
 
