@@ -16,7 +16,7 @@ file(GLOB FAEP_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/i
 foreach(src ${FAEP_INTEGRATION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main faep_warnings)
+  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto faep::client GTest::gtest_main faep_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     FAEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
@@ -24,3 +24,19 @@ foreach(src ${FAEP_INTEGRATION_TESTS})
   add_dependencies(${name} faep)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 1800)
 endforeach()
+
+# Protocol: every PROTOCOL.md example and the committed recording validate against schemas/v1
+# (python3-jsonschema of Debian, hence /usr/bin/python3).
+set(FAEP_PYTHON /usr/bin/python3)
+add_test(NAME protocol_examples_validate
+  COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/validate_messages.py
+          --protocol ${CMAKE_SOURCE_DIR}/proto-json/PROTOCOL.md)
+add_test(NAME protocol_recording_validate
+  COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/validate_messages.py
+          --recording ${CMAKE_CURRENT_SOURCE_DIR}/data/recordings/maze_4s.ndjson)
+# The Python client's own tests (they start faep serve themselves and run the maze example).
+add_test(NAME python_client_unittest
+  COMMAND ${FAEP_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/clients/python/tests -v)
+set_tests_properties(python_client_unittest PROPERTIES
+  ENVIRONMENT "FAEP_BIN=${CMAKE_BINARY_DIR}/bin/faep;PYTHONPATH=${CMAKE_SOURCE_DIR}/clients/python"
+  TIMEOUT 600)

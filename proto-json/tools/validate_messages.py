@@ -3,8 +3,9 @@
 
   validate_messages.py --protocol PROTOCOL.md       every ```json example, against the schema named
                                                     in the <!-- schema: FILE#POINTER --> line above it
-  validate_messages.py --recording FILE [FILE...]   every line of session recordings / transcripts
+  validate_messages.py --recording FILE [FILE...]   every line of session recordings
                                                     (format faep-recording/1, see PROTOCOL.md)
+  validate_messages.py --transcript FILE [FILE...]  the server's messages in a client transcript
 
 Exit status 0 when everything validates; the failures are listed otherwise.
 """
@@ -73,7 +74,7 @@ class Checker:
                 continue
             self.validate(instance, ref, where)
 
-    def recording(self, path):
+    def recording(self, path, outgoing_only=False):
         methods = {}  # request id -> method, for replies
         with open(path) as f:
             for n, line in enumerate(f, 1):
@@ -87,7 +88,9 @@ class Checker:
                 if "attachment_b64" in rec:
                     base64.b64decode(rec["attachment_b64"], validate=True)
                 msg = rec["msg"]
-                self.validate(msg, message_schema(msg, rec["dir"], methods), where)
+                ref = message_schema(msg, rec["dir"], methods)
+                if not (outgoing_only and rec["dir"] == "in"):
+                    self.validate(msg, ref, where)
 
 
 def message_schema(msg, direction, methods):
@@ -110,13 +113,18 @@ def message_schema(msg, direction, methods):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--protocol", help="PROTOCOL.md")
-    ap.add_argument("--recording", nargs="*", default=[], help="recordings or transcripts (NDJSON)")
+    ap.add_argument("--recording", nargs="*", default=[], help="recordings (NDJSON)")
+    ap.add_argument("--transcript", nargs="*", default=[],
+                    help="client transcripts in recording format: only the server's messages are checked "
+                         "(tests send invalid requests on purpose)")
     args = ap.parse_args()
     c = Checker()
     if args.protocol:
         c.protocol(args.protocol)
     for path in args.recording:
         c.recording(path)
+    for path in args.transcript:
+        c.recording(path, outgoing_only=True)
     print("validated %d messages, %d failures" % (c.checked, c.failures))
     return 1 if c.failures or c.checked == 0 else 0
 
