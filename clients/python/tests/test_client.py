@@ -1,0 +1,103 @@
+"""Tests of the Python faep/1 client against a real `faep serve` (FAEP_BIN, default build/bin/faep)."""
+import math
+import os
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.join(HERE, ".."))
+sys.path.insert(0, os.path.join(HERE, "..", "examples"))
+
+from faep_client import Client, FaepError  # noqa: E402
+
+FAEP = os.environ.get("FAEP_BIN", os.path.join(HERE, "..", "..", "..", "build", "bin", "faep"))
+CAM = {"width": 8, "height": 6, "fx": 4.767, "fy": 5.196, "cx": 4.0, "cy": 3.0}
+BOX = ((-4, -4, 0), (4, 4, 2))
+POSE_Q = (0.5, -0.5, 0.5, -0.5)  # camera looking along +x from a level body
+
+
+class ClientTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.server = subprocess.Popen([FAEP, "serve", "--listen", "127.0.0.1:0"], stdout=subprocess.PIPE,
+                                      stderr=subprocess.DEVNULL, text=True)
+        line = cls.server.stdout.readline()
+        cls.port = int(line.strip().rsplit(":", 1)[1])
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(timeout=20)
+        cls.server.stdout.close()
+        cls.tmp.cleanup()
+
+    def client(self):
+        return Client("127.0.0.1", self.port)
+
+    def test_hello_and_sessions(self):
+        with self.client() as c:
+            self.assertEqual(c.server_hello["protocol"], "faep/1")
+            s = c.create_session(BOX, camera=CAM)
+            self.assertIn(s.id, [x["session"] for x in c.sessions()])
+            s.close()
+            self.assertNotIn(s.id, [x["session"] for x in c.sessions()])
+
+    def test_depth_as_bytes_and_base64(self):
+        with self.client() as c:
+            s = c.create_session(BOX, camera=CAM)
+            depth = bytes(8 * 6 * 2)  # all "no return": clears free space up to max range
+            r1 = s.send_depth(0.0, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q)
+            r2 = s.send_depth(0.1, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q, use_base64=True)
+            self.assertGreater(r1["explored_volume_m3"], 0)
+            self.assertGreaterEqual(r2["explored_volume_m3"], r1["explored_volume_m3"])
+            bt = s.get_map()
+            self.assertTrue(bt.startswith(b"# Octomap OcTree binary file"))
+            self.assertIn("clusters", s.frontiers())
+            self.assertEqual(s.stats()["frames"], 2)
+
+    def test_numpy_depth(self):
+        try:
+            import numpy as np
+        except ImportError:
+            self.skipTest("numpy not installed")
+        with self.client() as c:
+            s = c.create_session(BOX, camera=CAM)
+            r = s.send_depth(0.0, (-2.8, -2.7, 1.0), np.full((6, 8), 1500, dtype=np.uint16), orientation=POSE_Q)
+            self.assertGreater(r["explored_volume_m3"], 0)
+
+    def test_typed_errors(self):
+        with self.client() as c:
+            s = c.create_session(BOX, camera=CAM)
+            with self.assertRaises(FaepError) as e:
+                s.send_depth(0.0, (0, 0, 1), bytes(10), width=8, height=6)
+            self.assertEqual(e.exception.cls, "bad_frame")
+            with self.assertRaises(FaepError) as e:
+                s.send_depth(0.0, (0, 0, 1), bytes(96), width=8, height=6, orientation=(1, 1, 0, 0))
+            self.assertEqual(e.exception.cls, "bad_pose")
+            with self.assertRaises(FaepError) as e:
+                c.request("frame.depth", {"session": s.id})
+            self.assertEqual(e.exception.cls, "invalid_params")
+            self.assertEqual(e.exception.data["field"], "params.stamp")
+            with self.assertRaises(FaepError) as e:
+                c.request("teleport", {})
+            self.assertEqual(e.exception.cls, "method_not_found")
+            with self.assertRaises(ValueError):  # the client refuses to write NaN
+                s.send_odometry(0.0, (math.nan, 0, 1), 0.0, wait=True)
+            self.assertEqual(s.send_odometry(0.0, (0, 0, 1), 0.0, wait=True)["stamp"], 0.0)
+
+    def test_example_explores_maze(self):
+        gt = os.path.join(self.tmp.name, "maze.gt")
+        subprocess.run([FAEP, "scene-export", "--scene", "maze", "--out", gt], check=True, stdout=subprocess.DEVNULL)
+        import explore_maze
+        bt = os.path.join(self.tmp.name, "maze.bt")
+        rc = explore_maze.main(["--connect", "127.0.0.1:%d" % self.port, "--scene-file", gt, "--time-limit-s", "8",
+                                "--save-map", bt])
+        self.assertEqual(rc, 0)
+        self.assertGreater(os.path.getsize(bt), 100)
+
+
+if __name__ == "__main__":
+    unittest.main()
