@@ -5,3 +5,7 @@ if(FAEP_BENCH_SOURCES)
   target_include_directories(faep_bench SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(faep_bench PRIVATE faep::core faep::sim benchmark::benchmark_main ${OCTOMAP_LIBRARIES} faep_warnings)
 endif()
+
+# The faep/1 server: ingest throughput, request latency, in-process comparison.
+add_executable(faep_server_bench ${CMAKE_CURRENT_SOURCE_DIR}/server_throughput.cpp)
+target_link_libraries(faep_server_bench PRIVATE faep::server faep::client faep::sim faep::proto benchmark::benchmark faep_warnings)
