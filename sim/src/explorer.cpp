@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "faep/sim/depth_renderer.h"
+#include "faep/sim/planning_session.h"
 
 namespace faep::sim {
 
@@ -41,25 +42,27 @@ const char* toString(ComputeTimeMode m) {
 Explorer::Explorer(const Scene& scene, const RunConfig& config, const RunOptions& options)
     : scene_(scene), config_(config), options_(options) {}
 
+Explorer::~Explorer() = default;
+
+const map::OccupancyMap& Explorer::map() const { return session_->map(); }
+
 bool Explorer::init(std::string* why) {
   if (!config_.IsValid(why)) return false;
   if (!(options_.time_limit_s > 0)) {
     if (why) *why = "time limit " + std::to_string(options_.time_limit_s) + " s must be > 0";
     return false;
   }
-  map_ = std::make_unique<map::OccupancyMap>(config_.map, scene_.exploration_box);
-  const auto fov = sensing::FovModel::FromCamera(config_.sim.camera, config_.sensing.max_range_m);
-  planner_ = planner::makePlanner(options_.planner, config_.planner, fov, why);
-  if (!planner_) return false;
+  session_ = std::make_unique<PlanningSession>(PlanningSessionConfig::FromRun(config_, options_, scene_.exploration_box));
+  if (!session_->init(why)) return false;
   observable_idx_.clear();
-  for (const Vec3& p : observableVoxels(scene_)) observable_idx_.push_back(map_->worldToIndex(p));
+  for (const Vec3& p : observableVoxels(scene_)) observable_idx_.push_back(map().worldToIndex(p));
   return true;
 }
 
 double Explorer::coverageRatio() const {
   if (observable_idx_.empty()) return 0.0;
   size_t known = 0;
-  for (const Vec3i& idx : observable_idx_) known += map_->isKnown(idx) ? 1 : 0;
+  for (const Vec3i& idx : observable_idx_) known += map().isKnown(idx) ? 1 : 0;
   return static_cast<double>(known) / observable_idx_.size();
 }
 
@@ -78,17 +81,18 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   DepthRenderer renderer(scene_.truth, render_config);
   const Pose T_B_C = sensing::defaultBodyToCamera();
   const double dt = 1.0 / config_.sim.camera_rate_hz;
-  StageTimingLog timings;
+  StageTimingLog render_timings;
 
-  // Vehicle state (the commanded state under perfect tracking).
+  // Vehicle state (the commanded state under perfect tracking). The vehicle side keeps its own
+  // copy of the trajectory being flown; the planning session (the same class the server wraps)
+  // owns the map, the planner and the replanning policy.
   planner::VehicleState state;
   state.p_W = scene_.start_position_W;
   state.yaw_rad = scene_.start_yaw_rad;
   std::shared_ptr<const planner::Trajectory> current, pending;
   double pending_activation_s = 0.0;
-  double last_success_s = 0.0, next_retry_s = 0.0, next_progress_s = 0.0;
+  double next_progress_s = 0.0;
   bool in_collision = false;
-  Box3 esdf_dirty = Box3::Empty();  // map changes the ESDF has not seen yet
   double slow_since_s = -1.0;
   Vec3 prev_v = Vec3::Zero();
   report.termination = "time_limit";
@@ -96,9 +100,9 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   auto sampleProgress = [&](double t) {
     ProgressSample s;
     s.t_s = t;
-    s.explored_volume_m3 = map_->exploredVolumeM3();
+    s.explored_volume_m3 = map().exploredVolumeM3();
     s.coverage_ratio = coverageRatio();
-    s.frontiers = planner_->frontierCount();
+    s.frontiers = session_->planner().frontierCount();
     report.progress.push_back(s);
     if (on_progress) on_progress(s);
   };
@@ -161,78 +165,41 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     in_collision = colliding;
     report.flown.push_back({t, state.p_W, state.v_W, state.yaw_rad});
 
-    // 3. Sense and map.
+    // 3. Sense and map (odometry, then the frame, as a vehicle would send them).
+    session_->setState(state);
     const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
-    Stopwatch sw_map;
+    Stopwatch sw_render;
     const sensing::DepthImage depth = renderer.render(T_W_C, config_.sensing.pixel_skip);
-    const double render_ms = sw_map.elapsedMs();
-    sw_map.restart();
-    const map::IntegrationResult integ = map_->integrateDepth(depth, config_.sim.camera, T_W_C, config_.sensing);
-    const double integrate_ms = sw_map.elapsedMs();
+    render_timings.add("render", sw_render.elapsedMs());
+    session_->integrateDepth(depth, T_W_C);
     ++report.frames_integrated;
-    StageTimes frame_times;
-    esdf_dirty.expand(integ.updated_box);
-    for (const auto& [stage, ms] : planner_->onMapUpdate(*map_, integ.updated_box)) frame_times[stage] = ms;
-    frame_times["render"] = render_ms;
-    frame_times["integrate"] = integrate_ms;
-    timings.add(frame_times);
-
     if (t >= next_progress_s) {
       sampleProgress(t);
       next_progress_s += config_.sim.progress_interval_s;
     }
 
-    // 4. Plan when the policy says so.
-    if (pending || t < next_retry_s) continue;
-    if (!planner_->wantsReplan(*map_, state, current.get())) continue;
-    Stopwatch sw_plan;
-    if (planner_->needsEsdf() && !esdf_dirty.empty()) {
-      // The ESDF is brought up to date lazily, only before planning (FUEL updates it at 20 Hz).
-      map_->updateEsdf(esdf_dirty);
-      esdf_dirty = Box3::Empty();
+    // 4. The replanning policy.
+    const StepResult r = session_->step(t);
+    if (r.planned && r.plan.status == planner::PlanStatus::kOk && !r.dropped_late) {
+      pending = r.plan.trajectory;
+      pending_activation_s = r.activation_s;
     }
-    const double esdf_ms = sw_plan.elapsedMs();
-    planner::PlanResult plan = planner_->plan(*map_, state, current.get());
-    plan.stage_ms["esdf"] = esdf_ms;
-    const double plan_wall_s = sw_plan.elapsedMs() / 1000.0;
-    if (plan.stage_ms.count("total") == 0) plan.stage_ms["total"] = plan_wall_s * 1000.0;
-    timings.add(plan.stage_ms);
-    double charged_s = 0.0;
-    if (options_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
-    if (options_.compute_time == ComputeTimeMode::kFixed) charged_s = options_.compute_time_fixed_s;
-    planner_->setLastPlanningTime(charged_s);
-    if (plan.status == planner::PlanStatus::kOk && planner_->dropLatePlans() &&
-        t + charged_s > plan.trajectory->startTimeS() + 1e-9) {
-      // FAEP: planning took longer than the start offset; drop the plan and plan again.
-      ++report.late_plans;
-      continue;
-    }
-    if (plan.status == planner::PlanStatus::kOk) {
-      pending = plan.trajectory;
-      pending_activation_s = std::max(t + charged_s, pending->startTimeS());
-      ++report.replans;
-      last_success_s = t;
-      continue;
-    }
-    if (plan.status == planner::PlanStatus::kNoFrontier) {
-      // Let the vehicle finish what it flies (it may still be moving), then stop.
-      report.termination = "no_frontier";
-      report.termination_detail = plan.message;
-      break;
-    }
-    ++report.plan_failures;
-    next_retry_s = t + std::max(config_.sim.retry_interval_s, charged_s);
-    if (t - last_success_s > config_.sim.stuck_timeout_s) {
-      report.termination = "stuck";
-      report.termination_detail = plan.message;
+    if (!r.termination.empty()) {
+      report.termination = r.termination;
+      report.termination_detail = r.termination_detail;
       break;
     }
   }
   report.exploration_time_s = t;
   if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
   sampleProgress(t);
-  report.explored_volume_m3 = map_->exploredVolumeM3();
+  report.explored_volume_m3 = map().exploredVolumeM3();
   report.coverage_ratio = coverageRatio();
+  report.replans = session_->replans();
+  report.plan_failures = session_->planFailures();
+  report.late_plans = session_->latePlans();
+  StageTimingLog timings = session_->timings();
+  timings.merge(render_timings);
   report.stage_ms = timings.summary();
   report.wall_time_s = wall.elapsedMs() / 1000.0;
   report.realtime_factor = report.wall_time_s > 0 ? report.exploration_time_s / report.wall_time_s : 0.0;

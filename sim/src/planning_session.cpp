@@ -71,11 +71,7 @@ FrameUpdate PlanningSession::finishUpdate(const map::IntegrationResult& integ, d
   }
   ++frames_;
   out.rays_cast = integ.rays_cast;
-  Stopwatch sw;
-  if (planner_->needsEsdf()) {
-    map_->updateEsdf(integ.updated_box);
-    out.stage_ms["esdf"] = sw.elapsedMs();
-  }
+  esdf_dirty_.expand(integ.updated_box);
   for (const auto& [stage, ms] : planner_->onMapUpdate(*map_, integ.updated_box)) out.stage_ms[stage] = ms;
   out.stage_ms["integrate"] = integrate_ms;
   timings_.add(out.stage_ms);
@@ -97,7 +93,14 @@ StepResult PlanningSession::step(double t) {
   if (pending_ || t < next_retry_s_) return out;
   if (!planner_->wantsReplan(*map_, state_, current_.get())) return out;
   Stopwatch sw;
+  if (planner_->needsEsdf() && !esdf_dirty_.empty()) {
+    // The ESDF is brought up to date lazily, only before planning (FUEL updates it at 20 Hz).
+    map_->updateEsdf(esdf_dirty_);
+    esdf_dirty_ = Box3::Empty();
+  }
+  const double esdf_ms = sw.elapsedMs();
   out.plan = planner_->plan(*map_, state_, current_.get());
+  out.plan.stage_ms["esdf"] = esdf_ms;
   out.planned = true;
   out.plan_wall_ms = sw.elapsedMs();
   const double plan_wall_s = out.plan_wall_ms / 1000.0;
@@ -106,6 +109,14 @@ StepResult PlanningSession::step(double t) {
   double charged_s = 0.0;
   if (config_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
   if (config_.compute_time == ComputeTimeMode::kFixed) charged_s = config_.compute_time_fixed_s;
+  planner_->setLastPlanningTime(charged_s);
+  if (out.plan.status == planner::PlanStatus::kOk && planner_->dropLatePlans() &&
+      t + charged_s > out.plan.trajectory->startTimeS() + 1e-9) {
+    // FAEP: planning took longer than the start offset; drop the plan and plan again.
+    ++late_plans_;
+    out.dropped_late = true;
+    return out;
+  }
   if (out.plan.status == planner::PlanStatus::kOk) {
     pending_ = out.plan.trajectory;
     pending_activation_s_ = std::max(t + charged_s, pending_->startTimeS());

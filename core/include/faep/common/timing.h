@@ -35,6 +35,9 @@ class StageTimingLog {
  public:
   void add(const StageTimes& times);
   void add(const std::string& stage, double ms) { samples_[stage].push_back(ms); }
+  void merge(const StageTimingLog& other) {
+    for (const auto& [stage, v] : other.samples_) samples_[stage].insert(samples_[stage].end(), v.begin(), v.end());
+  }
   std::map<std::string, StageStats> summary() const;
 
  private:

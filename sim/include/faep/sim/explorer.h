@@ -16,6 +16,8 @@
 
 namespace faep::sim {
 
+class PlanningSession;
+
 struct SimConfig {
   // The simulated depth camera (defaults: 640 x 480, 80 x 60 deg) and its frame rate.
   sensing::PinholeCamera camera;
@@ -103,10 +105,11 @@ using ProgressCallback = std::function<void(const ProgressSample&)>;
 class Explorer {
  public:
   Explorer(const Scene& scene, const RunConfig& config, const RunOptions& options);
+  ~Explorer();
   // False with a message when the configuration or planner name is invalid.
   bool init(std::string* why);
   RunReport run(const ProgressCallback& on_progress = nullptr);
-  const map::OccupancyMap& map() const { return *map_; }
+  const map::OccupancyMap& map() const;
 
  private:
   double coverageRatio() const;
@@ -114,8 +117,7 @@ class Explorer {
   const Scene& scene_;
   RunConfig config_;
   RunOptions options_;
-  std::unique_ptr<map::OccupancyMap> map_;
-  std::unique_ptr<planner::ExplorationPlanner> planner_;
+  std::unique_ptr<PlanningSession> session_;
   std::vector<Vec3i> observable_idx_;  // observable voxels in map indices
 };
 

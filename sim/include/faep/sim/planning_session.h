@@ -45,7 +45,7 @@ struct PlanningSessionConfig {
 struct FrameUpdate {
   bool ok = true;
   std::string message;  // why the frame was rejected when !ok
-  StageTimes stage_ms;  // integrate, esdf (when the planner needs it), frontier stages
+  StageTimes stage_ms;  // integrate and the frontier stages (the ESDF is updated before planning)
   // After the update (before any planning): the measures a progress sample needs.
   double explored_volume_m3 = 0.0;
   int frontier_count = 0;
@@ -59,6 +59,8 @@ struct StepResult {
   // When the trajectory may start flying (>= its start time; later when compute time is charged).
   double activation_s = 0.0;
   double plan_wall_ms = 0.0;
+  // The plan succeeded but took longer than its start offset, and the planner drops such plans.
+  bool dropped_late = false;
   // Set when the session ended: "no_frontier" or "stuck" (then termination_detail says why).
   std::string termination;
   std::string termination_detail;
@@ -74,7 +76,7 @@ class PlanningSession {
   void setState(const planner::VehicleState& state) { state_ = state; }
   const planner::VehicleState& state() const { return state_; }
 
-  // Fuses a depth frame taken from T_W_C, then updates the ESDF and the frontiers.
+  // Fuses a depth frame taken from T_W_C, then updates the frontiers.
   FrameUpdate integrateDepth(const sensing::DepthImage& depth, const Pose& T_W_C);
   // Fuses a point cloud measured from origin_W, then the same updates.
   FrameUpdate integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W);
@@ -91,6 +93,7 @@ class PlanningSession {
   const StageTimingLog& timings() const { return timings_; }
   int replans() const { return replans_; }
   int planFailures() const { return plan_failures_; }
+  int latePlans() const { return late_plans_; }
   int framesIntegrated() const { return frames_; }
 
  private:
@@ -105,7 +108,8 @@ class PlanningSession {
   double last_success_s_ = 0.0, next_retry_s_ = 0.0;
   std::string termination_;
   StageTimingLog timings_;
-  int replans_ = 0, plan_failures_ = 0, frames_ = 0;
+  int replans_ = 0, plan_failures_ = 0, frames_ = 0, late_plans_ = 0;
+  Box3 esdf_dirty_ = Box3::Empty();  // map changes the ESDF has not seen yet
 };
 
 }  // namespace faep::sim
