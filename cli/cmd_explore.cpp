@@ -53,7 +53,7 @@ void setupExplore(CLI::App& app) {
   auto* sub = app.add_subcommand("explore", "Run one simulated exploration and write its report");
   sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene manifest/file path")
       ->capture_default_str();
-  sub->add_option("--planner", args->planner, "Planner: classic")->capture_default_str();
+  sub->add_option("--planner", args->planner, "Planner: classic, fuel or faep")->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the procedural scene and the planner")->capture_default_str();
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();
   sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")->capture_default_str();
