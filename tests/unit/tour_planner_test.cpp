@@ -1,0 +1,89 @@
+// The ATSP cost matrix of the tour planner (FUEL Eq. (5)-(6), FAEP Eq. (2)) on a hand-made map.
+#include "faep/tour/tour_planner.h"
+
+#include <gtest/gtest.h>
+
+#include "faep/tour/cost_terms.h"
+
+using faep::Box3;
+using faep::Vec3;
+using faep::Vec3i;
+using faep::frontier::FrontierConfig;
+using faep::frontier::FrontierFinder;
+using faep::map::Occupancy;
+using faep::map::OccupancyMap;
+using namespace faep::tour;
+
+namespace {
+
+class TourPlannerTest : public ::testing::Test {
+ protected:
+  TourPlannerTest() {
+    faep::map::MapConfig mc;
+    mc.margin_m = 0.5;
+    Box3 box;
+    box.min_m = Vec3(0, 0, 0);
+    box.max_m = Vec3(16, 8, 2);
+    map_ = std::make_unique<OccupancyMap>(mc, box);
+    // Known free for x < 4; unknown beyond: a frontier plane at x = 3.95 split into clusters.
+    const Vec3i n = map_->sizeVoxels();
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z) {
+          const Vec3i idx(x, y, z);
+          if (map_->isInBox(idx) && map_->indexToWorld(idx).x() < 4.0) map_->setOccupancy(idx, Occupancy::kFree);
+        }
+    finder_ = std::make_unique<FrontierFinder>(FrontierConfig{}, faep::sensing::FovModel{});
+    finder_->update(*map_, map_->explorationBox());
+  }
+  std::unique_ptr<OccupancyMap> map_;
+  std::unique_ptr<FrontierFinder> finder_;
+};
+
+TEST_F(TourPlannerTest, MatrixHasFreeReturnAndSymmetricBlock) {
+  ASSERT_GE(finder_->frontiers().size(), 2u);
+  TourPlanner tour(TourConfig{}, 2.0, 1.0, /*faep_terms=*/false);
+  tour.updateCosts(*map_, *finder_);
+  std::vector<const faep::frontier::Frontier*> clusters;
+  for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
+  const TourState state{Vec3(1, 4, 1), Vec3::Zero(), 0.0};
+  const Eigen::MatrixXd m = tour.costMatrix(*map_, clusters, state);
+  const int n = static_cast<int>(clusters.size());
+  ASSERT_EQ(m.rows(), n + 1);
+  for (int k = 0; k <= n; ++k) EXPECT_EQ(m(k, 0), 0.0);  // FUEL Eq. (6)
+  for (int i = 1; i <= n; ++i)
+    for (int j = 1; j <= n; ++j) EXPECT_DOUBLE_EQ(m(i, j), m(j, i));  // FUEL Eq. (5)
+  // Between two viewpoints in open known space: t_lb = max(straight / 2 m/s, yaw change / 1 rad/s).
+  const auto& a = clusters[0]->viewpoints.front();
+  const auto& b = clusters[1]->viewpoints.front();
+  EXPECT_NEAR(m(1, 2), timeLowerBound((a.p_W - b.p_W).norm(), a.yaw_rad, b.yaw_rad, 2.0, 1.0), 1e-9);
+  EXPECT_EQ(tour.cachedPairs(), static_cast<size_t>(n * (n - 1) / 2));
+}
+
+TEST_F(TourPlannerTest, FaepRowZeroAddsEdgeAndBottomRayTerms) {
+  TourConfig config;
+  config.b_min_xy_m = 7.0;  // box 16 x 8 x 2: x and y count, z does not
+  config.b_min_z_m = 6.75;
+  TourPlanner fuel(config, 2.0, 1.0, false), faep(config, 2.0, 1.0, true);
+  const TourState state{Vec3(2, 4, 1), Vec3::Zero(), 0.0};
+  for (const auto& f : finder_->frontiers()) {
+    const double d_kmin = edgeDistance(f.mean_W, map_->explorationBox(), Vec3(7.0, 7.0, 6.75));
+    // Viewpoints within d_thr = 3 m of the vehicle get a bottom ray; beyond the plane everything is
+    // unknown up to the box edge at x = 16, farther than h_max = 3 m: h_k = h_max, no bonus.
+    const double expected = config.w_b * d_kmin;
+    EXPECT_NEAR(faep.firstRowEntry(*map_, f, state) - fuel.firstRowEntry(*map_, f, state), expected, 1e-9);
+  }
+}
+
+TEST_F(TourPlannerTest, PlanPicksAReachableViewpoint) {
+  TourPlanner tour(TourConfig{}, 2.0, 1.0, true);
+  tour.updateCosts(*map_, *finder_);
+  const TourDecision d = tour.plan(*map_, *finder_, {Vec3(1, 4, 1), Vec3::Zero(), 0.0});
+  ASSERT_TRUE(d.ok) << d.message;
+  EXPECT_EQ(d.order.size(), finder_->frontiers().size());
+  EXPECT_EQ(d.target_uid, d.order.front());
+  EXPECT_LT(d.next.p_W.x(), 4.0);  // on the known side
+  EXPECT_FALSE(d.refined.empty());
+}
+
+}  // namespace
