@@ -25,7 +25,7 @@ bool TourConfig::IsValid(std::string* why) const {
   else if (!(max_decay > 0 && max_decay <= 1)) os << "tour.max_decay = " << max_decay << " must be in (0, 1]";
   else if (pair_step_voxels < 1 || pair_step_voxels > 10) os << "tour.pair_step_voxels = " << pair_step_voxels << " must be in [1, 10]";
   else if (pair_max_expansions < 1) os << "tour.pair_max_expansions = " << pair_max_expansions << " must be >= 1";
-  else if (refine_max_expansions < 1) os << "tour.refine_max_expansions = " << refine_max_expansions << " must be >= 1";
+  else if (refine_max_expansions < 0) os << "tour.refine_max_expansions = " << refine_max_expansions << " must be >= 0";
   else if (!(refine_detour_factor >= 1)) os << "tour.refine_detour_factor = " << refine_detour_factor << " must be >= 1";
   else if (!(pair_fail_penalty_m >= 0)) os << "tour.pair_fail_penalty_m = " << pair_fail_penalty_m << " must be >= 0";
   if (!os.str().empty()) {
@@ -55,6 +55,7 @@ double TourPlanner::pathLength(const map::OccupancyMap& map, const Vec3& a_W, co
 
 double TourPlanner::localPathLength(const map::OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) const {
   if (motion::lineOfSight(map, a_W, b_W)) return (b_W - a_W).norm();
+  if (config_.refine_max_expansions == 0) return config_.refine_detour_factor * (b_W - a_W).norm();
   motion::AstarConfig ac;
   ac.step_voxels = config_.pair_step_voxels;
   ac.max_expansions = config_.refine_max_expansions;
@@ -173,8 +174,12 @@ std::vector<frontier::Viewpoint> TourPlanner::refineLocal(const map::OccupancyMa
       }
       for (size_t k = 0; k < layers[i - 1].size(); ++k) {
         const auto& from = layers[i - 1][k];
-        const double c =
-            cost[i - 1][k] + viewpointCost(map, from.p_W, from.yaw_rad, Vec3::Zero(), to.p_W, to.yaw_rad, true);
+        // Between viewpoints: straight when in sight, else the detour factor (no search; these
+        // edges are the bulk of the refinement's cost).
+        const double len = motion::lineOfSight(map, from.p_W, to.p_W)
+                               ? (to.p_W - from.p_W).norm()
+                               : config_.refine_detour_factor * (to.p_W - from.p_W).norm();
+        const double c = cost[i - 1][k] + timeLowerBound(len, from.yaw_rad, to.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
         if (c < cost[i][j]) {
           cost[i][j] = c;
           parent[i][j] = static_cast<int>(k);

@@ -49,8 +49,10 @@ struct TourConfig {
   int pair_step_voxels = 3;
   int pair_max_expansions = 4000;
   double pair_fail_penalty_m = 100.0;
-  // Local refinement evaluates hundreds of edges per plan: a short A* budget there, and a failed
-  // search counts as refine_detour_factor x the straight distance (as FUEL's 1 ms budget does).
+  // Local refinement evaluates hundreds of edges per plan. Edges from the vehicle to the first
+  // layer get a short A* (this budget; 0 = none) when not in sight; edges between viewpoints are
+  // straight when in sight, else refine_detour_factor x the straight distance (FUEL bounds its
+  // searches there by 1 ms each; without a bound the refinement dominated the replan).
   int refine_max_expansions = 300;
   double refine_detour_factor = 1.5;
   // The ATSP solver. The default is deterministic (no time limit; iteration caps).
