@@ -1,8 +1,13 @@
-// `faep serve`: the faep/1 exploration planning server (loopback by default).
+// `faep serve`: the faep/1 exploration planning server (loopback by default). Limits, the token and
+// crash-safe sessions are options; `--config FILE` reads the same options from a TOML/INI file
+// (deploy/faep.toml is an example).
 #include <pthread.h>
 #include <signal.h>
 
+#include <boost/asio/ip/address.hpp>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <thread>
 
 #include "commands.h"
@@ -19,19 +24,65 @@ struct ServeArgs {
   size_t max_line_bytes = 1u << 20;
   size_t max_attachment_bytes = 16u << 20;
   std::string token;
+  std::string token_file;
+  bool insecure = false;
+  int max_connections = 64;
+  uint64_t max_map_voxels = 64ull << 20;
+  double idle_timeout_s = 300.0;
+  double max_request_rate_hz = 10000.0;
+  size_t max_outgoing_bytes = 64u << 20;
+  std::string state_dir;
+  double snapshot_interval_s = 1.0;
 };
+
+// The token: --token-file, else $FAEP_TOKEN, else --token (visible in `ps`: tests only).
+std::string resolveToken(const ServeArgs& args) {
+  if (!args.token_file.empty()) {
+    std::ifstream in(args.token_file);
+    if (!in) throw CommandError("--token-file " + args.token_file + ": cannot read");
+    std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
+    if (t.empty()) throw CommandError("--token-file " + args.token_file + ": empty");
+    return t;
+  }
+  if (const char* e = std::getenv("FAEP_TOKEN"); e && *e) return e;
+  return args.token;
+}
 
 void runServe(const ServeArgs& args) {
   server::ServerOptions o;
   if (!client::parseHostPort(args.listen, &o.host, &o.port))
     throw CommandError("--listen " + args.listen + ": expected HOST:PORT, e.g. 127.0.0.1:7447");
   if (args.max_sessions < 1) throw CommandError("--max-sessions must be >= 1");
+  if (args.max_connections < 1) throw CommandError("--max-connections must be >= 1");
+  if (args.max_map_voxels < 1) throw CommandError("--max-map-voxels must be >= 1");
+  if (!(args.idle_timeout_s >= 0)) throw CommandError("--idle-timeout-s must be >= 0 (0: never)");
+  if (!(args.max_request_rate_hz >= 0)) throw CommandError("--max-request-rate must be >= 0 (0: unlimited)");
+  if (args.max_outgoing_bytes < 1024) throw CommandError("--max-outgoing-bytes must be >= 1024");
+  if (!(args.snapshot_interval_s > 0)) throw CommandError("--snapshot-interval-s must be > 0");
   o.max_sessions = args.max_sessions;
   o.record_dir = args.record;
   o.max_line_bytes = args.max_line_bytes;
   o.max_attachment_bytes = args.max_attachment_bytes;
-  o.token = args.token;
+  o.token = resolveToken(args);
+  o.max_connections = args.max_connections;
+  o.max_map_voxels = args.max_map_voxels;
+  o.idle_timeout_s = args.idle_timeout_s;
+  o.max_request_rate_hz = args.max_request_rate_hz;
+  o.max_outgoing_bytes = args.max_outgoing_bytes;
+  o.state_dir = args.state_dir;
+  o.snapshot_interval_s = args.snapshot_interval_s;
   o.server_version = FAEP_VERSION;
+  boost::system::error_code ec;
+  const auto addr = boost::asio::ip::make_address(o.host, ec);
+  if (ec) throw CommandError("--listen " + args.listen + ": bad address: " + ec.message());
+  if (!addr.is_loopback() && o.token.empty()) {
+    if (!args.insecure)
+      throw CommandError("refusing to listen on " + o.host +
+                         " (not a loopback address) without a token: give --token-file FILE or set FAEP_TOKEN, "
+                         "or pass --insecure to serve anyone who can reach the port");
+    std::fprintf(stderr, "faep serve: WARNING: --insecure: listening on %s without a token\n", o.host.c_str());
+  }
   // SIGINT / SIGTERM go to one waiting thread (blocked everywhere else), which stops the server.
   sigset_t set;
   sigemptyset(&set);
@@ -44,6 +95,9 @@ void runServe(const ServeArgs& args) {
   // The first stdout line names the bound port (tests listen on port 0).
   std::printf("listening %s:%u\n", o.host.c_str(), static_cast<unsigned>(srv.port()));
   std::fflush(stdout);
+  if (!o.state_dir.empty())
+    std::fprintf(stderr, "faep serve: state dir %s, %d session(s) restored, snapshots every %.3g s\n", o.state_dir.c_str(),
+                 srv.restoredSessions(), o.snapshot_interval_s);
   std::thread signals([&srv, set] {
     int sig = 0;
     sigwait(&set, &sig);
@@ -60,14 +114,35 @@ void runServe(const ServeArgs& args) {
 void setupServe(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
   auto* sub = app.add_subcommand("serve", "Serve exploration planning sessions over TCP (protocol faep/1)");
+  sub->set_config("--config", "", "Read these options from a TOML/INI file (key = value, names without --)");
   sub->add_option("--listen", args->listen, "HOST:PORT to listen on (port 0: ephemeral, printed on stdout)")
       ->capture_default_str();
-  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions")->capture_default_str();
+  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")->capture_default_str();
+  sub->add_option("--max-connections", args->max_connections, "Concurrent connections")->capture_default_str();
+  sub->add_option("--max-map-voxels", args->max_map_voxels,
+                  "Largest session map: (exploration box + margin) / resolution^3 voxels")
+      ->capture_default_str();
+  sub->add_option("--idle-timeout-s", args->idle_timeout_s,
+                  "Close a connection silent for this long; expire detached sessions after it (0: never)")
+      ->capture_default_str();
+  sub->add_option("--max-request-rate", args->max_request_rate_hz,
+                  "Messages per second per connection; more get `rate_limited` (0: unlimited)")
+      ->capture_default_str();
+  sub->add_option("--max-outgoing-bytes", args->max_outgoing_bytes,
+                  "Outgoing queue per connection: past it status lines and superseded trajectories are dropped, "
+                  "past twice it the connection is closed")
+      ->capture_default_str();
   sub->add_option("--record", args->record, "Write each session's messages to DIR/session-<id>.ndjson");
   sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")->capture_default_str();
   sub->add_option("--max-attachment-bytes", args->max_attachment_bytes, "Largest accepted attachment")
       ->capture_default_str();
-  sub->add_option("--token", args->token, "Require this token in the client hello");
+  sub->add_option("--token-file", args->token_file, "Require the token in this file (first line) in the client hello");
+  sub->add_option("--token", args->token, "Require this token (prefer --token-file or FAEP_TOKEN: argv is public)");
+  sub->add_flag("--insecure", args->insecure, "Allow a non-loopback --listen address without a token");
+  sub->add_option("--state-dir", args->state_dir,
+                  "Crash-safe sessions: snapshot them here and restore them on start (session.resume)");
+  sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
+      ->capture_default_str();
   sub->callback([args] { runServe(*args); });
 }
 

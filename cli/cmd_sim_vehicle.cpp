@@ -4,9 +4,11 @@
 // planner, seed and compute time the report is the same as in-process (wall times aside).
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <thread>
 
 #include "commands.h"
 #include "faep/client/client.h"
@@ -30,6 +32,8 @@ struct SimVehicleArgs {
   std::string config;
   std::string mode = "lockstep";
   std::string token;
+  // On a lost connection, reconnect and session.resume for up to this long (s; 0: fail at once).
+  double reconnect_s = 0.0;
 };
 
 proto::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -65,6 +69,30 @@ void runSimVehicle(const SimVehicleArgs& args) {
   if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why);
   const std::string sid = created["session"];
   if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
+  // Crash-safe servers (--state-dir): after a lost connection, connect again and take the session
+  // over; the frame in flight is sent again.
+  int reconnects = 0;
+  auto reconnect = [&](const std::string& lost) {
+    if (!(args.reconnect_s > 0)) throw CommandError(lost);
+    std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
+    const auto t0 = std::chrono::steady_clock::now();
+    for (;;) {
+      std::string w;
+      cl.close();
+      if (cl.connect(host, port, &w, args.token)) {
+        json res;
+        if (cl.callOk("session.resume", {{"session", sid}}, &res, &w)) {
+          ++reconnects;
+          std::fprintf(stderr, "sim-vehicle: resumed %s (server has %d frames, last stamp %.2f s)\n", sid.c_str(),
+                       res.value("frames", 0), res.value("last_stamp", 0.0));
+          return;
+        }
+      }
+      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > args.reconnect_s)
+        throw CommandError("could not resume " + sid + " within --reconnect-s: " + w);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  };
 
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
@@ -198,7 +226,6 @@ void runSimVehicle(const SimVehicleArgs& args) {
     json odom = {{"session", sid},       {"stamp", t},           {"position", vec(state.p_W)},
                  {"velocity", vec(state.v_W)}, {"acceleration", vec(state.a_W)}, {"yaw", state.yaw_rad},
                  {"yaw_rate", state.yaw_rate_radps}};
-    if (!cl.notify("odometry", odom, &why)) throw CommandError(why);
     json fp = {{"session", sid},
                {"stamp", t},
                {"pose", proto::poseToJson(T_W_C, /*as_matrix=*/true)},  // lossless: same map as in-process
@@ -206,8 +233,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
                {"width", depth.width_px},
                {"height", depth.height_px}};
     client::Message reply;
-    if (!cl.call("frame.depth", fp, &reply, &why, std::string(depth.data.begin(), depth.data.end())))
-      throw CommandError(why);
+    const std::string depth_bytes(depth.data.begin(), depth.data.end());
+    while (!cl.notify("odometry", odom, &why) || !cl.call("frame.depth", fp, &reply, &why, depth_bytes)) reconnect(why);
     if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump());
     mirror.integrateDepth(depth, config.sim.camera, T_W_C, config.sensing);
     ++report.frames_integrated;
@@ -252,7 +279,10 @@ void runSimVehicle(const SimVehicleArgs& args) {
     }
   }
   json stats;
-  if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why);
+  if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) {
+    reconnect(why);
+    if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why);
+  }
   report.exploration_time_s = t;
   if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
   sampleProgress(t, stats["explored_volume_m3"].get<double>(), stats["frontier_count"].get<int>());
@@ -265,9 +295,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
   cl.callOk("session.close", {{"session", sid}}, nullptr, &why);
   cl.close();
   writeRunFiles(args.out, report, mirror, proto::configToJson(config).dump());
-  std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions; report: %s/report.json\n",
+  std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions, %d reconnects; report: %s/report.json\n",
               scene.name.c_str(), args.connect.c_str(), report.termination.c_str(), report.exploration_time_s,
-              report.flight_distance_m, report.coverage_ratio, report.collisions, args.out.c_str());
+              report.flight_distance_m, report.coverage_ratio, report.collisions, reconnects, args.out.c_str());
 }
 
 void setupSimVehicle(CLI::App& app) {
@@ -284,6 +314,9 @@ void setupSimVehicle(CLI::App& app) {
   sub->add_option("--config", args->config, "JSON configuration override (see faep config --dump)");
   sub->add_option("--mode", args->mode, "Session mode: lockstep or live")->capture_default_str();
   sub->add_option("--token", args->token, "Token for the server's hello");
+  sub->add_option("--reconnect-s", args->reconnect_s,
+                  "After a lost connection, reconnect and session.resume for up to this long (0: fail)")
+      ->capture_default_str();
   sub->callback([args] { runSimVehicle(*args); });
 }
 

@@ -26,6 +26,8 @@ int errorCode(ErrorClass c) {
     case ErrorClass::kUnauthorized: return -32009;
     case ErrorClass::kFramingError: return -32010;
     case ErrorClass::kOverloaded: return -32011;
+    case ErrorClass::kRateLimited: return -32012;
+    case ErrorClass::kConnectionLimit: return -32013;
   }
   return -32603;
 }
@@ -48,6 +50,8 @@ const char* errorClassName(ErrorClass c) {
     case ErrorClass::kUnauthorized: return "unauthorized";
     case ErrorClass::kFramingError: return "framing_error";
     case ErrorClass::kOverloaded: return "overloaded";
+    case ErrorClass::kRateLimited: return "rate_limited";
+    case ErrorClass::kConnectionLimit: return "connection_limit";
   }
   return "internal_error";
 }

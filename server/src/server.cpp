@@ -2,6 +2,7 @@
 // workers (one thread each, so a busy session never stalls another), recording (server.h).
 #include "faep/server/server.h"
 
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -20,6 +21,7 @@
 #include <sstream>
 #include <thread>
 
+#include "faep/map/map_snapshot.h"
 #include "faep/proto/config_json.h"
 #include "faep/proto/messages.h"
 #include "faep/proto/version.h"
@@ -49,6 +51,55 @@ std::string frame(json msg, const std::string& attachment) {
 }
 
 json errorReply(const json& id, const proto::Error& e) { return {{"id", id}, {"error", proto::errorToJson(e)}}; }
+
+// Token check whose time does not depend on where the strings differ (only on their lengths).
+bool constantTimeEquals(const std::string& a, const std::string& b) {
+  volatile unsigned char diff = a.size() == b.size() ? 0 : 1;
+  const size_t n = std::max(a.size(), b.size());
+  for (size_t i = 0; i < n; ++i) {
+    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
+    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
+    diff = static_cast<unsigned char>(diff | (x ^ y));
+  }
+  return diff == 0;
+}
+
+// Writes path atomically: a temporary file beside it, fsync, rename over path, fsync the folder.
+bool writeFileAtomic(const std::string& path, const std::string& header, const std::string& body, std::string* why) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  if (fd < 0) {
+    if (why) *why = "cannot create " + tmp;
+    return false;
+  }
+  bool ok = true;
+  for (const std::string* part : {&header, &body}) {
+    size_t off = 0;
+    while (ok && off < part->size()) {
+      const ssize_t w = ::write(fd, part->data() + off, part->size() - off);
+      if (w < 0 && errno == EINTR) continue;
+      if (w <= 0) ok = false;
+      else off += static_cast<size_t>(w);
+    }
+  }
+  ok = ok && ::fsync(fd) == 0;
+  ok = ::close(fd) == 0 && ok;
+  if (!ok || std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    if (why) *why = "cannot write " + path;
+    return false;
+  }
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  const int dfd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+  return true;
+}
+
+json vec3Json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
+Vec3 vec3From(const json& j) { return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); }
 
 // One session's NDJSON recording (PROTOCOL.md, "Recordings").
 class Recorder {
@@ -90,6 +141,17 @@ class Session {
   std::unique_ptr<Recorder> recorder;
   double sample_rate_hz = 20.0;
   double status_interval_s = 1.0;
+  // session.create's params, kept for snapshots (a restore rebuilds the session from them).
+  json create_params;
+  // Crash safety (empty path: off). Only the worker thread writes snapshots.
+  std::string snapshot_path;
+  double snapshot_interval_s = 1.0;
+  bool dirty = false;  // worker: changed since the last snapshot
+  std::chrono::steady_clock::time_point last_snapshot = std::chrono::steady_clock::now();
+  // Guarded by Server::Impl::mu: no live connection owns the session (restored, or its connection
+  // vanished); since when.
+  bool detached = false;
+  std::chrono::steady_clock::time_point detached_since;
 
   // Worker-thread state.
   bool exploring = false;
@@ -122,10 +184,13 @@ class Session {
     std::lock_guard<std::mutex> lock(mu_);
     return tasks_.size();
   }
-  // Stops after the task being run; queued tasks are dropped.
-  void shutdown() {
+  // Stops after the task being run; queued tasks are dropped. With final_snapshot the worker
+  // writes a last snapshot before it ends (graceful stop); otherwise the snapshot file is removed
+  // (the session is closed for good).
+  void shutdown(bool final_snapshot = false) {
     {
       std::lock_guard<std::mutex> lock(mu_);
+      if (!stop_) final_snapshot_ = final_snapshot;
       stop_ = true;
       tasks_.clear();
     }
@@ -139,31 +204,151 @@ class Session {
     }
   }
 
+  // Worker thread (or before the worker starts): the snapshot header (everything but the map).
+  json snapshotHeader() const {
+    const sim::PolicySnapshot p = planning->policySnapshot();
+    return {{"format", "faep-session-snapshot/1"},
+            {"session", id},
+            {"create_params", create_params},
+            {"exploring", exploring},
+            {"finished", finished},
+            {"termination", termination},
+            {"termination_detail", termination_detail},
+            {"next_traj_id", next_traj_id},
+            {"next_status_stamp", next_status_stamp},
+            {"last_stamp", last_stamp},
+            {"have_odom", have_odom},
+            {"policy",
+             {{"t_s", p.state.t_s}, {"p_W", vec3Json(p.state.p_W)}, {"v_W", vec3Json(p.state.v_W)},
+              {"a_W", vec3Json(p.state.a_W)}, {"yaw_rad", p.state.yaw_rad}, {"yaw_rate_radps", p.state.yaw_rate_radps},
+              {"last_success_s", p.last_success_s}, {"next_retry_s", p.next_retry_s}, {"termination", p.termination},
+              {"replans", p.replans}, {"plan_failures", p.plan_failures}, {"frames", p.frames},
+              {"late_plans", p.late_plans}}}};
+  }
+  // Worker thread: writes the snapshot now (atomically).
+  void snapshotNow() {
+    if (snapshot_path.empty() || !planning) return;
+    std::string why;
+    const std::string header = snapshotHeader().dump() + "\n";
+    if (!writeFileAtomic(snapshot_path, header, map::serializeMapSnapshot(planning->map()), &why))
+      std::fprintf(stderr, "faep serve: snapshot of %s failed: %s\n", id.c_str(), why.c_str());
+    dirty = false;
+    last_snapshot = std::chrono::steady_clock::now();
+  }
+  void snapshotIfDue() {
+    if (snapshot_path.empty() || !dirty) return;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - last_snapshot).count() >= snapshot_interval_s)
+      snapshotNow();
+  }
+
  private:
   void loop() {
+    const auto wait = std::chrono::duration<double>(std::max(0.01, snapshot_interval_s));
     for (;;) {
       std::function<void()> task;
       {
         std::unique_lock<std::mutex> lock(mu_);
-        cv_.wait(lock, [&] { return stop_ || !tasks_.empty(); });
-        if (stop_) return;
-        task = std::move(tasks_.front());
-        tasks_.pop_front();
+        if (snapshot_path.empty()) cv_.wait(lock, [&] { return stop_ || !tasks_.empty(); });
+        else cv_.wait_for(lock, wait, [&] { return stop_ || !tasks_.empty(); });
+        if (stop_) {
+          const bool keep = final_snapshot_;
+          lock.unlock();
+          if (keep) snapshotNow();
+          else if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
+          return;
+        }
+        if (!tasks_.empty()) {
+          task = std::move(tasks_.front());
+          tasks_.pop_front();
+        }
       }
-      task();
+      if (task) task();
+      snapshotIfDue();
     }
   }
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::function<void()>> tasks_;
   bool stop_ = false;
+  bool final_snapshot_ = false;
   std::thread worker_;
 };
+
+// A session from session.create's params (throws ProtocolError with the typed error); not yet
+// registered, no id, no worker. *config_out: the effective configuration for the reply.
+std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& options, json* config_out) {
+  // Configuration: the format of `faep config --dump`, applied onto the defaults.
+  sim::RunConfig run;
+  if (proto::has(params, "config")) {
+    std::string why;
+    if (!params["config"].is_object())
+      proto::fail(ErrorClass::kInvalidParams, "params.config: expected an object", {{"field", "params.config"}});
+    if (!proto::applyConfigJson(params["config"], &run, &why))
+      proto::fail(ErrorClass::kInvalidConfig, "params.config: " + why, {{"field", "params.config"}});
+  }
+  sim::RunOptions ro;
+  ro.planner = proto::has(params, "planner") ? proto::getString(params, "params", "planner") : "classic";
+  const std::string mode = proto::has(params, "mode") ? proto::getString(params, "params", "mode") : "lockstep";
+  if (mode != "live" && mode != "lockstep")
+    proto::fail(ErrorClass::kInvalidParams, "params.mode: must be \"live\" or \"lockstep\", got \"" + mode + "\"",
+                {{"field", "params.mode"}});
+  ro.compute_time = mode == "live" ? sim::ComputeTimeMode::kMeasured : sim::ComputeTimeMode::kZero;
+  if (proto::has(params, "compute_time") && mode == "lockstep") {
+    const json& ct = params["compute_time"];
+    if (ct.is_string() && ct == "zero") ro.compute_time = sim::ComputeTimeMode::kZero;
+    else if (ct.is_string() && ct == "measured") ro.compute_time = sim::ComputeTimeMode::kMeasured;
+    else if (ct.is_number() && ct.get<double>() >= 0) {
+      ro.compute_time = sim::ComputeTimeMode::kFixed;
+      ro.compute_time_fixed_s = ct.get<double>();
+    } else {
+      proto::fail(ErrorClass::kInvalidParams, "params.compute_time: \"zero\", \"measured\" or seconds >= 0",
+                  {{"field", "params.compute_time"}});
+    }
+  }
+  const Box3 box = proto::getBox(params, "params", "exploration_box");
+  auto cfg = sim::PlanningSessionConfig::FromRun(run, ro, box);
+  if (proto::has(params, "camera")) {
+    cfg.camera = proto::getCamera(params["camera"], "params.camera");
+    run.sim.camera = cfg.camera;
+  }
+  if (proto::has(params, "body_to_camera")) cfg.T_B_C = proto::getPose(params, "params", "body_to_camera");
+  std::string why;
+  if (!run.IsValid(&why) || !cfg.IsValid(&why))
+    proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
+  {
+    const double res = cfg.map.resolution_m;
+    double voxels = 1.0;
+    for (int k = 0; k < 3; ++k) voxels *= std::ceil((box.max_m[k] - box.min_m[k] + 2 * cfg.map.margin_m) / res);
+    if (voxels > static_cast<double>(options.max_map_voxels))
+      proto::fail(ErrorClass::kInvalidParams,
+                  "params.exploration_box: the map would have " + std::to_string(static_cast<uint64_t>(voxels)) +
+                      " voxels ((box + margin) / resolution^3), more than the server's limit of " +
+                      std::to_string(options.max_map_voxels) + " (--max-map-voxels)",
+                  {{"field", "params.exploration_box"}, {"voxels", voxels}, {"limit_voxels", options.max_map_voxels}});
+  }
+  auto s = std::make_shared<Session>();
+  s->create_params = params;
+  s->mode = mode;
+  s->planner_name = ro.planner;
+  s->sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
+  if (!(s->sample_rate_hz >= 0 && s->sample_rate_hz <= 1000))
+    proto::fail(ErrorClass::kInvalidParams, "params.sample_rate_hz: must be in [0, 1000]", {{"field", "params.sample_rate_hz"}});
+  s->status_interval_s = proto::getNumberOr(params, "params", "status_interval_s", 1.0);
+  if (!(s->status_interval_s > 0))
+    proto::fail(ErrorClass::kInvalidParams, "params.status_interval_s: must be > 0", {{"field", "params.status_interval_s"}});
+  s->planning = std::make_unique<sim::PlanningSession>(cfg);
+  if (!s->planning->init(&why)) {
+    const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
+    proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
+  }
+  *config_out = proto::configToJson(run);
+  return s;
+}
 
 }  // namespace
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
-  explicit Impl(const ServerOptions& o) : options(o), acceptor(io) {}
+  explicit Impl(const ServerOptions& o) : options(o), acceptor(io), tick_timer(io) {}
   ServerOptions options;
   asio::io_context io;
   tcp::acceptor acceptor;
@@ -172,10 +357,17 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::set<std::shared_ptr<Connection>> connections;
   uint64_t next_session = 1;
   std::atomic<bool> stopping{false};
+  std::atomic<uint64_t> dropped_total{0};
+  int restored = 0;
+  asio::steady_timer tick_timer;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   void accept();
   void closeSession(const std::string& id);
+  void detachSession(const std::shared_ptr<Session>& s);
+  // Once a second: detached sessions older than idle_timeout_s are closed.
+  void tick();
+  bool restoreSnapshots(std::string* why);
 };
 
 namespace {
@@ -187,9 +379,22 @@ class Connection : public std::enable_shared_from_this<Connection> {
         socket_(std::move(socket)),
         strand_(socket_.get_executor()),
         framer_(server_->options.max_line_bytes, server_->options.max_attachment_bytes),
-        retry_timer_(socket_.get_executor()) {}
+        retry_timer_(socket_.get_executor()),
+        idle_timer_(socket_.get_executor()) {
+    tokens_ = std::max(1.0, server_->options.max_request_rate_hz);
+    last_refill_ = std::chrono::steady_clock::now();
+  }
 
-  void start() {
+  // over_limit: the connection limit was reached; the client gets a final error and nothing else.
+  void start(bool over_limit = false) {
+    if (over_limit) {
+      sendAndClose(proto::makeError(ErrorClass::kConnectionLimit,
+                                    "the server already serves " + std::to_string(server_->options.max_connections) +
+                                        " connections (--max-connections); try again later",
+                                    {{"max_connections", server_->options.max_connections}}));
+      return;
+    }
+    armIdleTimer();
     json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.points", "attachments", "base64",
                  "map.get:octomap-bt", "frontiers.get", "record"};
     json hello = {{"method", "hello"},
@@ -202,7 +407,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
                     {"limits",
                      {{"max_line_bytes", server_->options.max_line_bytes},
                       {"max_attachment_bytes", server_->options.max_attachment_bytes},
-                      {"max_sessions", server_->options.max_sessions}}}}}};
+                      {"max_sessions", server_->options.max_sessions},
+                      {"max_connections", server_->options.max_connections},
+                      {"max_map_voxels", server_->options.max_map_voxels},
+                      {"idle_timeout_s", server_->options.idle_timeout_s},
+                      {"max_request_rate_hz", server_->options.max_request_rate_hz}}}}}};
     send(hello);
     read();
   }
@@ -211,17 +420,22 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void send(json msg, std::string attachment = std::string(), bool droppable = false,
             const std::shared_ptr<Session>& record_for = nullptr) {
     if (record_for && record_for->recorder) record_for->recorder->write("out", msg, attachment);
+    Outgoing o;
+    o.droppable = droppable;
+    if (msg.contains("method") && msg["method"] == "trajectory") {
+      o.trajectory = true;
+      o.session = msg["params"].value("session", "");
+    }
+    o.data = frame(std::move(msg), attachment);
     auto self = shared_from_this();
-    asio::post(strand_, [self, data = frame(std::move(msg), attachment), droppable]() mutable {
-      self->enqueue(std::move(data), droppable);
-    });
+    asio::post(strand_, [self, o = std::move(o)]() mutable { self->enqueue(std::move(o)); });
   }
 
   // Thread-safe: a final error line, then close.
   void sendAndClose(const proto::Error& e) {
     auto self = shared_from_this();
     asio::post(strand_, [self, data = frame(errorReply(nullptr, e), "")]() mutable {
-      self->enqueue(std::move(data), false);
+      self->enqueue(Outgoing{std::move(data)});
       self->close_after_write_ = true;
       if (!self->writing_) self->close();
     });
@@ -230,30 +444,87 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void closeFromServer() {
     auto self = shared_from_this();
     asio::post(strand_, [self] {
-      self->enqueue(frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, ""), false);
+      self->enqueue(Outgoing{frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, "")});
       self->close_after_write_ = true;
       if (!self->writing_) self->close();
     });
   }
 
  private:
-  void enqueue(std::string data, bool droppable) {
+  struct Outgoing {
+    std::string data;
+    bool droppable = false;   // status: a newer one follows
+    bool trajectory = false;  // superseded by a newer trajectory of the same session
+    std::string session;
+  };
+
+  // Slow-client policy: past max_outgoing_bytes queued, the oldest droppable lines (status) and
+  // trajectories superseded by a newer one of the same session are dropped first (the newest
+  // trajectory is always kept); a new status line that still does not fit is dropped; past twice
+  // the bound the client is not reading at all and the connection is closed (`overloaded`).
+  void enqueue(Outgoing o) {
     if (closed_) return;
     const size_t limit = server_->options.max_outgoing_bytes;
-    if (out_bytes_ + data.size() > limit && droppable) {
+    if (out_bytes_ + o.data.size() > limit) {
+      // The front line may be on the wire already: never drop it.
+      for (auto it = outq_.size() > 1 ? std::next(outq_.begin()) : outq_.end();
+           it != outq_.end() && out_bytes_ + o.data.size() > limit;) {
+        const bool superseded = o.trajectory && it->trajectory && it->session == o.session;
+        if (it->droppable || superseded) {
+          out_bytes_ -= it->data.size();
+          it = outq_.erase(it);
+          ++dropped_;
+          ++server_->dropped_total;
+        } else {
+          ++it;
+        }
+      }
+    }
+    if (out_bytes_ + o.data.size() > limit && o.droppable) {
       ++dropped_;
+      ++server_->dropped_total;
       return;
     }
-    if (out_bytes_ + data.size() > 2 * limit) {
+    if (out_bytes_ + o.data.size() > 2 * limit) {
       closed_ = true;  // a client that does not read; nothing more can be delivered in order
       boost::system::error_code ec;
       socket_.close(ec);
+      retry_timer_.cancel();
+      idle_timer_.cancel();
       cleanup();
       return;
     }
-    out_bytes_ += data.size();
-    outq_.push_back(std::move(data));
+    out_bytes_ += o.data.size();
+    outq_.push_back(std::move(o));
     if (!writing_) writeNext();
+  }
+
+  void armIdleTimer() {
+    if (!(server_->options.idle_timeout_s > 0) || closed_) return;
+    idle_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(server_->options.idle_timeout_s)));
+    auto self = shared_from_this();
+    idle_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code ec) {
+      if (ec || self->closed_) return;  // re-armed or closed
+      self->enqueue(Outgoing{frame({{"method", "shutdown"},
+                                    {"params", {{"reason", "idle for " + std::to_string(self->server_->options.idle_timeout_s) +
+                                                               " s (--idle-timeout-s)"}}}},
+                                   "")});
+      self->close_after_write_ = true;
+      if (!self->writing_) self->close();
+    }));
+  }
+
+  // Token bucket: false when this message is over the connection's request rate.
+  bool takeToken() {
+    const double rate = server_->options.max_request_rate_hz;
+    if (!(rate > 0)) return true;
+    const auto now = std::chrono::steady_clock::now();
+    tokens_ = std::min(std::max(1.0, rate), tokens_ + rate * std::chrono::duration<double>(now - last_refill_).count());
+    last_refill_ = now;
+    if (tokens_ < 1.0) return false;
+    tokens_ -= 1.0;
+    return true;
   }
 
   void writeNext() {
@@ -264,9 +535,9 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     writing_ = true;
     auto self = shared_from_this();
-    asio::async_write(socket_, asio::buffer(outq_.front()),
+    asio::async_write(socket_, asio::buffer(outq_.front().data),
                       asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t) {
-                        self->out_bytes_ -= self->outq_.front().size();
+                        self->out_bytes_ -= self->outq_.front().data.size();
                         self->outq_.pop_front();
                         if (ec) {
                           self->close();
@@ -294,6 +565,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
                                 self->close();
                                 return;
                               }
+                              self->armIdleTimer();
                               std::vector<FramerEvent> events;
                               self->framer_.feed(self->buf_.data(), n, &events);
                               for (auto& e : events) {
@@ -307,7 +579,18 @@ class Connection : public std::enable_shared_from_this<Connection> {
 
   void onEvent(FramerEvent& e) {
     switch (e.kind) {
-      case FramerEvent::Kind::kMessage: handle(e.message); break;
+      case FramerEvent::Kind::kMessage:
+        if (!takeToken()) {
+          const json& m = e.message.msg;
+          const json id = m.contains("id") && (m["id"].is_number_integer() || m["id"].is_string()) ? m["id"] : json();
+          send(errorReply(id, proto::makeError(ErrorClass::kRateLimited,
+                                               "more than " + std::to_string(server_->options.max_request_rate_hz) +
+                                                   " messages per second on this connection (--max-request-rate); message dropped",
+                                               {{"max_request_rate_hz", server_->options.max_request_rate_hz}})));
+          break;
+        }
+        handle(e.message);
+        break;
       case FramerEvent::Kind::kError: send(errorReply(e.id, e.error)); break;
       case FramerEvent::Kind::kFatal: sendAndClose(e.error); break;
     }
@@ -323,13 +606,20 @@ class Connection : public std::enable_shared_from_this<Connection> {
     socket_.shutdown(tcp::socket::shutdown_both, ec);
     socket_.close(ec);
     retry_timer_.cancel();
+    idle_timer_.cancel();
     cleanup();
   }
 
   void cleanup() {
     if (cleaned_) return;
     cleaned_ = true;
-    for (const auto& s : sessions_) server_->closeSession(s->id);
+    // A vanished client's sessions: closed, or kept (detached) for a reconnect when they are
+    // crash-safe; on a server stop they are snapshotted by the stop itself.
+    for (const auto& s : sessions_) {
+      if (server_->stopping) continue;
+      if (!server_->options.state_dir.empty()) server_->detachSession(s);
+      else server_->closeSession(s->id);
+    }
     sessions_.clear();
     std::lock_guard<std::mutex> lock(server_->mu);
     server_->connections.erase(shared_from_this());
@@ -362,6 +652,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
         proto::fail(ErrorClass::kUnauthorized, "send hello with the server's token first");
       if (method == "session.create") return onCreate(id, has_id, msg, params);
       if (method == "session.list") return onList(id);
+      if (method == "session.resume") return onResume(id, has_id, params);
       if (method == "stats" && !proto::has(params, "session")) return onServerStats(id);
       static const std::set<std::string> kSessionMethods = {"session.close", "frame.depth", "frame.points", "odometry",
                                                             "explore.start", "explore.stop", "map.get",
@@ -392,65 +683,16 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     if (!server_->options.token.empty()) {
       const std::string t = proto::has(params, "token") ? proto::getString(params, "params", "token") : "";
-      if (t != server_->options.token) proto::fail(ErrorClass::kUnauthorized, "params.token: missing or wrong");
+      if (!constantTimeEquals(t, server_->options.token))
+        proto::fail(ErrorClass::kUnauthorized, "params.token: missing or wrong", {{"field", "params.token"}});
       authenticated_ = true;
     }
     send({{"id", id}, {"result", {{"protocol", proto::kProtocolName}, {"version", server_->options.server_version}}}});
   }
 
   void onCreate(const json& id, bool has_id, const json& msg, const json& params) {
-    // Configuration: the format of `faep config --dump`, applied onto the defaults.
-    sim::RunConfig run;
-    if (proto::has(params, "config")) {
-      std::string why;
-      if (!params["config"].is_object())
-        proto::fail(ErrorClass::kInvalidParams, "params.config: expected an object", {{"field", "params.config"}});
-      if (!proto::applyConfigJson(params["config"], &run, &why))
-        proto::fail(ErrorClass::kInvalidConfig, "params.config: " + why, {{"field", "params.config"}});
-    }
-    sim::RunOptions ro;
-    ro.planner = proto::has(params, "planner") ? proto::getString(params, "params", "planner") : "classic";
-    const std::string mode = proto::has(params, "mode") ? proto::getString(params, "params", "mode") : "lockstep";
-    if (mode != "live" && mode != "lockstep")
-      proto::fail(ErrorClass::kInvalidParams, "params.mode: must be \"live\" or \"lockstep\", got \"" + mode + "\"",
-                  {{"field", "params.mode"}});
-    ro.compute_time = mode == "live" ? sim::ComputeTimeMode::kMeasured : sim::ComputeTimeMode::kZero;
-    if (proto::has(params, "compute_time") && mode == "lockstep") {
-      const json& ct = params["compute_time"];
-      if (ct.is_string() && ct == "zero") ro.compute_time = sim::ComputeTimeMode::kZero;
-      else if (ct.is_string() && ct == "measured") ro.compute_time = sim::ComputeTimeMode::kMeasured;
-      else if (ct.is_number() && ct.get<double>() >= 0) {
-        ro.compute_time = sim::ComputeTimeMode::kFixed;
-        ro.compute_time_fixed_s = ct.get<double>();
-      } else {
-        proto::fail(ErrorClass::kInvalidParams, "params.compute_time: \"zero\", \"measured\" or seconds >= 0",
-                    {{"field", "params.compute_time"}});
-      }
-    }
-    const Box3 box = proto::getBox(params, "params", "exploration_box");
-    auto cfg = sim::PlanningSessionConfig::FromRun(run, ro, box);
-    if (proto::has(params, "camera")) {
-      cfg.camera = proto::getCamera(params["camera"], "params.camera");
-      run.sim.camera = cfg.camera;
-    }
-    if (proto::has(params, "body_to_camera")) cfg.T_B_C = proto::getPose(params, "params", "body_to_camera");
-    std::string why;
-    if (!run.IsValid(&why) || !cfg.IsValid(&why))
-      proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
-    auto s = std::make_shared<Session>();
-    s->mode = mode;
-    s->planner_name = ro.planner;
-    s->sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
-    if (!(s->sample_rate_hz >= 0 && s->sample_rate_hz <= 1000))
-      proto::fail(ErrorClass::kInvalidParams, "params.sample_rate_hz: must be in [0, 1000]", {{"field", "params.sample_rate_hz"}});
-    s->status_interval_s = proto::getNumberOr(params, "params", "status_interval_s", 1.0);
-    if (!(s->status_interval_s > 0))
-      proto::fail(ErrorClass::kInvalidParams, "params.status_interval_s: must be > 0", {{"field", "params.status_interval_s"}});
-    s->planning = std::make_unique<sim::PlanningSession>(cfg);
-    if (!s->planning->init(&why)) {
-      const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
-      proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
-    }
+    json config_json;
+    auto s = buildSession(params, server_->options, &config_json);
     {
       std::lock_guard<std::mutex> lock(server_->mu);
       if (static_cast<int>(server_->sessions.size()) >= server_->options.max_sessions)
@@ -461,6 +703,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
       server_->sessions[s->id] = s;
     }
     s->owner = weak_from_this();
+    if (!server_->options.state_dir.empty()) {
+      s->snapshot_path = server_->options.state_dir + "/session-" + s->id + ".snap";
+      s->snapshot_interval_s = server_->options.snapshot_interval_s;
+      s->dirty = true;
+    }
     if (!server_->options.record_dir.empty()) {
       const std::string path = server_->options.record_dir + "/session-" + s->id + ".ndjson";
       s->recorder = std::make_unique<Recorder>(path, s->id, unixNowS());
@@ -469,8 +716,38 @@ class Connection : public std::enable_shared_from_this<Connection> {
     sessions_.push_back(s);
     s->startWorker();
     reply(s, id, has_id,
-          {{"session", s->id}, {"mode", mode}, {"planner", ro.planner}, {"config", proto::configToJson(run)},
+          {{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
+  }
+
+  // Takes over a detached session (restored after a restart, or left by a vanished connection).
+  void onResume(const json& id, bool has_id, const json& params) {
+    const std::string sid = proto::getString(params, "params", "session");
+    std::shared_ptr<Session> s;
+    {
+      std::lock_guard<std::mutex> lock(server_->mu);
+      auto it = server_->sessions.find(sid);
+      if (it != server_->sessions.end()) s = it->second;
+      if (!s)
+        proto::fail(ErrorClass::kSessionNotFound, "params.session: no session '" + sid + "' on this server",
+                    {{"field", "params.session"}});
+      if (!s->detached) {
+        for (const auto& own : sessions_)
+          if (own == s) proto::fail(ErrorClass::kWrongState, "params.session: '" + sid + "' is already this connection's",
+                                    {{"field", "params.session"}});
+        proto::fail(ErrorClass::kWrongState, "params.session: '" + sid + "' belongs to a live connection",
+                    {{"field", "params.session"}});
+      }
+      s->detached = false;
+    }
+    s->owner = weak_from_this();
+    sessions_.push_back(s);
+    auto self = shared_from_this();
+    s->post([self, s, id, has_id] {
+      self->reply(s, id, has_id,
+                  {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", s->planning->framesIntegrated()},
+                   {"last_stamp", s->last_stamp}, {"explored_volume_m3", s->planning->map().exploredVolumeM3()}});
+    });
   }
 
   void onList(const json& id) {
@@ -497,7 +774,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
     const double up = std::chrono::duration<double>(std::chrono::steady_clock::now() - server_->started).count();
     send({{"id", id},
           {"result",
-           {{"uptime_s", up}, {"sessions", sessions}, {"connections", connections}, {"dropped_notifications", dropped_}}}});
+           {{"uptime_s", up}, {"sessions", sessions}, {"connections", connections}, {"dropped_notifications", dropped_},
+            {"dropped_notifications_total", server_->dropped_total.load()}, {"restored_sessions", server_->restored}}}});
   }
 
   void onSessionMethod(const std::shared_ptr<Session>& s, const std::string& method, const json& id, bool has_id,
@@ -520,6 +798,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       s->post([self, s, st, id, has_id] {
         s->planning->setState(st);
         s->have_odom = true;
+        s->dirty = true;
         s->odom_wall = std::chrono::steady_clock::now();
         self->reply(s, id, has_id, {{"stamp", st.t_s}});
       });
@@ -614,6 +893,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
         }
         s->exploring = start;
         s->exploring_flag = start;
+        s->dirty = true;
         self->reply(s, id, has_id, {{"state", self->stateName(*s)}});
         self->sendStatus(s, s->last_stamp);
       });
@@ -695,6 +975,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     ++s->frames;
     s->last_stamp = stamp;
+    s->dirty = true;
     json result = {{"stamp", stamp}, {"explored_volume_m3", u.explored_volume_m3}, {"frontier_count", u.frontier_count},
                    {"rays_cast", u.rays_cast}, {"stage_ms", proto::stageTimesToJson(u.stage_ms)}, {"plan", nullptr},
                    {"termination", nullptr}};
@@ -760,7 +1041,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Framer framer_;
   std::array<char, 1 << 16> buf_{};
   asio::steady_timer retry_timer_;
-  std::deque<std::string> outq_;
+  asio::steady_timer idle_timer_;
+  double tokens_ = 1.0;
+  std::chrono::steady_clock::time_point last_refill_;
+  std::deque<Outgoing> outq_;
   size_t out_bytes_ = 0;
   bool writing_ = false, closed_ = false, cleaned_ = false, close_after_write_ = false, authenticated_ = false;
   uint64_t dropped_ = 0;
@@ -776,11 +1060,13 @@ void Server::Impl::accept() {
     if (!ec) {
       socket.set_option(tcp::no_delay(true), ec);
       auto c = std::make_shared<Connection>(self, std::move(socket));
+      bool over = false;
       {
         std::lock_guard<std::mutex> lock(self->mu);
+        over = static_cast<int>(self->connections.size()) >= self->options.max_connections;
         self->connections.insert(c);
       }
-      c->start();
+      c->start(over);
     }
     self->accept();
   });
@@ -798,6 +1084,113 @@ void Server::Impl::closeSession(const std::string& id) {
   s->shutdown();
 }
 
+void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
+  std::lock_guard<std::mutex> lock(mu);
+  if (!sessions.count(s->id)) return;
+  s->detached = true;
+  s->detached_since = std::chrono::steady_clock::now();
+  s->owner.reset();
+}
+
+void Server::Impl::tick() {
+  if (stopping) return;
+  std::vector<std::string> expired;
+  if (options.idle_timeout_s > 0) {
+    const auto now = std::chrono::steady_clock::now();
+    std::lock_guard<std::mutex> lock(mu);
+    for (const auto& [id, s] : sessions)
+      if (s->detached && std::chrono::duration<double>(now - s->detached_since).count() > options.idle_timeout_s)
+        expired.push_back(id);
+  }
+  for (const auto& id : expired) {
+    std::fprintf(stderr, "faep serve: detached session %s expired (--idle-timeout-s)\n", id.c_str());
+    closeSession(id);
+  }
+  auto self = shared_from_this();
+  tick_timer.expires_after(std::chrono::seconds(1));
+  tick_timer.async_wait([self](boost::system::error_code ec) {
+    if (!ec) self->tick();
+  });
+}
+
+bool Server::Impl::restoreSnapshots(std::string* why) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(options.state_dir, ec);
+  if (ec) {
+    if (why) *why = "--state-dir " + options.state_dir + ": " + ec.message();
+    return false;
+  }
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(options.state_dir)) {
+    const std::string name = e.path().filename().string();
+    if (name.size() > 9 && name.rfind("session-", 0) == 0 && e.path().extension() == ".snap") files.push_back(e.path());
+    if (e.path().extension() == ".tmp") fs::remove(e.path(), ec);  // a snapshot cut short by a crash
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    std::ifstream in(f, std::ios::binary);
+    std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const size_t nl = content.find('\n');
+    std::string err;
+    try {
+      if (nl == std::string::npos) throw std::runtime_error("no header line");
+      const json h = json::parse(content.substr(0, nl));
+      if (h.value("format", "") != "faep-session-snapshot/1") throw std::runtime_error("not a session snapshot");
+      json config_json;
+      auto s = buildSession(h.at("create_params"), options, &config_json);
+      s->id = h.at("session").get<std::string>();
+      s->exploring = h.at("exploring").get<bool>();
+      s->exploring_flag = s->exploring;
+      s->finished = h.at("finished").get<bool>();
+      s->termination = h.at("termination").get<std::string>();
+      s->termination_detail = h.at("termination_detail").get<std::string>();
+      s->next_traj_id = h.at("next_traj_id").get<int64_t>();
+      s->next_status_stamp = h.at("next_status_stamp").get<double>();
+      s->last_stamp = h.at("last_stamp").get<double>();
+      s->have_odom = h.at("have_odom").get<bool>();
+      s->odom_wall = std::chrono::steady_clock::now();
+      const json& p = h.at("policy");
+      sim::PolicySnapshot ps;
+      ps.state.t_s = p.at("t_s").get<double>();
+      ps.state.p_W = vec3From(p.at("p_W"));
+      ps.state.v_W = vec3From(p.at("v_W"));
+      ps.state.a_W = vec3From(p.at("a_W"));
+      ps.state.yaw_rad = p.at("yaw_rad").get<double>();
+      ps.state.yaw_rate_radps = p.at("yaw_rate_radps").get<double>();
+      ps.last_success_s = p.at("last_success_s").get<double>();
+      ps.next_retry_s = p.at("next_retry_s").get<double>();
+      ps.termination = p.at("termination").get<std::string>();
+      ps.replans = p.at("replans").get<int>();
+      ps.plan_failures = p.at("plan_failures").get<int>();
+      ps.frames = p.at("frames").get<int>();
+      ps.late_plans = p.at("late_plans").get<int>();
+      if (!s->planning->restore(ps, content.substr(nl + 1), &err)) throw std::runtime_error(err);
+      s->frames = ps.frames;
+      s->replans = ps.replans;
+      s->snapshot_path = f.string();
+      s->snapshot_interval_s = options.snapshot_interval_s;
+      s->detached = true;
+      s->detached_since = std::chrono::steady_clock::now();
+      const std::string& id = s->id;
+      if (id.size() > 1 && id[0] == 's') {
+        const uint64_t n = std::strtoull(id.c_str() + 1, nullptr, 10);
+        next_session = std::max(next_session, n + 1);
+      }
+      sessions[id] = s;
+      s->startWorker();
+      ++restored;
+      std::fprintf(stderr, "faep serve: restored session %s (%d frames, %.1f m3 explored) from %s\n", id.c_str(),
+                   ps.frames, s->planning->map().exploredVolumeM3(), f.string().c_str());
+    } catch (const proto::ProtocolError& e) {
+      std::fprintf(stderr, "faep serve: skipping snapshot %s: %s\n", f.string().c_str(), e.error.message.c_str());
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "faep serve: skipping snapshot %s: %s\n", f.string().c_str(), e.what());
+    }
+  }
+  return true;
+}
+
 Server::Server(const ServerOptions& options) : impl_(std::make_shared<Impl>(options)) {}
 
 Server::~Server() {
@@ -809,8 +1202,11 @@ Server::~Server() {
     impl_->sessions.clear();
     impl_->connections.clear();
   }
-  for (auto& s : left) s->shutdown();
+  // A graceful end keeps crash-safe sessions: each worker writes its last snapshot.
+  for (auto& s : left) s->shutdown(/*final_snapshot=*/true);
 }
+
+int Server::restoredSessions() const { return impl_->restored; }
 
 bool Server::start(std::string* why) {
   try {
@@ -826,11 +1222,13 @@ bool Server::start(std::string* why) {
     impl_->acceptor.bind(ep);
     impl_->acceptor.listen();
     if (!impl_->options.record_dir.empty()) std::filesystem::create_directories(impl_->options.record_dir);
+    if (!impl_->options.state_dir.empty() && !impl_->restoreSnapshots(why)) return false;
   } catch (const std::exception& e) {
     if (why) *why = "cannot listen on " + impl_->options.host + ":" + std::to_string(impl_->options.port) + ": " + e.what();
     return false;
   }
   impl_->accept();
+  impl_->tick();
   return true;
 }
 
@@ -852,6 +1250,7 @@ void Server::stop() {
   asio::post(impl->io, [impl] {
     boost::system::error_code ec;
     impl->acceptor.close(ec);
+    impl->tick_timer.cancel();
     std::vector<std::shared_ptr<Connection>> conns;
     {
       std::lock_guard<std::mutex> lock(impl->mu);

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 
+#include "faep/map/map_snapshot.h"
+
 namespace faep::sim {
 
 bool PlanningSessionConfig::IsValid(std::string* why) const {
@@ -137,6 +139,41 @@ StepResult PlanningSession::step(double t) {
     out.termination_detail = out.plan.message;
   }
   return out;
+}
+
+PolicySnapshot PlanningSession::policySnapshot() const {
+  PolicySnapshot p;
+  p.state = state_;
+  p.last_success_s = last_success_s_;
+  p.next_retry_s = next_retry_s_;
+  p.termination = termination_;
+  p.replans = replans_;
+  p.plan_failures = plan_failures_;
+  p.frames = frames_;
+  p.late_plans = late_plans_;
+  return p;
+}
+
+bool PlanningSession::restore(const PolicySnapshot& p, const std::string& map_blob, std::string* why) {
+  if (!map_ || !planner_) {
+    if (why) *why = "restore before init";
+    return false;
+  }
+  if (!map::deserializeMapSnapshot(map_blob, map_.get(), why)) return false;
+  state_ = p.state;
+  last_success_s_ = p.last_success_s;
+  next_retry_s_ = p.next_retry_s;
+  termination_ = p.termination;
+  replans_ = p.replans;
+  plan_failures_ = p.plan_failures;
+  frames_ = p.frames;
+  late_plans_ = p.late_plans;
+  current_.reset();
+  pending_.reset();
+  // The frontier structure is rebuilt from the restored map, as if the whole map had just changed.
+  planner_->onMapUpdate(*map_, map_->mapBox());
+  esdf_dirty_ = map_->mapBox();
+  return true;
 }
 
 }  // namespace faep::sim

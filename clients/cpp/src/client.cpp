@@ -37,6 +37,9 @@ void Client::close() {
     impl_->socket.shutdown(tcp::socket::shutdown_both, ec);
     impl_->socket.close(ec);
   }
+  // A later connect() starts afresh (reconnects).
+  impl_->buf.clear();
+  pending_.clear();
 }
 
 bool Client::connect(const std::string& host, uint16_t port, std::string* why, const std::string& token) {

@@ -155,6 +155,8 @@ class OccupancyMap {
   int inflationRadiusVoxels() const { return inflation_radius_vox_; }
 
  private:
+  // Snapshots (map_snapshot.h) read and restore the voxel buffers exactly.
+  friend struct MapSnapshotAccess;
   // Implementation state (see occupancy_map.cpp). Budget: at most 8 bytes per voxel in all; this
   // layout uses 7 (2 log-odds + 2 inflation count + 2 ESDF + 1 per-frame mark).
   static constexpr int16_t kUnknownLogOdds = std::numeric_limits<int16_t>::min();

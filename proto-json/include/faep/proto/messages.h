@@ -37,6 +37,8 @@ enum class ErrorClass {
   kUnauthorized,        // -32009 token missing or wrong
   kFramingError,        // -32010 framing cannot be recovered: the connection is closed
   kOverloaded,          // -32011 outgoing queue full: the connection is closed
+  kRateLimited,         // -32012 request rate over --max-request-rate: the message was dropped
+  kConnectionLimit,     // -32013 --max-connections reached: final line, connection closed
 };
 
 struct Error {

@@ -25,8 +25,26 @@ struct ServerOptions {
   size_t max_outgoing_bytes = 64u << 20;
   // Incoming messages queued per session before the connection stops reading (back-pressure).
   size_t max_session_queue = 64;
-  // When non-empty, clients must send this token in their `hello` before anything else.
+  // When non-empty, clients must send this token in their `hello` before anything else (compared
+  // in constant time).
   std::string token;
+  // Concurrent connections; one more is answered with a final `connection_limit` error and closed.
+  int max_connections = 64;
+  // Largest map per session, in voxels of (exploration box + margin) / resolution^3; a larger
+  // session.create is rejected (invalid_params). 64 Mi voxels are about 450 MB at 7 bytes each.
+  uint64_t max_map_voxels = 64ull << 20;
+  // A connection that sends nothing for this long is told `shutdown` and closed (s; 0: never).
+  double idle_timeout_s = 300.0;
+  // Incoming messages per second and connection (token bucket, burst of one second's worth);
+  // a message over the rate is answered with `rate_limited` and not processed. 0: unlimited.
+  double max_request_rate_hz = 10000.0;
+  // Crash-safe sessions: when set, every session is snapshotted to DIR/session-<id>.snap (map,
+  // configuration, vehicle state, policy timers) at most every snapshot_interval_s while it
+  // changes and on a graceful stop; start() restores the snapshots found there as detached
+  // sessions that a client takes over with `session.resume`. A connection that vanishes leaves its
+  // sessions detached (not closed); detached sessions expire after idle_timeout_s.
+  std::string state_dir;
+  double snapshot_interval_s = 1.0;
   std::string server_version = "0.1.0";
 };
 
@@ -37,10 +55,13 @@ class Server {
   Server(const Server&) = delete;
   Server& operator=(const Server&) = delete;
 
-  // Binds and listens; false with a message when the address cannot be bound.
+  // Restores state_dir's snapshots (when set), binds and listens; false with a message when the
+  // address cannot be bound or a snapshot cannot be read.
   bool start(std::string* why);
   // The bound port (after start()).
   uint16_t port() const;
+  // Sessions restored from state_dir by start().
+  int restoredSessions() const;
   // Serves until stop() (runs the I/O loop on the calling thread).
   void run();
   // Graceful stop from any thread: closes the listener, every connection and session, then run()

@@ -66,6 +66,16 @@ struct StepResult {
   std::string termination_detail;
 };
 
+// What a snapshot keeps of the replanning policy besides the map (crash-safe server sessions).
+// Trajectories are not kept: after a restore the planner has no current trajectory and plans anew
+// from the vehicle state.
+struct PolicySnapshot {
+  planner::VehicleState state;
+  double last_success_s = 0.0, next_retry_s = 0.0;
+  std::string termination;
+  int replans = 0, plan_failures = 0, frames = 0, late_plans = 0;
+};
+
 class PlanningSession {
  public:
   explicit PlanningSession(const PlanningSessionConfig& config);
@@ -84,6 +94,12 @@ class PlanningSession {
   // The replanning policy at time t_s: activates a pending trajectory whose time has come, then
   // plans when nothing is pending, the retry delay has passed and the planner wants to.
   StepResult step(double t_s);
+
+  // Snapshot and restore: the policy's timers and counters, and the map (map_snapshot.h). restore()
+  // needs a freshly init()ed session of the same configuration; it loads the map, then rebuilds
+  // the planner's frontier structure with a full-map update and marks the whole ESDF dirty.
+  PolicySnapshot policySnapshot() const;
+  bool restore(const PolicySnapshot& policy, const std::string& map_blob, std::string* why);
 
   bool terminated() const { return !termination_.empty(); }
   const std::string& termination() const { return termination_; }
