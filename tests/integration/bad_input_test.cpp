@@ -1,0 +1,421 @@
+// Bad input against `faep serve` over loopback: malformed framing, wrong types, out-of-range values,
+// oversized messages and out-of-order sequences. Every case must get its typed error (class and,
+// where the request was readable, its id) and the server must keep serving: after each case the
+// same connection answers a probe request, and a second connection's session keeps integrating.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+using json = nlohmann::json;
+const std::string kBin = FAEP_BIN_DIR;
+
+// `faep serve --listen 127.0.0.1:0 EXTRA`; the port comes from its first stdout line.
+class ServerProcess {
+ public:
+  explicit ServerProcess(const std::string& extra, const std::string& env = "") {
+    int fds[2];
+    if (pipe(fds) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(fds[1], 1);
+      close(fds[0]);
+      const std::string cmd = env + " exec " + kBin + "/faep serve --listen 127.0.0.1:0 " + extra;
+      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(fds[1]);
+    out_ = fdopen(fds[0], "r");
+    char line[256] = {0};
+    if (out_ && fgets(line, sizeof line, out_)) {
+      const std::string s(line);
+      if (s.rfind("listening", 0) == 0) port_ = static_cast<uint16_t>(std::stoi(s.substr(s.rfind(':') + 1)));
+    }
+  }
+  ~ServerProcess() { stop(); }
+  int stop() {
+    if (pid_ <= 0) return status_;
+    kill(pid_, SIGTERM);
+    int st = 0;
+    waitpid(pid_, &st, 0);
+    pid_ = 0;
+    if (out_) fclose(out_);
+    out_ = nullptr;
+    return status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  }
+  bool alive() const { return pid_ > 0 && kill(pid_, 0) == 0; }
+  uint16_t port() const { return port_; }
+
+ private:
+  pid_t pid_ = -1;
+  uint16_t port_ = 0;
+  FILE* out_ = nullptr;
+  int status_ = -1;
+};
+
+// A raw TCP connection that sends bytes and reads faep/1 lines (skipping attachments).
+class Raw {
+ public:
+  explicit Raw(uint16_t port) {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(port);
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+      close(fd_);
+      fd_ = -1;
+    }
+  }
+  ~Raw() {
+    if (fd_ >= 0) close(fd_);
+  }
+  bool ok() const { return fd_ >= 0; }
+  bool send(const std::string& bytes) {
+    size_t off = 0;
+    while (off < bytes.size()) {
+      const ssize_t n = ::send(fd_, bytes.data() + off, bytes.size() - off, MSG_NOSIGNAL);
+      if (n <= 0) return false;
+      off += static_cast<size_t>(n);
+    }
+    return true;
+  }
+  // Next JSON line; false on EOF.
+  bool next(json* out) {
+    for (;;) {
+      const size_t nl = buf_.find('\n');
+      if (nl != std::string::npos) {
+        const std::string line = buf_.substr(0, nl);
+        buf_.erase(0, nl + 1);
+        if (line.empty()) continue;
+        *out = json::parse(line, nullptr, false);
+        if (out->is_object() && out->contains("attachment_bytes")) {
+          const size_t n = (*out)["attachment_bytes"].get<size_t>();
+          while (buf_.size() < n && fill()) {
+          }
+          buf_.erase(0, std::min(n, buf_.size()));
+        }
+        return true;
+      }
+      if (!fill()) return false;
+    }
+  }
+  // Sends a request with a string id and returns its reply; the lines before it go to *before.
+  json call(const std::string& line_without_newline, const json& id, std::vector<json>* before = nullptr) {
+    if (!send(line_without_newline + "\n")) return json();
+    json m;
+    while (next(&m)) {
+      if (m.is_object() && m.contains("id") && m["id"] == id && (m.contains("result") || m.contains("error"))) return m;
+      if (before) before->push_back(m);
+    }
+    return json();
+  }
+  json hello(const std::string& token = "") {
+    json m;
+    if (!next(&m)) return json();  // the server's hello
+    json p = {{"protocol", "faep/1"}, {"client", "bad-input-test"}};
+    if (!token.empty()) p["token"] = token;
+    return call(json{{"id", "hello"}, {"method", "hello"}, {"params", p}}.dump(), "hello");
+  }
+
+ private:
+  bool fill() {
+    char b[65536];
+    const ssize_t n = recv(fd_, b, sizeof b, 0);
+    if (n <= 0) return false;
+    buf_.append(b, static_cast<size_t>(n));
+    return true;
+  }
+  int fd_ = -1;
+  std::string buf_;
+};
+
+json cameraJson() { return {{"width", 8}, {"height", 6}, {"fx", 4.767}, {"fy", 5.196}, {"cx", 4}, {"cy", 3}}; }
+json boxJson() { return {{"min", {-4, -4, 0}}, {"max", {4, 4, 2}}}; }
+json createParams() { return {{"exploration_box", boxJson()}, {"camera", cameraJson()}}; }
+json depthParams(const std::string& sid, double stamp) {
+  return {{"session", sid}, {"stamp", stamp},
+          {"pose", {{"position", {-2.8, -2.7, 1.0}}, {"orientation", {0.5, -0.5, 0.5, -0.5}}}},
+          {"encoding", "16UC1"}, {"width", 8}, {"height", 6}};
+}
+const std::string kDepth(8 * 6 * 2, '\x10');
+std::string req(const json& id, const std::string& method, const json& params) {
+  return json{{"id", id}, {"method", method}, {"params", params}}.dump();
+}
+std::string withAttachment(const json& id, const std::string& method, const json& params, const std::string& att) {
+  return json{{"id", id}, {"method", method}, {"params", params}, {"attachment_bytes", att.size()}}.dump() + "\n" + att;
+}
+
+struct Case {
+  std::string name;
+  std::string bytes;  // sent as is (complete lines, attachments included)
+  std::string error_class;
+  json id;  // expected id of the error (null: not tied to a request)
+};
+
+class BadInputTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    server_ = new ServerProcess(
+        "--max-sessions 3 --max-line-bytes 4096 --max-attachment-bytes 100000 --max-map-voxels 2000000 "
+        "--max-request-rate 0");
+  }
+  static void TearDownTestSuite() {
+    EXPECT_EQ(server_->stop(), 0) << "faep serve did not stop cleanly";
+    delete server_;
+  }
+  std::string create(Raw& r) {
+    json m = r.call(req("c", "session.create", createParams()), "c");
+    EXPECT_TRUE(m.contains("result")) << m.dump();
+    return m.contains("result") ? m["result"]["session"].get<std::string>() : "";
+  }
+  void runCase(Raw& r, const Case& c) {
+    SCOPED_TRACE(c.name);
+    ASSERT_TRUE(r.send(c.bytes));
+    std::vector<json> before;
+    json probe = r.call(req("probe", "session.list", json::object()), "probe", &before);
+    ASSERT_TRUE(probe.contains("result")) << "the server stopped serving this connection after: " << c.name;
+    bool found = false;
+    for (const json& m : before) {
+      if (!m.contains("error")) continue;
+      EXPECT_EQ(m["error"]["class"], c.error_class) << m.dump();
+      EXPECT_EQ(m["id"], c.id) << m.dump();
+      EXPECT_TRUE(m["error"]["code"].is_number_integer());
+      EXPECT_FALSE(m["error"]["message"].get<std::string>().empty());
+      found = true;
+    }
+    EXPECT_TRUE(found) << "no error for " << c.name;
+  }
+  static inline ServerProcess* server_ = nullptr;
+};
+
+TEST_F(BadInputTest, EveryCaseGetsItsTypedErrorAndTheServerKeepsServing) {
+  Raw r(server_->port());
+  ASSERT_TRUE(r.ok());
+  ASSERT_TRUE(r.hello().contains("result"));
+  Raw other(server_->port());  // another connection with a session that must be undisturbed
+  ASSERT_TRUE(other.hello().contains("result"));
+  const std::string osid = create(other);
+  const std::string sid = create(r);
+  ASSERT_FALSE(sid.empty());
+
+  auto depthWith = [&](const std::function<void(json&)>& edit, const std::string& att = kDepth) {
+    json p = depthParams(sid, 0.0);
+    edit(p);
+    return withAttachment(9, "frame.depth", p, att);
+  };
+  auto createWith = [&](const std::function<void(json&)>& edit) {
+    json p = createParams();
+    edit(p);
+    return req(3, "session.create", p) + "\n";
+  };
+  std::string huge_att(100001, 'x');
+  std::vector<Case> cases = {
+      // Framing and JSON.
+      {"malformed JSON", "{not json\n", "parse_error", nullptr},
+      {"NaN literal", R"({"id": 1, "method": "stats", "params": {"x": NaN}})" "\n", "parse_error", nullptr},
+      {"truncated object", R"({"id": 1, "method": "stats")" "\n", "parse_error", nullptr},
+      {"invalid UTF-8", std::string("{\"id\": 1, \"method\": \"st\xff\xfe\"}\n"), "parse_error", nullptr},
+      {"array instead of object", "[1, 2, 3]\n", "invalid_request", nullptr},
+      {"string instead of object", "\"hello\"\n", "invalid_request", nullptr},
+      {"number instead of object", "42\n", "invalid_request", nullptr},
+      {"no method", R"({"id": 5})" "\n", "invalid_request", 5},
+      {"method not a string", R"({"id": 6, "method": 17})" "\n", "invalid_request", 6},
+      {"id is an object", R"({"id": {"a": 1}, "method": "stats"})" "\n", "invalid_request", json{{"a", 1}}},
+      {"id is a float", R"({"id": 1.5, "method": "stats"})" "\n", "invalid_request", 1.5},
+      {"line too long", std::string(5000, 'x') + "\n", "line_too_long", nullptr},
+      {"attachment too large", withAttachment(7, "frame.depth", depthParams(sid, 0.0), huge_att), "attachment_too_large", 7},
+      // Methods and types.
+      {"unknown method", req(8, "no.such.method", json::object()) + "\n", "method_not_found", 8},
+      {"params not an object", R"({"id": 8, "method": "session.list", "params": [1]})" "\n", "invalid_params", 8},
+      {"session missing", depthWith([](json& p) { p.erase("session"); }), "invalid_params", 9},
+      {"session not a string", depthWith([](json& p) { p["session"] = 12; }), "invalid_params", 9},
+      {"stamp missing", depthWith([](json& p) { p.erase("stamp"); }), "invalid_params", 9},
+      {"stamp is a string", depthWith([](json& p) { p["stamp"] = "now"; }), "invalid_params", 9},
+      {"width out of range", depthWith([](json& p) { p["width"] = -3; }), "invalid_params", 9},
+      // Frames.
+      {"frame size differs from camera", depthWith([](json& p) { p["width"] = 16; }), "bad_frame", 9},
+      {"attachment too short", depthWith([](json&) {}, kDepth.substr(10)), "bad_frame", 9},
+      {"unknown encoding", depthWith([](json& p) { p["encoding"] = "8UC1"; }), "bad_frame", 9},
+      {"bad base64", req(9, "frame.depth", [&] { json p = depthParams(sid, 0); p["data"] = "!!!"; return p; }()) + "\n", "bad_frame", 9},
+      {"quaternion not unit", depthWith([](json& p) { p["pose"]["orientation"] = {1.0, 0.3, 0.0, 0.0}; }), "bad_pose", 9},
+      {"null coordinate", depthWith([](json& p) { p["pose"]["position"] = {0.0, nullptr, 1.0}; }), "bad_pose", 9},
+      {"rotation not orthonormal",
+       depthWith([](json& p) { p["pose"].erase("orientation"); p["pose"]["rotation"] = {1, 0, 0, 0, 2, 0, 0, 0, 1}; }),
+       "bad_pose", 9},
+      {"odometry position of 2", req(10, "odometry", {{"session", sid}, {"stamp", 0}, {"position", {1, 2}}, {"yaw", 0}}) + "\n",
+       "invalid_params", 10},
+      {"odometry yaw missing", req(10, "odometry", {{"session", sid}, {"stamp", 0}, {"position", {1, 2, 1}}}) + "\n",
+       "invalid_params", 10},
+      {"points not an array", req(11, "frame.points", {{"session", sid}, {"stamp", 0}, {"origin", {0, 0, 1}}, {"points", 3}}) + "\n",
+       "invalid_params", 11},
+      {"point of 2 coordinates",
+       req(11, "frame.points", {{"session", sid}, {"stamp", 0}, {"origin", {0, 0, 1}}, {"points", {{1, 2}}}}) + "\n",
+       "invalid_params", 11},
+      {"points attachment not whole triples",
+       withAttachment(11, "frame.points", {{"session", sid}, {"stamp", 0}, {"origin", {0, 0, 1}}}, std::string(13, '\0')),
+       "bad_frame", 11},
+      // Sessions and ranges.
+      {"frame before any session", withAttachment(12, "frame.depth", depthParams("s999", 0.0), kDepth), "session_not_found", 12},
+      {"another connection's session", req(12, "stats", {{"session", osid}}) + "\n", "session_not_found", 12},
+      {"explore.start without session", req(12, "explore.start", {{"session", "nope"}}) + "\n", "session_not_found", 12},
+      {"config unknown key", createWith([](json& p) { p["config"] = {{"map", {{"no_such_key", 1}}}}; }), "invalid_config", 3},
+      {"config wrong type", createWith([](json& p) { p["config"] = {{"map", {{"resolution_m", "fine"}}}}; }), "invalid_config", 3},
+      {"config not an object", createWith([](json& p) { p["config"] = 5; }), "invalid_params", 3},
+      {"unknown planner", createWith([](json& p) { p["planner"] = "nope"; }), "invalid_params", 3},
+      {"unknown mode", createWith([](json& p) { p["mode"] = "fast"; }), "invalid_params", 3},
+      {"box max below min", createWith([](json& p) { p["exploration_box"] = {{"min", {1, 1, 1}}, {"max", {0, 2, 2}}}; }),
+       "invalid_params", 3},
+      {"map over the voxel limit", createWith([](json& p) { p["exploration_box"] = {{"min", {0, 0, 0}}, {"max", {40, 40, 10}}}; }),
+       "invalid_params", 3},
+      {"sample rate out of range", createWith([](json& p) { p["sample_rate_hz"] = 5000; }), "invalid_params", 3},
+      {"negative compute time", createWith([](json& p) { p["compute_time"] = -1; }), "invalid_params", 3},
+      {"bad camera", createWith([](json& p) { p["camera"]["fx"] = -1; }), "invalid_config", 3},
+      {"resume unknown session", req(13, "session.resume", {{"session", "s999"}}) + "\n", "session_not_found", 13},
+      {"resume own session", req(13, "session.resume", {{"session", sid}}) + "\n", "wrong_state", 13},
+      {"hello with another protocol", req(14, "hello", {{"protocol", "faep/9"}}) + "\n", "invalid_params", 14},
+  };
+  ASSERT_GE(cases.size(), 30u);
+  for (const Case& c : cases) runCase(r, c);
+
+  // After all that the session still integrates frames, and so does the other connection's.
+  json ok = r.call(withAttachment("f", "frame.depth", depthParams(sid, 0.0), kDepth), "f");
+  EXPECT_TRUE(ok.contains("result")) << ok.dump();
+  json ok2 = other.call(withAttachment("g", "frame.depth", depthParams(osid, 0.0), kDepth), "g");
+  EXPECT_TRUE(ok2.contains("result")) << ok2.dump();
+}
+
+TEST_F(BadInputTest, SessionLimitThenServesAgain) {
+  Raw r(server_->port());
+  ASSERT_TRUE(r.hello().contains("result"));
+  std::vector<std::string> ids;
+  json err;
+  for (int i = 0; i < 5 && err.is_null(); ++i) {
+    json m = r.call(req(i, "session.create", createParams()), i);
+    if (m.contains("result")) ids.push_back(m["result"]["session"]);
+    else err = m["error"];
+  }
+  EXPECT_EQ(err["class"], "session_limit");
+  for (const auto& id : ids) EXPECT_TRUE(r.call(req("x", "session.close", {{"session", id}}), "x").contains("result"));
+  EXPECT_TRUE(r.call(req("y", "session.create", createParams()), "y").contains("result"));
+}
+
+TEST_F(BadInputTest, UnrecoverableFramingClosesOnlyThatConnection) {
+  Raw keep(server_->port());
+  ASSERT_TRUE(keep.hello().contains("result"));
+  Raw r(server_->port());
+  ASSERT_TRUE(r.hello().contains("result"));
+  ASSERT_TRUE(r.send(R"({"id": 1, "method": "frame.depth", "attachment_bytes": -5})" "\n"));
+  json m;
+  ASSERT_TRUE(r.next(&m));
+  EXPECT_EQ(m["error"]["class"], "framing_error");
+  EXPECT_TRUE(m["id"].is_null());
+  EXPECT_FALSE(r.next(&m)) << "the connection must be closed";
+  Raw s(server_->port());
+  ASSERT_TRUE(s.hello().contains("result"));
+  ASSERT_TRUE(s.send(R"({"id": 1, "method": "frame.depth", "attachment_bytes": "many"})" "\n"));
+  ASSERT_TRUE(s.next(&m));
+  EXPECT_EQ(m["error"]["class"], "framing_error");
+  // A client that vanishes mid-attachment.
+  {
+    Raw v(server_->port());
+    ASSERT_TRUE(v.hello().contains("result"));
+    ASSERT_TRUE(v.send(R"({"id": 1, "method": "frame.depth", "params": {}, "attachment_bytes": 96})" "\n" + std::string(20, 'x')));
+  }
+  EXPECT_TRUE(keep.call(req("p", "stats", json::object()), "p").contains("result"));
+}
+
+TEST(BadInputAuth, TokenRequiredAndCheckedBeforeAnythingElse) {
+  const auto dir = std::filesystem::temp_directory_path() / ("faep_bad_input_" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  { std::ofstream(dir / "token") << "s3cret-token\n"; }
+  ServerProcess srv("--token-file " + (dir / "token").string());
+  ASSERT_GT(srv.port(), 0);
+  {
+    Raw r(srv.port());
+    json hello;
+    ASSERT_TRUE(r.next(&hello));
+    EXPECT_TRUE(hello["params"]["token_required"].get<bool>());
+    json m = r.call(req(1, "session.create", createParams()), 1);
+    EXPECT_EQ(m["error"]["class"], "unauthorized") << "a request before hello";
+    m = r.call(req(2, "hello", {{"protocol", "faep/1"}, {"token", "s3cret-tokeN"}}), 2);
+    EXPECT_EQ(m["error"]["class"], "unauthorized") << "a wrong token";
+    m = r.call(req(3, "hello", {{"protocol", "faep/1"}}), 3);
+    EXPECT_EQ(m["error"]["class"], "unauthorized") << "no token";
+    m = r.call(req(4, "hello", {{"protocol", "faep/1"}, {"token", "s3cret-token"}}), 4);
+    EXPECT_TRUE(m.contains("result")) << m.dump();
+    EXPECT_TRUE(r.call(req(5, "session.create", createParams()), 5).contains("result"));
+  }
+  EXPECT_EQ(srv.stop(), 0);
+  // FAEP_TOKEN works the same way.
+  ServerProcess env_srv("", "FAEP_TOKEN=from-env");
+  ASSERT_GT(env_srv.port(), 0);
+  Raw r(env_srv.port());
+  EXPECT_EQ(r.hello("wrong")["error"]["class"], "unauthorized");
+  Raw r2(env_srv.port());
+  EXPECT_TRUE(r2.hello("from-env").contains("result"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(BadInputAuth, RefusesNonLoopbackWithoutToken) {
+  const int rc = std::system((kBin + "/faep serve --listen 0.0.0.0:0 > /dev/null 2>&1").c_str());
+  EXPECT_NE(WEXITSTATUS(rc), 0) << "must refuse a non-loopback address without a token";
+  // With --insecure it listens (and is stopped at once).
+  ServerProcess srv("--insecure", "");
+  (void)srv;
+}
+
+TEST(BadInputLimits, ConnectionLimitRequestRateAndIdleTimeout) {
+  ServerProcess srv("--max-connections 2 --max-request-rate 20 --idle-timeout-s 1");
+  ASSERT_GT(srv.port(), 0);
+  Raw a(srv.port()), b(srv.port());
+  ASSERT_TRUE(a.hello().contains("result"));
+  ASSERT_TRUE(b.hello().contains("result"));
+  {
+    Raw c(srv.port());
+    json m;
+    ASSERT_TRUE(c.next(&m));
+    EXPECT_EQ(m["error"]["class"], "connection_limit") << m.dump();
+    EXPECT_FALSE(c.next(&m)) << "closed after the final error";
+  }
+  // 60 requests at once against 20 per second: some are refused with rate_limited, by id.
+  std::string burst;
+  for (int i = 0; i < 60; ++i) burst += req(100 + i, "session.list", json::object()) + "\n";
+  ASSERT_TRUE(a.send(burst));
+  int limited = 0, answered = 0;
+  json m;
+  while (answered + limited < 60 && a.next(&m)) {
+    if (m.contains("error") && m["error"]["class"] == "rate_limited") {
+      ++limited;
+      EXPECT_GE(m["id"].get<int>(), 100);
+    } else if (m.contains("result")) {
+      ++answered;
+    }
+  }
+  EXPECT_GT(limited, 0);
+  EXPECT_GT(answered, 0);
+  // A silent connection is told `shutdown` and closed; the server goes on.
+  bool shut = false;
+  while (b.next(&m))
+    if (m.value("method", "") == "shutdown") shut = true;
+  EXPECT_TRUE(shut);
+  EXPECT_TRUE(srv.alive());
+  Raw d(srv.port());
+  EXPECT_TRUE(d.hello().contains("result"));
+}
+
+}  // namespace
