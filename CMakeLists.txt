@@ -8,6 +8,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FAEP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+option(FAEP_FUZZ "Build the libFuzzer targets (clang; make fuzz)" OFF)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(octomap REQUIRED)
@@ -37,6 +38,10 @@ if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   include(GoogleTest)
   add_subdirectory(tests)
+endif()
+
+if(FAEP_FUZZ)
+  add_subdirectory(fuzz)
 endif()
 
 if(FAEP_BUILD_BENCH)

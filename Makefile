@@ -2,8 +2,13 @@
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 FAEP := $(BUILD_DIR)/bin/faep
+# Sanitizer build (clang, ASan + UBSan), shared by `make test-asan` and `make fuzz`.
+ASAN_DIR ?= build-asan
+SANITIZE_FLAGS := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+FUZZ_SECONDS ?= 60
+SOAK_SECONDS ?= 600
 
-.PHONY: deps configure build demo test bench clean
+.PHONY: deps configure build demo test bench clean configure-asan test-asan fuzz soak
 
 deps:
 	@scripts/install-deps
@@ -24,5 +29,29 @@ test: build
 bench: build
 	@scripts/bench
 
+configure-asan: deps
+	@cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+	  -DFAEP_BUILD_BENCH=OFF -DFAEP_FUZZ=ON > $(ASAN_DIR).configure.log 2>&1 || (cat $(ASAN_DIR).configure.log; exit 1)
+
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (not part of `make test`).
+test-asan: configure-asan
+	@cmake --build $(ASAN_DIR) -j $(JOBS)
+	@cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
+	  ctest --output-on-failure -j $(JOBS)
+
+# libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
+# seeded with the examples of proto-json/PROTOCOL.md.
+fuzz: configure-asan
+	@cmake --build $(ASAN_DIR) -j $(JOBS) --target fuzz_protocol
+	@python3 fuzz/make_corpus.py proto-json/PROTOCOL.md $(ASAN_DIR)/fuzz-seeds
+	@mkdir -p $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-artifacts
+	@$(ASAN_DIR)/bin/fuzz_protocol -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=8192 \
+	  -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-seeds
+
+# 4 simulated vehicles against one server for SOAK_SECONDS (default 600): RSS, errors, drops.
+soak: build
+	@scripts/soak --duration $(SOAK_SECONDS) --bin $(FAEP)
+
 clean:
-	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log
+	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log $(ASAN_DIR) $(ASAN_DIR).configure.log
