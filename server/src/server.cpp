@@ -435,7 +435,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void sendAndClose(const proto::Error& e) {
     auto self = shared_from_this();
     asio::post(strand_, [self, data = frame(errorReply(nullptr, e), "")]() mutable {
-      self->enqueue(Outgoing{std::move(data)});
+      self->enqueue(Outgoing::plain(std::move(data)));
       self->close_after_write_ = true;
       if (!self->writing_) self->close();
     });
@@ -444,7 +444,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void closeFromServer() {
     auto self = shared_from_this();
     asio::post(strand_, [self] {
-      self->enqueue(Outgoing{frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, "")});
+      self->enqueue(Outgoing::plain(frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, "")));
       self->close_after_write_ = true;
       if (!self->writing_) self->close();
     });
@@ -456,6 +456,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
     bool droppable = false;   // status: a newer one follows
     bool trajectory = false;  // superseded by a newer trajectory of the same session
     std::string session;
+    static Outgoing plain(std::string d) {
+      Outgoing o;
+      o.data = std::move(d);
+      return o;
+    }
   };
 
   // Slow-client policy: past max_outgoing_bytes queued, the oldest droppable lines (status) and
@@ -506,10 +511,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
     auto self = shared_from_this();
     idle_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code ec) {
       if (ec || self->closed_) return;  // re-armed or closed
-      self->enqueue(Outgoing{frame({{"method", "shutdown"},
+      self->enqueue(Outgoing::plain(frame({{"method", "shutdown"},
                                     {"params", {{"reason", "idle for " + std::to_string(self->server_->options.idle_timeout_s) +
                                                                " s (--idle-timeout-s)"}}}},
-                                   "")});
+                                   "")));
       self->close_after_write_ = true;
       if (!self->writing_) self->close();
     }));
