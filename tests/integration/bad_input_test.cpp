@@ -372,11 +372,15 @@ TEST(BadInputAuth, TokenRequiredAndCheckedBeforeAnythingElse) {
 }
 
 TEST(BadInputAuth, RefusesNonLoopbackWithoutToken) {
-  const int rc = std::system((kBin + "/faep serve --listen 0.0.0.0:0 > /dev/null 2>&1").c_str());
+  // Refused before anything is bound (tests never listen beyond 127.0.0.1).
+  const std::string err = (std::filesystem::temp_directory_path() / ("faep_refuse_" + std::to_string(getpid()))).string();
+  const int rc = std::system((kBin + "/faep serve --listen 0.0.0.0:0 > /dev/null 2> " + err).c_str());
   EXPECT_NE(WEXITSTATUS(rc), 0) << "must refuse a non-loopback address without a token";
-  // With --insecure it listens (and is stopped at once).
-  ServerProcess srv("--insecure", "");
-  (void)srv;
+  std::ifstream in(err);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("without a token"), std::string::npos) << text;
+  EXPECT_NE(text.find("--insecure"), std::string::npos) << text;
+  std::filesystem::remove(err);
 }
 
 TEST(BadInputLimits, ConnectionLimitRequestRateAndIdleTimeout) {
