@@ -69,31 +69,6 @@ void runSimVehicle(const SimVehicleArgs& args) {
   if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why);
   const std::string sid = created["session"];
   if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
-  // Crash-safe servers (--state-dir): after a lost connection, connect again and take the session
-  // over; the frame in flight is sent again.
-  int reconnects = 0;
-  auto reconnect = [&](const std::string& lost) {
-    if (!(args.reconnect_s > 0)) throw CommandError(lost);
-    std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
-    const auto t0 = std::chrono::steady_clock::now();
-    for (;;) {
-      std::string w;
-      cl.close();
-      if (cl.connect(host, port, &w, args.token)) {
-        json res;
-        if (cl.callOk("session.resume", {{"session", sid}}, &res, &w)) {
-          ++reconnects;
-          std::fprintf(stderr, "sim-vehicle: resumed %s (server has %d frames, last stamp %.2f s)\n", sid.c_str(),
-                       res.value("frames", 0), res.value("last_stamp", 0.0));
-          return;
-        }
-      }
-      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > args.reconnect_s)
-        throw CommandError("could not resume " + sid + " within --reconnect-s: " + w);
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  };
-
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
   map::OccupancyMap mirror(config.map, scene.exploration_box);
@@ -160,6 +135,34 @@ void runSimVehicle(const SimVehicleArgs& args) {
       } else if (m.isError()) {
         throw CommandError("server error: " + m.msg["error"].dump());
       }
+    }
+  };
+
+  // Crash-safe servers (--state-dir): after a lost connection, connect again and take the session
+  // over; the frame in flight is sent again.
+  int reconnects = 0;
+  auto reconnect = [&](const std::string& lost) {
+    if (!(args.reconnect_s > 0)) throw CommandError(lost);
+    std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
+    const auto t0 = std::chrono::steady_clock::now();
+    for (;;) {
+      std::string w;
+      cl.close();
+      if (cl.connect(host, port, &w, args.token)) {
+        json res;
+        if (cl.callOk("session.resume", {{"session", sid}}, &res, &w)) {
+          ++reconnects;
+          std::fprintf(stderr,
+                       "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
+                       "frames up to %.2f s (lost: %d frames, %.2f s of simulated flight)\n",
+                       sid.c_str(), res.value("frames", 0), res.value("last_stamp", 0.0), report.frames_integrated,
+                       state.t_s, report.frames_integrated - res.value("frames", 0), state.t_s - res.value("last_stamp", 0.0));
+          return;
+        }
+      }
+      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > args.reconnect_s)
+        throw CommandError("could not resume " + sid + " within --reconnect-s: " + w);
+      std::this_thread::sleep_for(std::chrono::milliseconds(100));
     }
   };
 
