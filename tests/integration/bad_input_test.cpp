@@ -284,7 +284,7 @@ TEST_F(BadInputTest, EveryCaseGetsItsTypedErrorAndTheServerKeepsServing) {
        "invalid_params", 3},
       {"sample rate out of range", createWith([](json& p) { p["sample_rate_hz"] = 5000; }), "invalid_params", 3},
       {"negative compute time", createWith([](json& p) { p["compute_time"] = -1; }), "invalid_params", 3},
-      {"bad camera", createWith([](json& p) { p["camera"]["fx"] = -1; }), "invalid_config", 3},
+      {"bad camera", createWith([](json& p) { p["camera"]["fx"] = -1; }), "invalid_params", 3},
       {"resume unknown session", req(13, "session.resume", {{"session", "s999"}}) + "\n", "session_not_found", 13},
       {"resume own session", req(13, "session.resume", {{"session", sid}}) + "\n", "wrong_state", 13},
       {"hello with another protocol", req(14, "hello", {{"protocol", "faep/9"}}) + "\n", "invalid_params", 14},

@@ -24,11 +24,10 @@ void fill(OccupancyMap* m) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-1.8, 1.8), z(0.1, 1.9);
   IntegrationConfig ic;
-  for (int f = 0; f < 5; ++f) {
-    std::vector<Vec3> pts;
-    for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), z(rng));
-    m->integratePoints(pts, Vec3(0, 0, 1), ic);
-  }
+  // The same points in every frame: their voxels become occupied (three hits), the rays free.
+  std::vector<Vec3> pts;
+  for (int i = 0; i < 300; ++i) pts.emplace_back(u(rng), u(rng), z(rng));
+  for (int f = 0; f < 5; ++f) m->integratePoints(pts, Vec3(0, 0, 1), ic);
 }
 
 TEST(MapSnapshot, RoundTripIsExact) {
