@@ -3,6 +3,7 @@
 #include "faep/server/server.h"
 
 #include <fcntl.h>
+#include <malloc.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -202,6 +203,13 @@ class Session {
       shutdown();
       if (worker_.joinable()) worker_.detach();
     }
+    if (worker_.joinable()) return;  // detached: the worker may still use the session's members
+    planning.reset();
+    recorder.reset();
+    // A session's map and planner are large, short-lived allocations spread over per-thread malloc
+    // arenas; hand the freed pages back so that a long-running server's RSS tracks its live
+    // sessions (scripts/soak) instead of its fragmentation high-water mark.
+    malloc_trim(0);
   }
 
   // Worker thread (or before the worker starts): the snapshot header (everything but the map).

@@ -75,29 +75,24 @@ TEST(CrashRestore, KilledServerRestartsAndTheExplorationFinishes) {
                               nullptr);
   ASSERT_GT(vehicle, 0);
 
-  // Wait for the session's snapshot to have been rewritten a few times (the exploration is under
-  // way), bounded; then kill the server without warning.
+  // Wait (bounded) until the session's snapshot holds a good part of the exploration (600 of the
+  // maze's ~2400 frames), then kill the server without warning.
   const fs::path snap = dir / "state" / "session-s1.snap";
-  int rewrites = 0;
-  fs::file_time_type last{};
-  for (int i = 0; i < 1200 && rewrites < 3; ++i) {
-    std::error_code ec;
-    const auto t = fs::last_write_time(snap, ec);
-    if (!ec && t != last) {
-      last = t;
-      ++rewrites;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  }
-  ASSERT_GE(rewrites, 3) << "no snapshot appeared: " << slurp(dir / "vehicle.log");
+  int frames_at_snapshot = 0;
+  json h;
   int st = 0;
-  ASSERT_EQ(waitpid(vehicle, &st, WNOHANG), 0) << "the vehicle finished before the crash; log: " << slurp(dir / "vehicle.log");
-  const std::string header = slurp(snap).substr(0, slurp(snap).find('\n'));
-  const json h = json::parse(header);
+  for (int i = 0; i < 3000 && frames_at_snapshot < 600; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    if (waitpid(vehicle, &st, WNOHANG) == vehicle) FAIL() << "the vehicle ended before the crash: " << slurp(dir / "vehicle.log");
+    const std::string content = slurp(snap);
+    const size_t nl = content.find('\n');
+    if (nl == std::string::npos) continue;
+    h = json::parse(content.substr(0, nl), nullptr, false);
+    if (h.is_object() && h.contains("policy")) frames_at_snapshot = h["policy"]["frames"].get<int>();
+  }
+  ASSERT_GE(frames_at_snapshot, 600) << "no snapshot appeared: " << slurp(dir / "vehicle.log");
   EXPECT_EQ(h["format"], "faep-session-snapshot/1");
   EXPECT_TRUE(h["exploring"].get<bool>());
-  const int frames_at_snapshot = h["policy"]["frames"].get<int>();
-  EXPECT_GT(frames_at_snapshot, 0);
   kill(server, SIGKILL);
   waitpid(server, &st, 0);
   fclose(server_out);
