@@ -199,11 +199,15 @@ class Session {
     if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
   }
   ~Session() {
+    bool on_worker = false;
     if (worker_.joinable()) {
       shutdown();
-      if (worker_.joinable()) worker_.detach();
+      if (worker_.joinable()) {
+        worker_.detach();
+        on_worker = true;
+      }
     }
-    if (worker_.joinable()) return;  // detached: the worker may still use the session's members
+    if (on_worker) return;  // the last reference went on the worker itself: leave the rest to it
     planning.reset();
     recorder.reset();
     // A session's map and planner are large, short-lived allocations spread over per-thread malloc
