@@ -41,13 +41,13 @@ test-asan: configure-asan
 	  ctest --output-on-failure -j $(JOBS)
 
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
-# seeded with the examples of proto-json/PROTOCOL.md.
+# seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions).
 fuzz: configure-asan
 	@cmake --build $(ASAN_DIR) -j $(JOBS) --target fuzz_protocol
 	@python3 fuzz/make_corpus.py proto-json/PROTOCOL.md $(ASAN_DIR)/fuzz-seeds
 	@mkdir -p $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-artifacts
 	@$(ASAN_DIR)/bin/fuzz_protocol -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=8192 \
-	  -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-seeds
+	  -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-seeds fuzz/regressions
 
 # 4 simulated vehicles against one server for SOAK_SECONDS (default 600): RSS, errors, drops.
 soak: build

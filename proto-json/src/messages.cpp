@@ -367,13 +367,23 @@ std::shared_ptr<const planner::Trajectory> trajectoryFromJson(const json& j, std
       const int degree = static_cast<int>(getInt(j, "params", "degree", 1, 10));
       const double span = getNumber(j, "params", "knot_span_s");
       const Eigen::MatrixXd q = columnsToMatrix(field(j, "params", "position_control_points"), 3, "params.position_control_points");
+      // The B-spline's preconditions, checked here: a peer's message must never reach an assert
+      // (found by fuzz/fuzz_protocol.cpp).
+      if (!(std::isfinite(span) && span > 0)) badField("params.knot_span_s", "must be > 0");
+      if (q.cols() <= degree) badField("params.position_control_points", "needs more control points than the degree");
       motion::UniformBspline pos(q, degree, span), yaw;
       const json& y = field(j, "params", "yaw_control_points");
       if (y.is_array() && !y.empty()) {
         Eigen::MatrixXd qy(1, static_cast<int>(y.size()));
-        for (size_t i = 0; i < y.size(); ++i) qy(0, static_cast<int>(i)) = y[i].get<double>();
-        yaw = motion::UniformBspline(qy, static_cast<int>(getInt(j, "params", "yaw_degree", 0, 10)),
-                                     getNumber(j, "params", "yaw_knot_span_s"));
+        for (size_t i = 0; i < y.size(); ++i) {
+          if (!y[i].is_number()) badField("params.yaw_control_points", "expected numbers");
+          qy(0, static_cast<int>(i)) = y[i].get<double>();
+        }
+        const int yaw_degree = static_cast<int>(getInt(j, "params", "yaw_degree", 0, 10));
+        const double yaw_span = getNumber(j, "params", "yaw_knot_span_s");
+        if (!(std::isfinite(yaw_span) && yaw_span > 0)) badField("params.yaw_knot_span_s", "must be > 0");
+        if (qy.cols() <= yaw_degree) badField("params.yaw_control_points", "needs more control points than yaw_degree");
+        yaw = motion::UniformBspline(qy, yaw_degree, yaw_span);
       }
       return std::make_shared<motion::BsplineTrajectory>(pos, yaw, start);
     }
@@ -385,6 +395,7 @@ std::shared_ptr<const planner::Trajectory> trajectoryFromJson(const json& j, std
     for (const json& s : j.at("segments")) {
       planner::PiecewiseTrajectory::Segment seg;
       seg.duration_s = s.at("duration_s").get<double>();
+      if (!(std::isfinite(seg.duration_s) && seg.duration_s >= 0)) badField("params.segments", "duration_s must be >= 0");
       for (int r = 0; r < 3; ++r)
         for (int c = 0; c < 4; ++c) seg.pos_coeffs(r, c) = s.at("position_coeffs")[r][c].get<double>();
       for (int c = 0; c < 4; ++c) seg.yaw_coeffs(c) = s.at("yaw_coeffs")[c].get<double>();
