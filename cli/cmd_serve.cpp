@@ -33,7 +33,56 @@ struct ServeArgs {
   size_t max_outgoing_bytes = 64u << 20;
   std::string state_dir;
   double snapshot_interval_s = 1.0;
+  std::string config;
 };
+
+// `--config FILE`: lines `key = value` (TOML-like; # comments, optional quotes), keys are the
+// option names without "--". An option also given on the command line keeps that value.
+void applyConfigFile(const std::string& path, CLI::App* sub) {
+  std::ifstream in(path);
+  if (!in) throw CommandError("--config " + path + ": cannot read");
+  std::string line;
+  int n = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    bool quoted = false;
+    for (size_t i = 0; i < line.size(); ++i) {
+      if (line[i] == '"') quoted = !quoted;
+      if (line[i] == '#' && !quoted) {
+        line.erase(i);
+        break;
+      }
+    }
+    const auto trim = [](std::string t) {
+      const size_t a = t.find_first_not_of(" \t\r"), b = t.find_last_not_of(" \t\r");
+      return a == std::string::npos ? std::string() : t.substr(a, b - a + 1);
+    };
+    line = trim(line);
+    if (line.empty() || line[0] == '[') continue;
+    const size_t eq = line.find('=');
+    if (eq == std::string::npos) throw CommandError("--config " + path + ":" + std::to_string(n) + ": expected key = value");
+    const std::string key = trim(line.substr(0, eq));
+    std::string value = trim(line.substr(eq + 1));
+    if (value.size() >= 2 && value.front() == '"' && value.back() == '"') value = value.substr(1, value.size() - 2);
+    CLI::Option* opt = nullptr;
+    try {
+      opt = sub->get_option("--" + key);
+    } catch (const CLI::Error&) {
+      throw CommandError("--config " + path + ":" + std::to_string(n) + ": unknown option '" + key + "'");
+    }
+    if (opt->count() > 0) continue;  // the command line wins
+    try {
+      if (opt->get_type_size() == 0) {
+        if (value == "true") opt->add_result("true");
+      } else {
+        opt->add_result(value);
+      }
+      opt->run_callback();
+    } catch (const CLI::Error& e) {
+      throw CommandError("--config " + path + ":" + std::to_string(n) + ": " + key + ": " + e.what());
+    }
+  }
+}
 
 // The token: --token-file, else $FAEP_TOKEN, else --token (visible in `ps`: tests only).
 std::string resolveToken(const ServeArgs& args) {
@@ -51,6 +100,7 @@ std::string resolveToken(const ServeArgs& args) {
 
 void runServe(const ServeArgs& args) {
   server::ServerOptions o;
+  if (args.listen.empty()) throw CommandError("--listen: empty");
   if (!client::parseHostPort(args.listen, &o.host, &o.port))
     throw CommandError("--listen " + args.listen + ": expected HOST:PORT, e.g. 127.0.0.1:7447");
   if (args.max_sessions < 1) throw CommandError("--max-sessions must be >= 1");
@@ -114,7 +164,8 @@ void runServe(const ServeArgs& args) {
 void setupServe(CLI::App& app) {
   auto args = std::make_shared<ServeArgs>();
   auto* sub = app.add_subcommand("serve", "Serve exploration planning sessions over TCP (protocol faep/1)");
-  sub->set_config("--config", "", "Read these options from a TOML/INI file (key = value, names without --)");
+  sub->add_option("--config", args->config,
+                  "Read options from FILE (key = value per line, option names without --; the command line wins)");
   sub->add_option("--listen", args->listen, "HOST:PORT to listen on (port 0: ephemeral, printed on stdout)")
       ->capture_default_str();
   sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")->capture_default_str();
@@ -143,7 +194,10 @@ void setupServe(CLI::App& app) {
                   "Crash-safe sessions: snapshot them here and restore them on start (session.resume)");
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
       ->capture_default_str();
-  sub->callback([args] { runServe(*args); });
+  sub->callback([args, sub] {
+    if (!args->config.empty()) applyConfigFile(args->config, sub);
+    runServe(*args);
+  });
 }
 
 }  // namespace
