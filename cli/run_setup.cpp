@@ -27,6 +27,27 @@ sim::Scene loadSceneOrThrow(const std::string& name_or_path, const sim::RunConfi
   return scene;
 }
 
+std::vector<std::string> ablationNames() {
+  return {"faep-no-sequence", "faep-no-heading", "faep-no-guided", "faep-no-dynamic-start"};
+}
+
+std::string resolvePlannerName(const std::string& name, sim::RunConfig* config) {
+  planner::PlannerConfig& p = config->planner;
+  if (name == "faep-no-sequence") {
+    p.tour.edge_priority = false;
+    p.tour.small_area_priority = false;
+  } else if (name == "faep-no-heading") {
+    p.heading_two_stage = false;
+  } else if (name == "faep-no-guided") {
+    p.motion.guided_search = false;
+  } else if (name == "faep-no-dynamic-start") {
+    p.replan.adaptive_start = false;
+  } else {
+    return name;
+  }
+  return "faep";
+}
+
 void parseComputeTime(const std::string& text, sim::RunOptions* options) {
   if (text == "measured") {
     options->compute_time = sim::ComputeTimeMode::kMeasured;

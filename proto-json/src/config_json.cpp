@@ -174,6 +174,21 @@ void bindReplan(B& b, planner::ReplanConfig& c) {
 }
 
 template <class B>
+void bindNbvp(B& b, planner::NbvpConfig& c) {
+  b("initial_nodes", c.initial_nodes);
+  b("cutoff_nodes", c.cutoff_nodes);
+  b("extension_range_m", c.extension_range_m);
+  b("degressive_coeff", c.degressive_coeff);
+  b("min_gain_m3", c.min_gain_m3);
+  b("yaw_samples", c.yaw_samples);
+  b("gain_step_voxels", c.gain_step_voxels);
+  b("sample_margin_m", c.sample_margin_m);
+  b("cache_resolution_m", c.cache_resolution_m);
+  b("global_candidates", c.global_candidates);
+  b("seed", c.seed);
+}
+
+template <class B>
 void bindPlanner(B& b, planner::PlannerConfig& c) {
   b("max_segment_length_m", c.max_segment_length_m);
 }
@@ -211,6 +226,7 @@ void bindAll(B& b, sim::RunConfig& c) {
   b.section("heading", [&](B& s) { bindHeading(s, c.planner); });
   b.section("replan", [&](B& s) { bindReplan(s, c.planner.replan); });
   b.section("planner", [&](B& s) { bindPlanner(s, c.planner); });
+  b.section("nbvp", [&](B& s) { bindNbvp(s, c.planner.nbvp); });
   b.section("sim", [&](B& s) { bindSim(s, c.sim); });
 }
 

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "faep/planner/classic_planner.h"
+#include "faep/planner/nbvp_planner.h"
 #include "faep/planner/tour_exploration_planner.h"
 
 namespace faep::planner {
@@ -24,7 +25,7 @@ bool Limits::IsValid(std::string* why) const {
 
 bool PlannerConfig::IsValid(std::string* why) const {
   if (!limits.IsValid(why) || !frontier.IsValid(why) || !astar.IsValid(why) || !tour.IsValid(why) ||
-      !motion.IsValid(why) || !replan.IsValid(why)) return false;
+      !motion.IsValid(why) || !replan.IsValid(why) || !nbvp.IsValid(why)) return false;
   std::string sub;
   if (!heading.IsValid(&sub)) {
     if (why) *why = "heading: " + sub;
@@ -39,6 +40,24 @@ bool PlannerConfig::IsValid(std::string* why) const {
     return false;
   }
   return true;
+}
+
+bool NbvpConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (!(initial_nodes >= 2 && cutoff_nodes >= initial_nodes && cutoff_nodes <= 100000))
+    os << "nbvp.initial_nodes = " << initial_nodes << " / nbvp.cutoff_nodes = " << cutoff_nodes
+       << " must satisfy 2 <= initial_nodes <= cutoff_nodes <= 100000";
+  else if (!(extension_range_m > 0.1 && extension_range_m <= 10)) os << "nbvp.extension_range_m = " << extension_range_m << " must be in (0.1, 10]";
+  else if (!(degressive_coeff >= 0 && degressive_coeff <= 10)) os << "nbvp.degressive_coeff = " << degressive_coeff << " must be in [0, 10]";
+  else if (!(min_gain_m3 >= 0)) os << "nbvp.min_gain_m3 = " << min_gain_m3 << " must be >= 0";
+  else if (!(yaw_samples >= 1 && yaw_samples <= 360)) os << "nbvp.yaw_samples = " << yaw_samples << " must be in [1, 360]";
+  else if (!(gain_step_voxels >= 1 && gain_step_voxels <= 10)) os << "nbvp.gain_step_voxels = " << gain_step_voxels << " must be in [1, 10]";
+  else if (!(sample_margin_m >= 0)) os << "nbvp.sample_margin_m = " << sample_margin_m << " must be >= 0";
+  else if (!(cache_resolution_m > 0)) os << "nbvp.cache_resolution_m = " << cache_resolution_m << " must be > 0";
+  else if (!(global_candidates >= 1)) os << "nbvp.global_candidates = " << global_candidates << " must be >= 1";
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
 }
 
 bool ReplanConfig::IsValid(std::string* why) const {
@@ -69,7 +88,7 @@ const char* toString(PlanStatus s) {
   return "unknown";
 }
 
-std::vector<std::string> plannerNames() { return {"classic", "fuel", "faep"}; }
+std::vector<std::string> plannerNames() { return {"classic", "fuel", "faep", "nbvp", "aeplanner"}; }
 
 std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
                                                 const sensing::FovModel& fov, std::string* why) {
@@ -77,6 +96,8 @@ std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const P
   if (name == "classic") return std::make_unique<ClassicPlanner>(config, fov);
   if (name == "fuel") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFuel, config, fov);
   if (name == "faep") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFaep, config, fov);
+  if (name == "nbvp") return std::make_unique<NbvPlanner>(NbvPlanner::Method::kNbvp, config, fov);
+  if (name == "aeplanner") return std::make_unique<NbvPlanner>(NbvPlanner::Method::kAeplanner, config, fov);
   if (why) {
     std::string names;
     for (const auto& n : plannerNames()) names += (names.empty() ? "" : ", ") + n;

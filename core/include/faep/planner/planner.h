@@ -53,6 +53,35 @@ struct ReplanConfig {
 // FAEP Eq. (15): the start-time offset of the i-th plan from the previous planning time.
 double adaptiveStartOffset(double previous_planning_time_s, double rho, double t_min_s);
 
+// The next-best-view baselines (NBVP, AEPlanner); NBVP's published defaults where they apply.
+struct NbvpConfig {
+  // The tree has at least initial_nodes nodes and grows up to cutoff_nodes while the best gain
+  // stays below min_gain_m3 (NBVP: initial_iterations 15, cutoff_iterations 200).
+  int initial_nodes = 15;
+  int cutoff_nodes = 200;
+  // RRT extension range (NBVP: 1 m) (m).
+  double extension_range_m = 1.0;
+  // Degressive coefficient lambda of gain exp(-lambda cost) (NBVP: 0.5) (1/m).
+  double degressive_coeff = 0.5;
+  // Exploration is exhausted when the best node gain stays below this after cutoff_nodes (m^3).
+  double min_gain_m3 = 0.2;
+  // Headings tried per node (the node's yaw is the best of them).
+  int yaw_samples = 12;
+  // Gain lattice step in voxels (1 = every voxel; 3 = one sample per 0.3 m cube at 0.1 m).
+  int gain_step_voxels = 3;
+  // Nodes are sampled this far inside the exploration box (m).
+  double sample_margin_m = 0.3;
+  // AEPlanner: gains cached per cell of this size; an entry is dropped when the map changes within
+  // sensor range of it (m).
+  double cache_resolution_m = 0.5;
+  // AEPlanner: global candidates whose A* path is computed (best by gain exp(-lambda distance)).
+  int global_candidates = 6;
+  // Random seed of the tree sampling.
+  int seed = 1;
+
+  bool IsValid(std::string* why) const;
+};
+
 // Everything a planner needs to know (map config aside).
 struct PlannerConfig {
   Limits limits;
@@ -64,6 +93,7 @@ struct PlannerConfig {
   // FAEP's two-stage heading (Algorithm 1); off = FUEL's single stage.
   bool heading_two_stage = true;
   ReplanConfig replan;
+  NbvpConfig nbvp;
   // A target whose path is longer than this is approached in pieces: the trajectory ends
   // after this distance and the planner replans from there (m).
   double max_segment_length_m = 8.0;

@@ -8,7 +8,7 @@
 
 namespace faep::proto {
 
-// The whole configuration as JSON, sections: map, sensing, limits, frontier, astar, tour, motion, heading, replan, planner, sim.
+// The whole configuration as JSON, sections: map, sensing, limits, frontier, astar, tour, motion, heading, replan, planner, nbvp, sim.
 nlohmann::json configToJson(const sim::RunConfig& config);
 // Applies a partial override onto *config. Unknown sections or keys and mistyped values are errors
 // naming the key path (e.g. "map.resolution_m") and what was expected. Ranges are checked by the

@@ -1,0 +1,78 @@
+// Receding-horizon next-best-view baselines: NBVP (Bircher et al. 2016) and AEPlanner (Selin et
+// al. 2019). Both grow an RRT in known free space from the start pose, score nodes by the unknown
+// volume visible from them discounted by path cost, and fly the first edge of the best branch
+// with the shared motion pipeline (FUEL's options). AEPlanner adds a gain cache and a global step
+// to the best cached point or frontier viewpoint when the local gain is exhausted.
+#pragma once
+
+#include <random>
+#include <unordered_map>
+
+#include "faep/planner/planner.h"
+
+namespace faep::planner {
+
+// Unknown volume visible from p_W: voxels on a lattice of step_voxels (aligned to the map grid)
+// inside the exploration box that are unknown, inside the FOV for the yaw and have a line of
+// sight to p_W that meets no occupied voxel (unknown ones do not block, as in NBVP). The yaw is
+// the best of yaw_samples headings (k 2 pi / yaw_samples); gain_m3 = count x (step res)^3.
+struct ViewGain {
+  double gain_m3 = 0.0;
+  double yaw_rad = 0.0;
+  int visible_unknown = 0;  // lattice voxels counted for the best yaw
+};
+ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
+                          int yaw_samples, int step_voxels);
+
+// One node of the receding-horizon tree.
+struct RrtNode {
+  Vec3 p_W = Vec3::Zero();
+  double yaw_rad = 0.0;
+  double gain_m3 = 0.0;
+  double cost_m = 0.0;   // path length from the root
+  double score = 0.0;    // NBVP: score(parent) + gain exp(-lambda cost)
+  int parent = -1;
+};
+
+class NbvPlanner final : public ExplorationPlanner {
+ public:
+  enum class Method { kNbvp, kAeplanner };
+  NbvPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov);
+
+  std::string name() const override { return method_ == Method::kNbvp ? "nbvp" : "aeplanner"; }
+  StageTimes onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) override;
+  bool wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
+  PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
+  bool needsEsdf() const override { return true; }
+  int frontierCount() const override { return static_cast<int>(finder_.frontiers().size()); }
+  const frontier::FrontierFinder& frontiers() const override { return finder_; }
+
+  // Grows the tree from root_W (public for tests): nodes stay in known free space, edges have a
+  // line of sight through traversable voxels. Returns the nodes, root first.
+  std::vector<RrtNode> growTree(const map::OccupancyMap& map, const Vec3& root_W, double root_yaw_rad);
+  size_t cacheSize() const { return cache_.size(); }
+
+ private:
+  ViewGain gainAt(const map::OccupancyMap& map, const Vec3& p_W);
+  bool addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W);
+  // AEPlanner's global step: the best cached point or frontier viewpoint, by gain exp(-lambda path).
+  bool globalGoal(const map::OccupancyMap& map, const Vec3& start_W, Vec3* goal_W, double* goal_yaw_rad,
+                  std::string* why);
+
+  struct CacheEntry {
+    Vec3 p_W;
+    ViewGain gain;
+  };
+  int64_t cacheKey(const Vec3& p_W) const;
+
+  Method method_;
+  PlannerConfig config_;
+  sensing::FovModel fov_;
+  frontier::FrontierFinder finder_;
+  std::mt19937 rng_;
+  std::vector<Vec3> kept_branch_;  // the rest of the best branch, re-inserted into the next tree
+  std::unordered_map<int64_t, CacheEntry> cache_;
+  int gain_evaluations_ = 0;
+};
+
+}  // namespace faep::planner

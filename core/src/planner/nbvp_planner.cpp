@@ -1,0 +1,321 @@
+// NBVP and AEPlanner over the shared map, frontier and motion stages (implemented from the
+// papers' descriptions: Bircher et al., ICRA 2016; Selin et al., RA-L 2019).
+#include "faep/planner/nbvp_planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "faep/common/voxel_ray.h"
+
+namespace faep::planner {
+
+ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
+                          int yaw_samples, int step_voxels) {
+  ViewGain out;
+  const double r = fov.max_range_m;
+  const double tan_top = std::tan(fov.top_half_angle_rad);
+  const Box3& box = map.explorationBox();
+  const Vec3 lo_W = (p_W - Vec3::Constant(r)).cwiseMax(box.min_m);
+  const Vec3 hi_W = (p_W + Vec3::Constant(r)).cwiseMin(box.max_m);
+  if ((hi_W.array() < lo_W.array()).any()) return out;
+  Vec3i lo = map.worldToIndex(lo_W), hi = map.worldToIndex(hi_W);
+  // Align the lattice to the map grid so that nearby poses sample the same voxels.
+  for (int i = 0; i < 3; ++i) lo[i] = ((lo[i] + step_voxels - 1) / step_voxels) * step_voxels;
+  std::vector<Vec3> visible;  // centres of the unknown lattice voxels with a line of sight
+  const Vec3i p_idx = map.worldToIndex(p_W);
+  for (int x = lo.x(); x <= hi.x(); x += step_voxels) {
+    for (int y = lo.y(); y <= hi.y(); y += step_voxels) {
+      for (int z = lo.z(); z <= hi.z(); z += step_voxels) {
+        const Vec3i idx(x, y, z);
+        if (!map.isInBox(idx) || map.occupancy(idx) != map::Occupancy::kUnknown) continue;
+        const Vec3 c = map.indexToWorld(idx);
+        const Vec3 d = c - p_W;
+        const double dist = d.norm();
+        if (dist > r) continue;
+        // Necessary for any yaw (pitch zero): inside the vertical half-angle.
+        if (std::fabs(d.z()) > d.head<2>().norm() * tan_top) continue;
+        bool blocked = false;
+        traverseVoxels(map.mapBox().min_m, map.resolution(), p_W, c, [&](const Vec3i& v) {
+          if (v == idx) return false;
+          if (v != p_idx && map.occupancy(v) == map::Occupancy::kOccupied) {
+            blocked = true;
+            return false;
+          }
+          return true;
+        });
+        if (!blocked) visible.push_back(c);
+      }
+    }
+  }
+  int best = -1;
+  for (int k = 0; k < yaw_samples; ++k) {
+    const double yaw = wrapAngle(2.0 * M_PI * k / yaw_samples);
+    int count = 0;
+    for (const Vec3& c : visible) count += fov.inside(p_W, yaw, c) ? 1 : 0;
+    if (count > best) {
+      best = count;
+      out.yaw_rad = yaw;
+    }
+  }
+  const double cell = step_voxels * map.resolution();
+  out.visible_unknown = std::max(best, 0);
+  out.gain_m3 = out.visible_unknown * cell * cell * cell;
+  return out;
+}
+
+NbvPlanner::NbvPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov)
+    : method_(method), config_(config), fov_(fov), finder_(config.frontier, fov),
+      rng_(static_cast<uint32_t>(config.nbvp.seed)) {
+  // The same motion constraints as FUEL: its kinodynamic search and single-stage heading.
+  config_.motion.guided_search = false;
+  config_.heading_two_stage = false;
+  config_.motion.kino.max_vel_mps = config_.limits.max_vel_mps;
+  config_.motion.kino.max_acc_mps2 = config_.limits.max_acc_mps2;
+  config_.motion.optimizer.max_vel_mps = config_.limits.max_vel_mps;
+  config_.motion.optimizer.max_acc_mps2 = config_.limits.max_acc_mps2;
+  config_.heading.yaw_rate_max_radps = config_.limits.yaw_rate_max_radps;
+  config_.heading.yaw_acc_max_radps2 = config_.limits.yaw_acc_max_radps2;
+}
+
+int64_t NbvPlanner::cacheKey(const Vec3& p_W) const {
+  const double inv = 1.0 / config_.nbvp.cache_resolution_m;
+  const int64_t x = static_cast<int64_t>(std::floor(p_W.x() * inv)) + (1 << 20);
+  const int64_t y = static_cast<int64_t>(std::floor(p_W.y() * inv)) + (1 << 20);
+  const int64_t z = static_cast<int64_t>(std::floor(p_W.z() * inv)) + (1 << 20);
+  return (x << 42) | (y << 21) | z;
+}
+
+StageTimes NbvPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) {
+  const frontier::FrontierUpdate u = finder_.update(map, updated_box_W);
+  StageTimes t{{"frontier", u.detect_ms}, {"viewpoints", u.viewpoints_ms}};
+  if (method_ == Method::kAeplanner && !updated_box_W.empty()) {
+    // AEPlanner: a cached gain is stale once the map changed within sensor range of its point.
+    Stopwatch sw;
+    Box3 grown = updated_box_W;
+    grown.min_m -= Vec3::Constant(fov_.max_range_m);
+    grown.max_m += Vec3::Constant(fov_.max_range_m);
+    for (auto it = cache_.begin(); it != cache_.end();) it = grown.contains(it->second.p_W) ? cache_.erase(it) : std::next(it);
+    t["gain_cache"] = sw.elapsedMs();
+  }
+  return t;
+}
+
+bool NbvPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
+  if (current == nullptr) return true;
+  const ReplanConfig& r = config_.replan;
+  if (current->endTimeS() - state.t_s < r.end_threshold_s) return true;
+  const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);
+  for (double t = state.t_s; t < horizon; t += 0.05)
+    if (!motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W))) return true;
+  return false;
+}
+
+ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
+  if (method_ == Method::kAeplanner) {
+    auto it = cache_.find(cacheKey(p_W));
+    if (it != cache_.end() && (it->second.p_W - p_W).norm() <= config_.nbvp.cache_resolution_m) return it->second.gain;
+  }
+  ++gain_evaluations_;
+  const ViewGain g = evaluateViewGain(map, fov_, p_W, config_.nbvp.yaw_samples, config_.nbvp.gain_step_voxels);
+  if (method_ == Method::kAeplanner) cache_[cacheKey(p_W)] = {p_W, g};
+  return g;
+}
+
+bool NbvPlanner::addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W) {
+  const RrtNode& par = (*tree)[parent];
+  if (!motion::isTraversable(map, map.worldToIndex(p_W)) || !motion::lineOfSight(map, par.p_W, p_W)) return false;
+  RrtNode n;
+  n.p_W = p_W;
+  n.parent = parent;
+  const ViewGain g = gainAt(map, p_W);
+  n.gain_m3 = g.gain_m3;
+  n.yaw_rad = g.yaw_rad;
+  n.cost_m = par.cost_m + (p_W - par.p_W).norm();
+  n.score = par.score + n.gain_m3 * std::exp(-config_.nbvp.degressive_coeff * n.cost_m);  // NBVP's branch gain
+  tree->push_back(n);
+  return true;
+}
+
+std::vector<RrtNode> NbvPlanner::growTree(const map::OccupancyMap& map, const Vec3& root_W, double root_yaw_rad) {
+  const NbvpConfig& c = config_.nbvp;
+  std::vector<RrtNode> tree;
+  RrtNode root;
+  root.p_W = root_W;
+  root.yaw_rad = root_yaw_rad;
+  tree.push_back(root);
+  // The rest of the previous best branch, as long as it stays connected in free space.
+  int parent = 0;
+  for (const Vec3& p : kept_branch_) {
+    if (!addNode(map, &tree, parent, p)) break;
+    parent = static_cast<int>(tree.size()) - 1;
+  }
+  const Box3& box = map.explorationBox();
+  const Vec3 lo = box.min_m + Vec3::Constant(c.sample_margin_m);
+  const Vec3 hi = (box.max_m - Vec3::Constant(c.sample_margin_m)).cwiseMax(lo);
+  std::uniform_real_distribution<double> ux(lo.x(), hi.x()), uy(lo.y(), hi.y()), uz(lo.z(), hi.z());
+  auto bestGain = [&] {
+    double g = 0.0;
+    for (size_t i = 1; i < tree.size(); ++i) g = std::max(g, tree[i].gain_m3);
+    return g;
+  };
+  double best_gain = bestGain();
+  const int max_attempts = 20 * c.cutoff_nodes;
+  for (int attempt = 0; attempt < max_attempts; ++attempt) {
+    const int n = static_cast<int>(tree.size());
+    if (n >= c.cutoff_nodes || (n >= c.initial_nodes && best_gain >= c.min_gain_m3)) break;
+    const Vec3 q(ux(rng_), uy(rng_), uz(rng_));
+    int nearest = 0;
+    double best_d = 1e30;
+    for (int i = 0; i < n; ++i) {
+      const double d = (tree[i].p_W - q).squaredNorm();
+      if (d < best_d) {
+        best_d = d;
+        nearest = i;
+      }
+    }
+    Vec3 dir = q - tree[nearest].p_W;
+    const double len = dir.norm();
+    if (len < 1e-3) continue;
+    if (len > c.extension_range_m) dir *= c.extension_range_m / len;
+    if (addNode(map, &tree, nearest, tree[nearest].p_W + dir)) best_gain = std::max(best_gain, tree.back().gain_m3);
+  }
+  return tree;
+}
+
+bool NbvPlanner::globalGoal(const map::OccupancyMap& map, const Vec3& start_W, Vec3* goal_W, double* goal_yaw_rad,
+                            std::string* why) {
+  const NbvpConfig& c = config_.nbvp;
+  struct Candidate {
+    Vec3 p_W;
+    double yaw_rad;
+    double gain_m3;
+    double estimate;
+  };
+  std::vector<Candidate> candidates;
+  for (const auto& [key, e] : cache_)
+    if (e.gain.gain_m3 >= c.min_gain_m3 && (e.p_W - start_W).norm() > 0.5)
+      candidates.push_back({e.p_W, e.gain.yaw_rad, e.gain.gain_m3, 0.0});
+  for (const auto& f : finder_.frontiers()) {
+    const auto& vp = f.viewpoints.front();
+    const ViewGain g = gainAt(map, vp.p_W);
+    // A frontier viewpoint keeps its own yaw and counts at least as the threshold: its cluster is
+    // unexplored surface even when the lattice misses it.
+    candidates.push_back({vp.p_W, vp.yaw_rad, std::max(g.gain_m3, c.min_gain_m3), 0.0});
+  }
+  if (candidates.empty()) {
+    if (why) *why = "no cached point or frontier viewpoint with gain left";
+    return false;
+  }
+  for (auto& k : candidates) k.estimate = k.gain_m3 * std::exp(-c.degressive_coeff * (k.p_W - start_W).norm());
+  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.estimate > b.estimate; });
+  double best_score = -1.0;
+  for (size_t i = 0; i < candidates.size() && i < static_cast<size_t>(c.global_candidates) * 3; ++i) {
+    const Candidate& k = candidates[i];
+    if (best_score >= 0 && k.estimate <= best_score) break;  // the path is never shorter than the line
+    const motion::PathResult path = motion::searchPath(map, start_W, k.p_W, config_.astar);
+    if (path.status != motion::SearchStatus::kFound) continue;
+    const double score = k.gain_m3 * std::exp(-c.degressive_coeff * path.length_m);
+    if (score > best_score) {
+      best_score = score;
+      *goal_W = k.p_W;
+      *goal_yaw_rad = k.yaw_rad;
+    }
+  }
+  if (best_score < 0) {
+    if (why) *why = "no path to any of " + std::to_string(candidates.size()) + " global candidates";
+    return false;
+  }
+  return true;
+}
+
+PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
+  PlanResult result;
+  Stopwatch sw_total;
+  finder_.deactivateReached(state.p_W, state.yaw_rad, config_.tour.min_candidate_dist_m, 20.0 * M_PI / 180.0);
+  result.frontier_count = frontierCount();
+  // Start point: on the current trajectory, ahead by FUEL's start offset, or its end.
+  MotionRequest req;
+  req.start_time_s = state.t_s;
+  req.p_W = state.p_W;
+  req.v_W = state.v_W;
+  req.a_W = state.a_W;
+  req.yaw_rad = state.yaw_rad;
+  req.yaw_rate_radps = state.yaw_rate_radps;
+  if (current != nullptr) {
+    const double t_start = std::min(state.t_s + config_.replan.start_offset_s, current->endTimeS());
+    const TrajectoryPoint s = current->sample(t_start);
+    req.start_time_s = std::max(state.t_s, t_start);
+    req.p_W = s.p_W;
+    req.v_W = s.v_W;
+    req.a_W = s.a_W;
+    req.yaw_rad = s.yaw_rad;
+    req.yaw_rate_radps = s.yaw_rate_radps;
+  }
+
+  Stopwatch sw;
+  const std::vector<RrtNode> tree = growTree(map, req.p_W, req.yaw_rad);
+  int best = -1;
+  double best_gain = 0.0;
+  for (size_t i = 1; i < tree.size(); ++i) {
+    best_gain = std::max(best_gain, tree[i].gain_m3);
+    if (best < 0 || tree[i].score > tree[best].score) best = static_cast<int>(i);
+  }
+  result.stage_ms["tree"] = sw.elapsedMs();
+
+  const bool exhausted = best < 0 || best_gain < config_.nbvp.min_gain_m3;
+  kept_branch_.clear();
+  if (exhausted) {
+    std::ostringstream os;
+    os << name() << ": best gain " << best_gain << " m3 < " << config_.nbvp.min_gain_m3 << " m3 after " << tree.size()
+       << " nodes";
+    if (method_ == Method::kNbvp) {
+      // NBVP has no global step: done when no frontier is left either; otherwise it tries again
+      // with a new random tree (and ends as `stuck` when that keeps failing).
+      const bool done = finder_.frontiers().empty();
+      result.status = done ? PlanStatus::kNoFrontier : PlanStatus::kFailed;
+      result.message = os.str() + (done ? std::string(" and no frontier with a viewpoint left")
+                                        : "; " + std::to_string(finder_.frontiers().size()) + " frontier clusters left");
+      result.stage_ms["total"] = sw_total.elapsedMs();
+      return result;
+    }
+    // AEPlanner's global step.
+    Stopwatch sw_global;
+    std::string why;
+    if (!globalGoal(map, req.p_W, &req.goal_W, &req.goal_yaw_rad, &why)) {
+      result.stage_ms["global"] = sw_global.elapsedMs();
+      result.stage_ms["total"] = sw_total.elapsedMs();
+      const bool done = finder_.frontiers().empty();
+      result.status = done ? PlanStatus::kNoFrontier : PlanStatus::kNoPath;
+      result.message = os.str() + "; global step: " + why;
+      return result;
+    }
+    result.stage_ms["global"] = sw_global.elapsedMs();
+  } else {
+    // Fly the first edge of the best branch; keep the rest for the next tree.
+    std::vector<int> branch;
+    for (int i = best; i > 0; i = tree[i].parent) branch.push_back(i);
+    std::reverse(branch.begin(), branch.end());
+    const RrtNode& first = tree[branch.front()];
+    req.goal_W = first.p_W;
+    req.goal_yaw_rad = first.yaw_rad;
+    for (size_t i = 1; i < branch.size(); ++i) kept_branch_.push_back(tree[branch[i]].p_W);
+  }
+
+  req.two_stage_heading = false;
+  const motion::MapEnv env(map);
+  MotionOutcome m = planMotion(map, env, req, config_.motion, config_.astar, config_.heading);
+  for (const auto& [k, v] : m.stage_ms) result.stage_ms[k] = v;
+  result.stage_ms["total"] = sw_total.elapsedMs();
+  if (m.status != MotionStatus::kOk) {
+    kept_branch_.clear();
+    result.status = m.status == MotionStatus::kNoGuidePath ? PlanStatus::kNoPath : PlanStatus::kFailed;
+    result.message = m.message;
+    return result;
+  }
+  result.trajectory = m.trajectory;
+  result.status = PlanStatus::kOk;
+  return result;
+}
+
+}  // namespace faep::planner
