@@ -21,8 +21,8 @@ std::ofstream openOut(const std::string& path) {
   return out;
 }
 
-// Top-down picture of the map: per (x, y) column inside the box, 2 = some occupied voxel,
-// 1 = some known free voxel, 0 = unknown.
+}  // namespace
+
 std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny) {
   const Box3& box = map.explorationBox();
   const Vec3i lo = map.worldToIndex(box.min_m + Vec3::Constant(1e-6));
@@ -47,8 +47,6 @@ std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny) {
   }
   return cells;
 }
-
-}  // namespace
 
 void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
                    const std::string& config_json) {

@@ -8,6 +8,10 @@
 
 namespace faep::cli {
 
+// Top-down picture of the map, rows from the box's max y down: per (x, y) column inside the box
+// '2' = some occupied voxel, '1' = some known free voxel, '0' = unknown; *nx by *ny characters.
+std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny);
+
 // Writes every file of the run into dir (created if needed). Throws CommandError on I/O failure.
 void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
                    const std::string& config_json);

@@ -1,0 +1,529 @@
+// `faep bench`: every scene x planner x seed exploration (in parallel, in process), each run's
+// files as `faep explore` writes them, and the FAEP paper's Table I (table.md, table.csv),
+// summary.json and one self-contained page (index.html: volume over time, flown paths, stage
+// timings).
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "commands.h"
+#include "faep/common/statistics.h"
+#include "faep/proto/config_json.h"
+#include "report_files.h"
+#include "run_setup.h"
+
+namespace faep::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct BenchArgs {
+  std::string scenes = "office,outdoor";
+  std::string planners = "faep,fuel,aeplanner,nbvp";
+  int seeds = 3;
+  int jobs = 1;
+  std::string out = "out/bench";
+  double time_limit_s = 1200.0;
+  std::string compute_time = "measured";
+  std::string config;
+};
+
+std::vector<std::string> splitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ','))
+    if (!item.empty()) out.push_back(item);
+  return out;
+}
+
+bool looksLikePath(const std::string& s) {
+  return s.find('/') != std::string::npos || s.find('.') != std::string::npos;
+}
+
+std::string sanitize(std::string s) {
+  for (char& c : s)
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) c = '_';
+  return s;
+}
+
+struct Job {
+  std::string scene_arg;  // as given (name or path)
+  std::string planner;    // as given (may be an ablation name)
+  int seed = 1;
+};
+
+// What the table and the page keep of one run.
+struct JobResult {
+  bool ok = false;
+  std::string error;
+  std::string dir;
+  sim::RunReport report;  // flown and progress kept for the page
+  std::string grid;       // top-down map
+  int nx = 0, ny = 0;
+  double res = 0.1;
+  Box3 box;
+};
+
+std::string fmt(double v, int prec = 1) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(prec) << v;
+  return os.str();
+}
+
+class ProgressLine {
+ public:
+  explicit ProgressLine(size_t total) : total_(total), tty_(isatty(fileno(stderr))) {}
+  void started(const std::string& label) {
+    std::lock_guard<std::mutex> lock(mu_);
+    running_.push_back(label);
+    draw();
+  }
+  void finished(const std::string& label, const JobResult& r) {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++done_;
+    running_.erase(std::remove(running_.begin(), running_.end(), label), running_.end());
+    if (tty_) {
+      std::fprintf(stderr, "\r\033[K");
+    }
+    if (r.ok) {
+      std::fprintf(stderr, "[%zu/%zu] %s: %s after %.1f s, %.1f m, %.1f m3 (coverage %.3f), %d collisions, wall %.1f s\n",
+                   done_, total_, label.c_str(), r.report.termination.c_str(), r.report.exploration_time_s,
+                   r.report.flight_distance_m, r.report.explored_volume_m3, r.report.coverage_ratio,
+                   r.report.collisions, r.report.wall_time_s);
+    } else {
+      std::fprintf(stderr, "[%zu/%zu] %s: FAILED: %s\n", done_, total_, label.c_str(), r.error.c_str());
+    }
+    draw();
+  }
+
+ private:
+  void draw() {
+    if (!tty_) return;
+    const int width = 30;
+    const int filled = total_ ? static_cast<int>(width * done_ / total_) : width;
+    std::string running;
+    for (const auto& r : running_) running += (running.empty() ? "" : ", ") + r;
+    std::fprintf(stderr, "\r\033[K[%s%s] %zu/%zu  running: %s", std::string(filled, '#').c_str(),
+                 std::string(width - filled, '.').c_str(), done_, total_, running.c_str());
+    std::fflush(stderr);
+  }
+  std::mutex mu_;
+  size_t total_, done_ = 0;
+  bool tty_;
+  std::vector<std::string> running_;
+};
+
+JobResult runJob(const Job& job, const BenchArgs& args, const sim::RunConfig& base_config, const std::string& dir) {
+  JobResult r;
+  r.dir = dir;
+  try {
+    sim::RunConfig config = base_config;
+    sim::RunOptions options;
+    options.planner = resolvePlannerName(job.planner, &config);
+    options.seed = static_cast<uint64_t>(job.seed);
+    options.time_limit_s = args.time_limit_s;
+    parseComputeTime(args.compute_time, &options);
+    config.planner.nbvp.seed = job.seed;
+    const sim::Scene scene = loadSceneOrThrow(job.scene_arg, config, options.seed);
+    sim::Explorer explorer(scene, config, options);
+    std::string why;
+    if (!explorer.init(&why)) throw CommandError(why);
+    r.report = explorer.run();
+    r.report.planner = job.planner;
+    writeRunFiles(dir, r.report, explorer.map(), proto::configToJson(config).dump());
+    r.grid = topDownGrid(explorer.map(), &r.nx, &r.ny);
+    r.res = explorer.map().resolution();
+    r.box = explorer.map().explorationBox();
+    r.ok = true;
+  } catch (const std::exception& e) {
+    r.error = e.what();
+  }
+  return r;
+}
+
+// Per (scene, method): the runs' values of one measure.
+struct Group {
+  std::string scene, method;
+  std::vector<const JobResult*> runs;
+  std::vector<double> values(double sim::RunReport::*field) const {
+    std::vector<double> v;
+    for (const auto* r : runs) v.push_back(r->report.*field);
+    return v;
+  }
+  std::vector<double> stops() const {
+    std::vector<double> v;
+    for (const auto* r : runs) v.push_back(r->report.stops);
+    return v;
+  }
+  int collisions() const {
+    int c = 0;
+    for (const auto* r : runs) c += r->report.collisions;
+    return c;
+  }
+  std::string terminations() const {
+    std::map<std::string, int> n;
+    for (const auto* r : runs) ++n[r->report.termination];
+    std::string s;
+    for (const auto& [k, c] : n) s += (s.empty() ? "" : " ") + k + "×" + std::to_string(c);
+    return s;
+  }
+};
+
+json statsJson(const SummaryStats& s) {
+  return {{"avg", s.mean}, {"std", s.std_dev}, {"max", s.max}, {"min", s.min}, {"n", s.count}};
+}
+
+void writeTables(const std::string& out, const std::vector<Group>& groups, const BenchArgs& args,
+                 const std::vector<std::string>& skipped, const std::vector<const JobResult*>& failed) {
+  std::ofstream md(out + "/table.md");
+  if (!md) throw CommandError("cannot write '" + out + "/table.md'");
+  md << "# Exploration statistics (FAEP paper, Table I layout)\n\n"
+     << "Seeds per cell: " << args.seeds << "; compute time: " << args.compute_time << "; time limit: "
+     << fmt(args.time_limit_s, 0) << " s. Std is the sample standard deviation (n − 1 denominator; 0 for one run). "
+     << "Coverage (m³) = explored_volume_m3; coverage ratio = known fraction of the observable voxels; stops = "
+     << "times the vehicle stood still (< 0.1 m/s) for more than 0.5 s (mean per run); collisions = total.\n\n";
+  md << "| Scene | Method | Time Avg | Time Std | Time Max | Time Min | Dist Avg | Dist Std | Dist Max | Dist Min | "
+        "Cov m³ Avg | Cov m³ Std | Cov m³ Max | Cov m³ Min | Cov ratio Avg | Stops Avg | Collisions | Terminations |\n";
+  md << "|---|---|";
+  for (int i = 0; i < 16; ++i) md << "---:|";
+  md << "\n";
+  std::ofstream csv(out + "/table.csv");
+  if (!csv) throw CommandError("cannot write '" + out + "/table.csv'");
+  csv << "scene,method,runs,time_avg_s,time_std_s,time_max_s,time_min_s,distance_avg_m,distance_std_m,distance_max_m,"
+         "distance_min_m,coverage_avg_m3,coverage_std_m3,coverage_max_m3,coverage_min_m3,coverage_ratio_avg,"
+         "coverage_ratio_std,stops_avg,collisions_total,terminations\n";
+  std::string last_scene;
+  for (const Group& g : groups) {
+    const SummaryStats t = summarize(g.values(&sim::RunReport::exploration_time_s));
+    const SummaryStats d = summarize(g.values(&sim::RunReport::flight_distance_m));
+    const SummaryStats c = summarize(g.values(&sim::RunReport::explored_volume_m3));
+    const SummaryStats cr = summarize(g.values(&sim::RunReport::coverage_ratio));
+    const SummaryStats st = summarize(g.stops());
+    md << "| " << (g.scene == last_scene ? "" : g.scene) << " | " << g.method;
+    for (const SummaryStats* s : {&t, &d, &c})
+      md << " | " << fmt(s->mean) << " | " << fmt(s->std_dev) << " | " << fmt(s->max) << " | " << fmt(s->min);
+    md << " | " << fmt(cr.mean, 3) << " | " << fmt(st.mean) << " | " << g.collisions() << " | " << g.terminations()
+       << " |\n";
+    csv << g.scene << "," << g.method << "," << g.runs.size();
+    for (const SummaryStats* s : {&t, &d, &c})
+      csv << "," << fmt(s->mean, 3) << "," << fmt(s->std_dev, 3) << "," << fmt(s->max, 3) << "," << fmt(s->min, 3);
+    csv << "," << fmt(cr.mean, 4) << "," << fmt(cr.std_dev, 4) << "," << fmt(st.mean, 2) << "," << g.collisions()
+        << "," << g.terminations() << "\n";
+    last_scene = g.scene;
+  }
+  if (!skipped.empty()) {
+    md << "\nSkipped scenes:\n";
+    for (const auto& s : skipped) md << "- " << s << "\n";
+  }
+  if (!failed.empty()) {
+    md << "\nFailed runs (not in the table):\n";
+    for (const auto* r : failed) md << "- " << r->dir << ": " << r->error << "\n";
+  }
+}
+
+json aggregateStages(const Group& g) {
+  // Count-weighted mean of the per-run means; p95 and max are the largest per-run values.
+  std::map<std::string, StageStats> acc;
+  for (const auto* r : g.runs) {
+    for (const auto& [name, s] : r->report.stage_ms) {
+      StageStats& a = acc[name];
+      const int n = a.count + s.count;
+      if (n > 0) a.mean_ms = (a.mean_ms * a.count + s.mean_ms * s.count) / n;
+      a.count = n;
+      a.p95_ms = std::max(a.p95_ms, s.p95_ms);
+      a.max_ms = std::max(a.max_ms, s.max_ms);
+    }
+  }
+  json j = json::object();
+  for (const auto& [name, s] : acc) j[name] = {{"mean", s.mean_ms}, {"p95", s.p95_ms}, {"max", s.max_ms}, {"count", s.count}};
+  return j;
+}
+
+void writeSummaryAndPage(const std::string& out, const std::vector<Group>& groups, const BenchArgs& args,
+                         const std::vector<std::string>& skipped, const std::vector<const JobResult*>& failed,
+                         const sim::RunConfig& config) {
+  json summary;
+  summary["args"] = {{"scenes", args.scenes}, {"planners", args.planners}, {"seeds", args.seeds},
+                     {"jobs", args.jobs}, {"time_limit_s", args.time_limit_s}, {"compute_time", args.compute_time}};
+  summary["std_definition"] = "sample standard deviation (n - 1 denominator; 0 for one run)";
+  summary["config"] = proto::configToJson(config);
+  summary["skipped_scenes"] = skipped;
+  json failed_j = json::array();
+  for (const auto* r : failed) failed_j.push_back({{"dir", r->dir}, {"error", r->error}});
+  summary["failed_runs"] = failed_j;
+  json groups_j = json::array();
+  json page_scenes = json::object();
+  for (const Group& g : groups) {
+    json runs = json::array();
+    for (const auto* r : g.runs) {
+      json rj = proto::reportToJson(r->report);
+      rj["dir"] = r->dir;
+      runs.push_back(rj);
+    }
+    groups_j.push_back({{"scene", g.scene},
+                        {"method", g.method},
+                        {"exploration_time_s", statsJson(summarize(g.values(&sim::RunReport::exploration_time_s)))},
+                        {"flight_distance_m", statsJson(summarize(g.values(&sim::RunReport::flight_distance_m)))},
+                        {"explored_volume_m3", statsJson(summarize(g.values(&sim::RunReport::explored_volume_m3)))},
+                        {"coverage_ratio", statsJson(summarize(g.values(&sim::RunReport::coverage_ratio)))},
+                        {"stops", statsJson(summarize(g.stops()))},
+                        {"collisions_total", g.collisions()},
+                        {"terminations", g.terminations()},
+                        {"stage_ms", aggregateStages(g)},
+                        {"runs", runs}});
+    // The page: every run's volume curve; the first run's path and map per method.
+    json& sj = page_scenes[g.scene];
+    json curves = json::array();
+    for (const auto* r : g.runs) {
+      json c = json::array();
+      const size_t stride = std::max<size_t>(1, r->report.progress.size() / 600);
+      for (size_t i = 0; i < r->report.progress.size(); i += stride)
+        c.push_back({std::round(r->report.progress[i].t_s * 10) / 10,
+                     std::round(r->report.progress[i].explored_volume_m3 * 10) / 10});
+      if (!r->report.progress.empty())
+        c.push_back({r->report.progress.back().t_s, r->report.progress.back().explored_volume_m3});
+      curves.push_back({{"seed", r->report.seed}, {"points", c}});
+    }
+    const JobResult* first = g.runs.front();
+    json path = json::array();
+    const size_t stride = std::max<size_t>(1, first->report.flown.size() / 3000);
+    for (size_t i = 0; i < first->report.flown.size(); i += stride)
+      path.push_back({std::round(first->report.flown[i].p_W.x() * 100) / 100,
+                      std::round(first->report.flown[i].p_W.y() * 100) / 100});
+    sj["methods"].push_back({{"method", g.method},
+                             {"curves", curves},
+                             {"path", path},
+                             {"seed", first->report.seed},
+                             {"grid", {{"nx", first->nx}, {"ny", first->ny}, {"res", first->res}, {"cells", first->grid}}},
+                             {"box", {{"min", {first->box.min_m.x(), first->box.min_m.y()}},
+                                      {"max", {first->box.max_m.x(), first->box.max_m.y()}}}},
+                             {"stages", aggregateStages(g)},
+                             {"time", summarize(g.values(&sim::RunReport::exploration_time_s)).mean},
+                             {"dist", summarize(g.values(&sim::RunReport::flight_distance_m)).mean},
+                             {"vol", summarize(g.values(&sim::RunReport::explored_volume_m3)).mean}});
+  }
+  summary["groups"] = groups_j;
+  {
+    std::ofstream s(out + "/summary.json");
+    if (!s) throw CommandError("cannot write '" + out + "/summary.json'");
+    s << summary.dump(2) << "\n";
+  }
+  std::string table_md;
+  {
+    std::ifstream in(out + "/table.md");
+    table_md.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  std::ofstream page(out + "/index.html");
+  if (!page) throw CommandError("cannot write '" + out + "/index.html'");
+  page << R"HTML(<!doctype html>
+<html><head><meta charset="utf-8"><title>faep bench</title>
+<style>body{font-family:sans-serif;margin:1.5em;color:#222}table{border-collapse:collapse;font-size:13px}
+td,th{padding:2px 8px;border-bottom:1px solid #ddd;text-align:right}th:first-child,td:first-child{text-align:left}
+canvas{border:1px solid #ccc;margin:4px 0}.row{display:flex;gap:1.2em;flex-wrap:wrap}.legend span{margin-right:1em}
+pre{background:#f6f6f6;padding:8px;overflow:auto;font-size:12px}</style></head><body>
+<h1>faep bench</h1><p id="args"></p>
+<h2>Table I</h2><pre id="table"></pre><div id="scenes"></div>
+<script>
+const D = )HTML"
+       << json({{"scenes", page_scenes}, {"args", summary["args"]}}).dump() << ";\nconst TABLE = " << json(table_md).dump()
+       << ";\n"
+       << R"HTML(
+const COLORS = ['#c0392b', '#2980b9', '#27ae60', '#8e44ad', '#d35400', '#16a085', '#7f8c8d', '#2c3e50', '#f39c12'];
+document.getElementById('args').textContent = JSON.stringify(D.args);
+document.getElementById('table').textContent = TABLE;
+const root = document.getElementById('scenes');
+for (const [scene, S] of Object.entries(D.scenes)) {
+  const sec = document.createElement('div');
+  sec.innerHTML = `<h2>${scene}</h2><h3>Explored volume over time (every run; cf. the paper's Fig. 6)</h3>
+    <div class="legend"></div><canvas class="vol" width="900" height="320"></canvas>
+    <h3>Flown paths (first seed of each method; cf. Fig. 5)</h3><div class="row paths"></div>
+    <h3>Stage timings per method (ms: mean / p95 / max over all runs)</h3><table class="stages"></table>`;
+  root.appendChild(sec);
+  const M = S.methods;
+  sec.querySelector('.legend').innerHTML = M.map((m, i) =>
+    `<span style="color:${COLORS[i % COLORS.length]}">&#9632; ${m.method} (avg ${m.time.toFixed(1)} s, ${m.dist.toFixed(1)} m, ${m.vol.toFixed(1)} m³)</span>`).join('');
+  // Volume curves.
+  const c = sec.querySelector('.vol'), ctx = c.getContext('2d');
+  let tmax = 1, vmax = 1;
+  M.forEach(m => m.curves.forEach(cv => cv.points.forEach(p => { tmax = Math.max(tmax, p[0]); vmax = Math.max(vmax, p[1]); })));
+  const W = c.width - 70, H = c.height - 45;
+  ctx.strokeStyle = '#888'; ctx.strokeRect(60, 10, W, H); ctx.fillStyle = '#222'; ctx.font = '12px sans-serif';
+  for (let k = 0; k <= 4; ++k) {
+    ctx.fillText((vmax * k / 4).toFixed(0), 8, 14 + H - H * k / 4);
+    ctx.fillText((tmax * k / 4).toFixed(0) + ' s', 50 + W * k / 4, H + 28);
+  }
+  ctx.fillText('m³', 30, 24);
+  M.forEach((m, i) => {
+    ctx.strokeStyle = COLORS[i % COLORS.length]; ctx.lineWidth = 1.6;
+    m.curves.forEach(cv => {
+      ctx.beginPath();
+      cv.points.forEach((p, j) => { const x = 60 + W * p[0] / tmax, y = 10 + H - H * p[1] / vmax; j ? ctx.lineTo(x, y) : ctx.moveTo(x, y); });
+      ctx.stroke();
+    });
+  });
+  // Paths on the final map of that run.
+  const paths = sec.querySelector('.paths');
+  M.forEach((m, i) => {
+    const g = m.grid, box = document.createElement('div');
+    box.innerHTML = `<div>${m.method} (seed ${m.seed})</div>`;
+    const cv = document.createElement('canvas');
+    const scale = Math.max(1, Math.floor(420 / Math.max(g.nx, 1)));
+    cv.width = g.nx * scale; cv.height = g.ny * scale; box.appendChild(cv); paths.appendChild(box);
+    const x = cv.getContext('2d'), img = x.createImageData(g.nx, g.ny);
+    const col = {'0': [235, 235, 235], '1': [255, 255, 255], '2': [60, 60, 60]};
+    for (let k = 0; k < g.cells.length; ++k) { const q = col[g.cells[k]]; img.data.set([q[0], q[1], q[2], 255], 4 * k); }
+    const off = document.createElement('canvas'); off.width = g.nx; off.height = g.ny; off.getContext('2d').putImageData(img, 0, 0);
+    x.imageSmoothingEnabled = false; x.drawImage(off, 0, 0, cv.width, cv.height);
+    const x0 = m.box.min[0], y1 = m.box.max[1], s = scale / g.res;
+    x.strokeStyle = COLORS[i % COLORS.length]; x.lineWidth = 2; x.beginPath();
+    m.path.forEach((p, j) => { const px = (p[0] - x0) * s, py = (y1 - p[1]) * s; j ? x.lineTo(px, py) : x.moveTo(px, py); });
+    x.stroke();
+  });
+  // Stage timings.
+  const stages = [...new Set(M.flatMap(m => Object.keys(m.stages)))].sort();
+  sec.querySelector('.stages').innerHTML = '<tr><th>stage</th>' + M.map(m => `<th>${m.method}</th>`).join('') + '</tr>' +
+    stages.map(st => `<tr><td>${st}</td>` + M.map(m => { const v = m.stages[st];
+      return `<td>${v ? v.mean.toFixed(2) + ' / ' + v.p95.toFixed(2) + ' / ' + v.max.toFixed(2) : '-'}</td>`; }).join('') + '</tr>').join('');
+}
+</script></body></html>
+)HTML";
+}
+
+void runBench(const BenchArgs& args) {
+  if (args.seeds < 1) throw CommandError("--seeds must be >= 1");
+  if (args.jobs < 1) throw CommandError("--jobs must be >= 1");
+  const sim::RunConfig config = loadRunConfig(args.config);
+  {
+    sim::RunOptions probe;
+    parseComputeTime(args.compute_time, &probe);  // reject a bad value before any run
+  }
+  // Planners: names known to makePlanner or ablation names.
+  const std::vector<std::string> planners = splitList(args.planners);
+  if (planners.empty()) throw CommandError("--planners is empty");
+  for (const auto& p : planners) {
+    const auto known = planner::plannerNames();
+    const auto abl = ablationNames();
+    if (std::find(known.begin(), known.end(), p) == known.end() && std::find(abl.begin(), abl.end(), p) == abl.end()) {
+      std::string names;
+      for (const auto& n : known) names += (names.empty() ? "" : ", ") + n;
+      for (const auto& n : abl) names += ", " + n;
+      throw CommandError("unknown planner '" + p + "'; known: " + names);
+    }
+  }
+  // Scenes: built-in names, or manifest/file paths (skipped with a message when absent).
+  std::vector<std::string> scenes, skipped;
+  const auto builtin = sim::builtinSceneNames();
+  for (const auto& s : splitList(args.scenes)) {
+    const bool is_builtin = std::find(builtin.begin(), builtin.end(), s) != builtin.end();
+    if (!is_builtin && looksLikePath(s) && !fs::exists(s)) {
+      std::fprintf(stderr, "faep bench: scene '%s' not found: skipped\n", s.c_str());
+      skipped.push_back(s + " (not found)");
+      continue;
+    }
+    scenes.push_back(s);
+  }
+  if (scenes.empty()) throw CommandError("no scene to run (all skipped)");
+
+  std::vector<Job> jobs;
+  for (const auto& s : scenes)
+    for (const auto& p : planners)
+      for (int seed = 1; seed <= args.seeds; ++seed) jobs.push_back({s, p, seed});
+  std::error_code ec;
+  fs::create_directories(args.out + "/runs", ec);
+  if (ec) throw CommandError("cannot create '" + args.out + "/runs': " + ec.message());
+
+  auto sceneLabel = [](const std::string& s) { return sanitize(fs::path(s).stem().string()); };
+  std::vector<JobResult> results(jobs.size());
+  std::atomic<size_t> next{0};
+  ProgressLine progress(jobs.size());
+  auto worker = [&] {
+    for (size_t i = next++; i < jobs.size(); i = next++) {
+      const Job& j = jobs[i];
+      const std::string label = sceneLabel(j.scene_arg) + "-" + sanitize(j.planner) + "-s" + std::to_string(j.seed);
+      progress.started(label);
+      results[i] = runJob(j, args, config, args.out + "/runs/" + label);
+      // The page needs progress and a thinned path only.
+      auto& flown = results[i].report.flown;
+      if (flown.size() > 6000) {
+        std::vector<sim::FlownSample> thin;
+        const size_t stride = flown.size() / 3000;
+        for (size_t k = 0; k < flown.size(); k += stride) thin.push_back(flown[k]);
+        flown.swap(thin);
+      }
+      progress.finished(label, results[i]);
+    }
+  };
+  std::vector<std::thread> threads;
+  const int n_threads = std::min<int>(args.jobs, static_cast<int>(jobs.size()));
+  for (int t = 0; t < n_threads; ++t) threads.emplace_back(worker);
+  for (auto& t : threads) t.join();
+
+  // Groups in the order given: scene, then method.
+  std::vector<Group> groups;
+  std::vector<const JobResult*> failed;
+  for (const auto& s : scenes) {
+    for (const auto& p : planners) {
+      Group g;
+      for (size_t i = 0; i < jobs.size(); ++i) {
+        if (jobs[i].scene_arg != s || jobs[i].planner != p) continue;
+        if (!results[i].ok) {
+          failed.push_back(&results[i]);
+          continue;
+        }
+        g.runs.push_back(&results[i]);
+        g.scene = results[i].report.scene;
+      }
+      g.method = p;
+      if (!g.runs.empty()) groups.push_back(g);
+    }
+  }
+  writeTables(args.out, groups, args, skipped, failed);
+  writeSummaryAndPage(args.out, groups, args, skipped, failed, config);
+  std::ifstream in(args.out + "/table.md");
+  std::cout << in.rdbuf();
+  std::printf("\nbench: %zu runs (%zu failed); %s/table.md, table.csv, summary.json, index.html\n", jobs.size(),
+              failed.size(), args.out.c_str());
+  if (!failed.empty()) throw CommandError(std::to_string(failed.size()) + " run(s) failed", 1);
+}
+
+void setupBench(CLI::App& app) {
+  auto args = std::make_shared<BenchArgs>();
+  auto* sub = app.add_subcommand("bench", "Run scenes x planners x seeds and write the paper's Table I, summary and page");
+  sub->add_option("--scenes", args->scenes,
+                  "Comma-separated built-in scenes (office, outdoor, maze) or scene manifest paths (absent ones are "
+                  "skipped)")
+      ->capture_default_str();
+  sub->add_option("--planners", args->planners,
+                  "Comma-separated planners (classic, fuel, faep, nbvp, aeplanner) or ablations (faep-no-sequence, "
+                  "faep-no-heading, faep-no-guided, faep-no-dynamic-start)")
+      ->capture_default_str();
+  sub->add_option("--seeds", args->seeds, "Seeds 1..N per scene and planner")->capture_default_str();
+  sub->add_option("--jobs", args->jobs, "Runs in parallel (threads)")->capture_default_str();
+  sub->add_option("--out", args->out, "Output folder")->capture_default_str();
+  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit per run (s)")->capture_default_str();
+  sub->add_option("--compute-time", args->compute_time,
+                  "Planning latency charged in simulated time: measured, zero or seconds")
+      ->capture_default_str();
+  sub->add_option("--config", args->config, "JSON file with a partial configuration override (see faep config --dump)");
+  sub->callback([args] { runBench(*args); });
+}
+
+}  // namespace
+
+FAEP_COMMAND(bench, setupBench);
+
+}  // namespace faep::cli
