@@ -1,0 +1,91 @@
+// `faep bench` end to end: two planners on the maze, one seed, zero compute time and a time
+// limit; every file of the harness and of each run is written, and an absent manifest is skipped.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct RunResult {
+  int exit_code;
+  std::string output;
+};
+
+RunResult run(const std::string& args) {
+  const std::string cmd = std::string(FAEP_BIN_DIR) + "/faep " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+std::string readText(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST(BenchCli, MazeTwoPlannersOneSeedWritesEverything) {
+  const fs::path dir = fs::temp_directory_path() / ("faep_test_bench_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const RunResult r = run("bench --scenes maze,/nonexistent/scene.json --planners faep,nbvp --seeds 1 --jobs 2 "
+                          "--compute-time zero --time-limit-s 40 --out " + dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("not found: skipped"), std::string::npos) << r.output;
+  for (const char* f : {"table.md", "table.csv", "summary.json", "index.html"}) EXPECT_TRUE(fs::exists(dir / f)) << f;
+  for (const char* run_dir : {"runs/maze-faep-s1", "runs/maze-nbvp-s1"})
+    for (const char* f : {"report.json", "progress.csv", "trajectory.csv", "map.bt", "report.html"})
+      EXPECT_TRUE(fs::exists(dir / run_dir / f)) << run_dir << "/" << f;
+
+  // table.csv: a header and one row per method.
+  std::istringstream csv(readText(dir / "table.csv"));
+  std::string line;
+  std::vector<std::string> rows;
+  while (std::getline(csv, line))
+    if (!line.empty()) rows.push_back(line);
+  ASSERT_EQ(rows.size(), 3u) << readText(dir / "table.csv");
+  EXPECT_EQ(rows[0].rfind("scene,method,runs,time_avg_s", 0), 0u);
+  EXPECT_EQ(rows[1].rfind("maze,faep,1,", 0), 0u) << rows[1];
+  EXPECT_EQ(rows[2].rfind("maze,nbvp,1,", 0), 0u) << rows[2];
+
+  const std::string md = readText(dir / "table.md");
+  EXPECT_NE(md.find("| maze | faep |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| nbvp |"), std::string::npos) << md;
+  EXPECT_NE(md.find("Skipped scenes"), std::string::npos) << md;
+  EXPECT_NE(md.find("n − 1"), std::string::npos);
+
+  // summary.json: the groups with Table I statistics agree with the run reports (one run: std 0).
+  const json s = json::parse(readText(dir / "summary.json"));
+  ASSERT_EQ(s["groups"].size(), 2u);
+  for (const auto& g : s["groups"]) {
+    const json report = json::parse(readText(dir / "runs" / ("maze-" + g["method"].get<std::string>() + "-s1") / "report.json"));
+    EXPECT_DOUBLE_EQ(g["exploration_time_s"]["avg"].get<double>(), report["exploration_time_s"].get<double>());
+    EXPECT_DOUBLE_EQ(g["exploration_time_s"]["std"].get<double>(), 0.0);
+    EXPECT_DOUBLE_EQ(g["explored_volume_m3"]["max"].get<double>(), report["explored_volume_m3"].get<double>());
+    EXPECT_EQ(g["collisions_total"].get<int>(), 0);
+    EXPECT_EQ(report["planner"], g["method"]);
+  }
+  const std::string html = readText(dir / "index.html");
+  EXPECT_NE(html.find("Explored volume over time"), std::string::npos);
+  EXPECT_EQ(html.find("<script src"), std::string::npos);  // self-contained
+  fs::remove_all(dir);
+}
+
+TEST(BenchCli, RejectsUnknownPlanner) {
+  const RunResult r = run("bench --scenes maze --planners faep,bogus --seeds 1 --out /tmp/faep_bench_never");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("unknown planner 'bogus'"), std::string::npos) << r.output;
+}
+
+}  // namespace
