@@ -124,7 +124,15 @@ ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
 
 bool NbvPlanner::addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W) {
   const RrtNode& par = (*tree)[parent];
-  if (!motion::isTraversable(map, map.worldToIndex(p_W)) || !motion::lineOfSight(map, par.p_W, p_W)) return false;
+  if (!motion::isTraversable(map, map.worldToIndex(p_W))) return false;
+  // Edges stay in traversable space; near the root (the vehicle may sit inside the inflation of an
+  // obstacle seen late) known free is enough, as for A*'s start escape.
+  const double escape_m = parent == 0 ? config_.astar.start_escape_radius_m : 0.0;
+  const bool clear = traverseVoxels(map.mapBox().min_m, map.resolution(), par.p_W, p_W, [&](const Vec3i& v) {
+    if ((map.indexToWorld(v) - par.p_W).norm() <= escape_m) return map.occupancy(v) == map::Occupancy::kFree;
+    return motion::isTraversable(map, v);
+  });
+  if (!clear) return false;
   RrtNode n;
   n.p_W = p_W;
   n.parent = parent;
