@@ -11,7 +11,7 @@
 namespace faep::planner {
 
 ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
-                          int yaw_samples, int step_voxels) {
+                          int yaw_samples, int step_voxels, const Vec3i& lattice_offset) {
   ViewGain out;
   const double r = fov.max_range_m;
   const double tan_top = std::tan(fov.top_half_angle_rad);
@@ -21,7 +21,10 @@ ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel&
   if ((hi_W.array() < lo_W.array()).any()) return out;
   Vec3i lo = map.worldToIndex(lo_W), hi = map.worldToIndex(hi_W);
   // Align the lattice to the map grid so that nearby poses sample the same voxels.
-  for (int i = 0; i < 3; ++i) lo[i] = ((lo[i] + step_voxels - 1) / step_voxels) * step_voxels;
+  for (int i = 0; i < 3; ++i) {
+    const int o = ((lattice_offset[i] % step_voxels) + step_voxels) % step_voxels;
+    lo[i] = ((lo[i] - o + step_voxels - 1) / step_voxels) * step_voxels + o;
+  }
   std::vector<Vec3> visible;  // centres of the unknown lattice voxels with a line of sight
   const Vec3i p_idx = map.worldToIndex(p_W);
   for (int x = lo.x(); x <= hi.x(); x += step_voxels) {
@@ -117,7 +120,8 @@ ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
     if (it != cache_.end() && (it->second.p_W - p_W).norm() <= config_.nbvp.cache_resolution_m) return it->second.gain;
   }
   ++gain_evaluations_;
-  const ViewGain g = evaluateViewGain(map, fov_, p_W, config_.nbvp.yaw_samples, config_.nbvp.gain_step_voxels);
+  const ViewGain g = evaluateViewGain(map, fov_, p_W, config_.nbvp.yaw_samples, config_.nbvp.gain_step_voxels,
+                                        lattice_offset_);
   if (method_ == Method::kAeplanner) cache_[cacheKey(p_W)] = {p_W, g};
   return g;
 }
@@ -262,6 +266,8 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
   }
 
   Stopwatch sw;
+  std::uniform_int_distribution<int> off(0, config_.nbvp.gain_step_voxels - 1);
+  lattice_offset_ = Vec3i(off(rng_), off(rng_), off(rng_));
   const std::vector<RrtNode> tree = growTree(map, req.p_W, req.yaw_rad);
   int best = -1;
   double best_gain = 0.0;

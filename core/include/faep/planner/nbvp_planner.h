@@ -21,8 +21,10 @@ struct ViewGain {
   double yaw_rad = 0.0;
   int visible_unknown = 0;  // lattice voxels counted for the best yaw
 };
+// lattice_offset (each in [0, step_voxels)) shifts the lattice; the planners draw a new one per
+// tree so that thin unknown layers are not missed for ever by the same lattice.
 ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
-                          int yaw_samples, int step_voxels);
+                          int yaw_samples, int step_voxels, const Vec3i& lattice_offset = Vec3i::Zero());
 
 // One node of the receding-horizon tree.
 struct RrtNode {
@@ -70,6 +72,7 @@ class NbvPlanner final : public ExplorationPlanner {
   sensing::FovModel fov_;
   frontier::FrontierFinder finder_;
   std::mt19937 rng_;
+  Vec3i lattice_offset_ = Vec3i::Zero();
   std::vector<Vec3> kept_branch_;  // the rest of the best branch, re-inserted into the next tree
   std::unordered_map<int64_t, CacheEntry> cache_;
   int gain_evaluations_ = 0;

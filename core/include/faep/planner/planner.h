@@ -63,8 +63,9 @@ struct NbvpConfig {
   double extension_range_m = 1.0;
   // Degressive coefficient lambda of gain exp(-lambda cost) (NBVP: 0.5) (1/m).
   double degressive_coeff = 0.5;
-  // Exploration is exhausted when the best node gain stays below this after cutoff_nodes (m^3).
-  double min_gain_m3 = 0.2;
+  // Exploration is exhausted when the best node gain stays below this after cutoff_nodes (m^3;
+  // 0.05 = 50 voxels of 0.1 m: about the unknown band behind a small frontier cluster).
+  double min_gain_m3 = 0.05;
   // Headings tried per node (the node's yaw is the best of them).
   int yaw_samples = 12;
   // Gain lattice step in voxels (1 = every voxel; 3 = one sample per 0.3 m cube at 0.1 m).
