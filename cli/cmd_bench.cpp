@@ -178,7 +178,7 @@ struct Group {
     std::map<std::string, int> n;
     for (const auto* r : runs) ++n[r->report.termination];
     std::string s;
-    for (const auto& [k, c] : n) s += (s.empty() ? "" : " ") + k + "×" + std::to_string(c);
+    for (const auto& [k, c] : n) s += (s.empty() ? "" : " ") + k + ":" + std::to_string(c);
     return s;
   }
 };
