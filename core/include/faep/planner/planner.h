@@ -77,7 +77,7 @@ struct NbvpConfig {
   double cache_resolution_m = 0.5;
   // AEPlanner: global candidates whose A* path is computed (best by gain exp(-lambda distance)).
   int global_candidates = 6;
-  // Random seed of the tree sampling.
+  // Random seed of the tree sampling (faep explore and faep bench set it to the run's seed).
   int seed = 1;
 
   bool IsValid(std::string* why) const;
