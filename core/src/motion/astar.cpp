@@ -1,6 +1,7 @@
 // Geometric A* and path pruning.
 #include "faep/motion/astar.h"
 
+#include <algorithm>
 #include <cmath>
 #include <queue>
 #include <sstream>
@@ -47,6 +48,23 @@ double pathLength(const std::vector<Vec3>& path_W) {
   double len = 0;
   for (size_t i = 1; i < path_W.size(); ++i) len += (path_W[i] - path_W[i - 1]).norm();
   return len;
+}
+
+std::vector<Vec3> truncatePath(const std::vector<Vec3>& path_W, double length_m, Vec3* cut_direction_W) {
+  std::vector<Vec3> out{path_W.front()};
+  double left = length_m;
+  for (size_t i = 1; i < path_W.size(); ++i) {
+    const Vec3 d = path_W[i] - path_W[i - 1];
+    const double seg = d.norm();
+    if (seg >= left) {
+      out.push_back(path_W[i - 1] + d * (left / std::max(seg, 1e-12)));
+      if (cut_direction_W) *cut_direction_W = d;
+      return out;
+    }
+    out.push_back(path_W[i]);
+    left -= seg;
+  }
+  return out;
 }
 
 namespace {

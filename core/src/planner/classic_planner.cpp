@@ -134,20 +134,9 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   double final_yaw = best->vp->yaw_rad;
   // Long paths are flown in pieces so that the plan follows the map as it grows.
   if (motion::pathLength(pruned) > config_.max_segment_length_m) {
-    std::vector<Vec3> cut{pruned.front()};
-    double left = config_.max_segment_length_m;
-    for (size_t i = 1; i < pruned.size(); ++i) {
-      const double len = (pruned[i] - pruned[i - 1]).norm();
-      if (len >= left) {
-        cut.push_back(pruned[i - 1] + (pruned[i] - pruned[i - 1]) * (left / len));
-        const Vec3 d = pruned[i] - pruned[i - 1];
-        final_yaw = std::atan2(d.y(), d.x());
-        break;
-      }
-      cut.push_back(pruned[i]);
-      left -= len;
-    }
-    pruned.swap(cut);
+    Vec3 d = Vec3::Zero();
+    pruned = motion::truncatePath(pruned, config_.max_segment_length_m, &d);
+    final_yaw = std::atan2(d.y(), d.x());
   }
   result.trajectory = timeParametrisePolyline(pruned, state.yaw_rad, final_yaw, state.t_s, config_.limits);
   target_uid_ = best->f->uid;

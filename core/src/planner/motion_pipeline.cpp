@@ -39,22 +39,6 @@ const char* toString(MotionStatus s) {
   return "unknown";
 }
 
-// The polyline cut at `length` along it.
-static std::vector<Vec3> truncatePath(const std::vector<Vec3>& path, double length) {
-  std::vector<Vec3> out{path.front()};
-  double left = length;
-  for (size_t i = 1; i < path.size(); ++i) {
-    const double seg = (path[i] - path[i - 1]).norm();
-    if (seg >= left) {
-      out.push_back(path[i - 1] + (path[i] - path[i - 1]) * (left / std::max(seg, 1e-12)));
-      return out;
-    }
-    out.push_back(path[i]);
-    left -= seg;
-  }
-  return out;
-}
-
 motion::UniformBspline splineFromPolyline(const std::vector<Vec3>& path_W, const Vec3& v0_W, const Vec3& a0_W,
                                           double speed_mps, double knot_span_s) {
   const double length = motion::pathLength(path_W);
@@ -99,7 +83,7 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     return out;
   }
   std::vector<Vec3> guide = motion::prunePath(map, path.path_W);
-  if (motion::pathLength(guide) > config.max_goal_distance_m) guide = truncatePath(guide, config.max_goal_distance_m);
+  if (motion::pathLength(guide) > config.max_goal_distance_m) guide = motion::truncatePath(guide, config.max_goal_distance_m);
   const Vec3 goal = guide.back();
 
   // 2. Heading time lower bound: FUEL's single turn, or FAEP's two-stage T_min (Algorithm 1, l. 1-5).

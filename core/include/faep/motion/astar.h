@@ -43,5 +43,8 @@ PathResult searchPath(const map::OccupancyMap& map, const Vec3& start_W, const V
 // Keeps the fewest waypoints such that consecutive ones see each other (greedy, from the start).
 std::vector<Vec3> prunePath(const map::OccupancyMap& map, const std::vector<Vec3>& path_W);
 double pathLength(const std::vector<Vec3>& path_W);
+// The polyline cut at `length_m` along it (unchanged when shorter). When cut, *cut_direction_W
+// (if given) receives the direction of the segment the cut falls on.
+std::vector<Vec3> truncatePath(const std::vector<Vec3>& path_W, double length_m, Vec3* cut_direction_W = nullptr);
 
 }  // namespace faep::motion
