@@ -23,8 +23,20 @@ std::shared_ptr<PiecewiseTrajectory> timeParametrisePolyline(const std::vector<V
     const Vec3 d = path_W[i] - path_W[i - 1];
     const double len = d.norm();
     if (len < 1e-6) continue;
-    if (d.head<2>().norm() > 0.05) turnTo(path_W[i - 1], std::atan2(d.y(), d.x()));
-    traj->addStraight(path_W[i - 1], path_W[i], yaw, cubicTime(len, limits.max_vel_mps, limits.max_acc_mps2));
+    // Turn towards the travel direction while flying the segment: position and yaw both follow a
+    // rest-to-rest cubic over the slower of the two durations. (Turning in place first would add
+    // the turn time to every segment; the path lies in known free space either way.)
+    double delta = 0.0;
+    if (d.head<2>().norm() > 0.05) delta = wrapAngle(std::atan2(d.y(), d.x()) - yaw);
+    const double T = std::max(cubicTime(len, limits.max_vel_mps, limits.max_acc_mps2),
+                              cubicTime(std::fabs(delta), limits.yaw_rate_max_radps, limits.yaw_acc_max_radps2));
+    traj->addStraight(path_W[i - 1], path_W[i], yaw, T);
+    if (std::fabs(delta) > 1e-3) {
+      PiecewiseTrajectory::Segment seg = traj->segments().back();
+      seg.yaw_coeffs = Eigen::Vector4d(yaw, 0.0, 3.0 * delta / (T * T), -2.0 * delta / (T * T * T));
+      traj->replaceLastSegment(seg);
+      yaw += delta;
+    }
   }
   const Vec3 end = path_W.empty() ? Vec3::Zero() : path_W.back();
   turnTo(end, final_yaw_rad);

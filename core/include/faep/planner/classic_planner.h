@@ -1,6 +1,6 @@
 // The classic nearest-frontier baseline: fly to the frontier cluster whose best viewpoint has the
 // shortest A* path, along the pruned path, stopping at corners and turning towards the travel
-// direction; at the end turn to the viewpoint's yaw.
+// direction on each segment; at the end turn to the viewpoint's yaw.
 #pragma once
 
 #include "faep/planner/planner.h"
@@ -24,8 +24,9 @@ class ClassicPlanner final : public ExplorationPlanner {
   bool target_reached_only_ = false;  // the current trajectory was cut short: replan at its end
 };
 
-// Time-parametrises a polyline: for each segment turn in place to its heading, then fly it
-// rest-to-rest; finally turn to final_yaw. Respects the velocity, acceleration and yaw-rate limits.
+// Time-parametrises a polyline: each segment rest-to-rest, turning towards its heading on the way
+// (position and yaw over the slower of the two cubic durations); finally turn to final_yaw.
+// Respects the velocity, acceleration and yaw-rate limits.
 std::shared_ptr<PiecewiseTrajectory> timeParametrisePolyline(const std::vector<Vec3>& path_W, double start_yaw_rad,
                                                              double final_yaw_rad, double start_time_s,
                                                              const Limits& limits);

@@ -40,6 +40,8 @@ class PiecewiseTrajectory final : public Trajectory {
 
   explicit PiecewiseTrajectory(double start_time_s) : start_time_s_(start_time_s) {}
   void addSegment(const Segment& segment);
+  // Replaces the last segment by one of the same duration.
+  void replaceLastSegment(const Segment& segment) { segments_.back() = segment; }
   // A segment at rest at p_W turning yaw from yaw0 to yaw1 (unwrapped) with a cubic profile.
   void addTurn(const Vec3& p_W, double yaw0_rad, double yaw1_rad, double duration_s);
   // A straight rest-to-rest segment with a cubic position profile, holding yaw.
