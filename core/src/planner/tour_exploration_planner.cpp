@@ -74,8 +74,10 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   }
   // Start point: on the current trajectory, ahead by the start offset (FUEL: 0.2 s; FAEP: Eq. (15)),
   // unless the trajectory ends before that.
+  // From rest (no trajectory, or past its end) the vehicle holds its state, so the plan may start at
+  // the same offset: planning time then delays it instead of making it late.
   MotionRequest req;
-  req.start_time_s = state.t_s;
+  req.start_time_s = state.t_s + startOffsetS();
   req.p_W = state.p_W;
   req.v_W = state.v_W;
   req.a_W = state.a_W;
@@ -93,7 +95,7 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
       req.yaw_rate_radps = s.yaw_rate_radps;
     } else {
       const TrajectoryPoint s = current->sample(current->endTimeS());
-      req.start_time_s = std::max(state.t_s, current->endTimeS());
+      req.start_time_s = std::max(state.t_s + startOffsetS(), current->endTimeS());
       req.p_W = s.p_W;
       req.v_W = Vec3::Zero();
       req.a_W = Vec3::Zero();
