@@ -95,6 +95,7 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("max_decay", c.max_decay);
   b("pair_step_voxels", c.pair_step_voxels);
   b("pair_max_expansions", c.pair_max_expansions);
+  b("pair_lambda_heu", c.pair_lambda_heu);
   b("pair_fail_penalty_m", c.pair_fail_penalty_m);
   b("refine_max_expansions", c.refine_max_expansions);
   b("refine_detour_factor", c.refine_detour_factor);

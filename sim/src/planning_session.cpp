@@ -2,6 +2,7 @@
 #include "faep/sim/planning_session.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "faep/map/map_snapshot.h"
 
@@ -82,6 +83,13 @@ FrameUpdate PlanningSession::finishUpdate(const map::IntegrationResult& integ, d
   return out;
 }
 
+// Whether two trajectories agree at time t (position, velocity and yaw): switching there is seamless.
+static bool sameState(const planner::Trajectory* a, const planner::Trajectory* b, double t) {
+  if (a == nullptr || b == nullptr) return false;
+  const planner::TrajectoryPoint x = a->sample(t), y = b->sample(t);
+  return (x.p_W - y.p_W).norm() < 1e-6 && (x.v_W - y.v_W).norm() < 1e-6 && std::fabs(x.yaw_rad - y.yaw_rad) < 1e-6;
+}
+
 StepResult PlanningSession::step(double t) {
   StepResult out;
   if (terminated()) {
@@ -112,16 +120,24 @@ StepResult PlanningSession::step(double t) {
   if (config_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
   if (config_.compute_time == ComputeTimeMode::kFixed) charged_s = config_.compute_time_fixed_s;
   planner_->setLastPlanningTime(charged_s);
-  if (out.plan.status == planner::PlanStatus::kOk && planner_->dropLatePlans() &&
-      t + charged_s > out.plan.trajectory->startTimeS() + 1e-9) {
-    // FAEP: planning took longer than the start offset; drop the plan and plan again.
-    ++late_plans_;
-    out.dropped_late = true;
-    return out;
+  const double ready_s = t + charged_s;
+  if (out.plan.status == planner::PlanStatus::kOk && ready_s > out.plan.trajectory->startTimeS() + 1e-9) {
+    const bool holding = (current_ == nullptr || t >= current_->endTimeS()) && state_.v_W.norm() < 1e-3;
+    if (holding && out.plan.trajectory->startsAtRest(1e-3)) {
+      // From hover a plan may start whenever it is ready: shift it instead of jumping into it.
+      out.plan.trajectory = out.plan.trajectory->shifted(ready_s);
+    } else if (planner_->dropLatePlans()) {
+      // FAEP: planning took longer than the start offset; drop the plan and plan again.
+      ++late_plans_;
+      out.dropped_late = true;
+      return out;
+    } else if (!sameState(current_.get(), out.plan.trajectory.get(), ready_s)) {
+      ++late_plans_;  // flown from ready_s on: the vehicle jumps from its old trajectory onto this one
+    }
   }
   if (out.plan.status == planner::PlanStatus::kOk) {
     pending_ = out.plan.trajectory;
-    pending_activation_s_ = std::max(t + charged_s, pending_->startTimeS());
+    pending_activation_s_ = std::max(ready_s, pending_->startTimeS());
     out.activation_s = pending_activation_s_;
     ++replans_;
     last_success_s_ = t;

@@ -113,6 +113,12 @@ BsplineTrajectory::BsplineTrajectory(const UniformBspline& position, const Unifo
   if (!yaw_.empty()) yaw_rate_ = yaw_.derivative();
 }
 
+std::shared_ptr<const planner::Trajectory> BsplineTrajectory::shifted(double new_start_s) const {
+  auto out = std::make_shared<BsplineTrajectory>(*this);
+  out->start_time_s_ = new_start_s;
+  return out;
+}
+
 planner::TrajectoryPoint BsplineTrajectory::sample(double t_s) const {
   planner::TrajectoryPoint out;
   const double t = std::max(0.0, t_s - start_time_s_);

@@ -31,11 +31,21 @@ TourExplorationPlanner::TourExplorationPlanner(Method method, const PlannerConfi
       finder_(config_.frontier, fov),
       tour_(config_.tour, config_.limits.max_vel_mps, config_.limits.yaw_rate_max_radps, method == Method::kFaep) {}
 
-StageTimes TourExplorationPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) {
-  const frontier::FrontierUpdate u = finder_.update(map, updated_box_W);
-  StageTimes t{{"frontier", u.detect_ms}, {"viewpoints", u.viewpoints_ms}};
-  t["cost_matrix_update"] = tour_.updateCosts(map, finder_);
-  return t;
+StageTimes TourExplorationPlanner::onMapUpdate(const map::OccupancyMap& /*map*/, const Box3& updated_box_W) {
+  pending_box_W_.expand(updated_box_W);
+  return {};
+}
+
+void TourExplorationPlanner::refreshFrontiers(const map::OccupancyMap& map, StageTimes* stage_ms) {
+  if (pending_box_W_.empty()) {
+    (*stage_ms)["frontier"] = 0.0;
+    (*stage_ms)["viewpoints"] = 0.0;
+    return;
+  }
+  const frontier::FrontierUpdate u = finder_.update(map, pending_box_W_);
+  pending_box_W_ = Box3::Empty();
+  (*stage_ms)["frontier"] = u.detect_ms;
+  (*stage_ms)["viewpoints"] = u.viewpoints_ms;
 }
 
 double TourExplorationPlanner::startOffsetS() const {
@@ -65,6 +75,7 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
                                         const Trajectory* current) {
   PlanResult result;
   Stopwatch sw_total;
+  refreshFrontiers(map, &result.stage_ms);
   finder_.deactivateReached(state.p_W, state.yaw_rad, config_.tour.min_candidate_dist_m, 20.0 * M_PI / 180.0);
   result.frontier_count = frontierCount();
   if (finder_.frontiers().empty()) {

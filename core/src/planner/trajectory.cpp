@@ -2,6 +2,7 @@
 #include "faep/planner/trajectory.h"
 
 #include <algorithm>
+#include <cmath>
 
 namespace faep::planner {
 
@@ -61,6 +62,17 @@ TrajectoryPoint PiecewiseTrajectory::sample(double t_s) const {
     out.yaw_rate_radps = s.yaw_coeffs.dot(dtp);
   }
   return out;
+}
+
+std::shared_ptr<const Trajectory> PiecewiseTrajectory::shifted(double new_start_s) const {
+  auto out = std::make_shared<PiecewiseTrajectory>(*this);
+  out->start_time_s_ = new_start_s;
+  return out;
+}
+
+bool Trajectory::startsAtRest(double tol) const {
+  const TrajectoryPoint s = sample(startTimeS());
+  return s.v_W.norm() <= tol && s.a_W.norm() <= tol && std::fabs(s.yaw_rate_radps) <= tol;
 }
 
 }  // namespace faep::planner

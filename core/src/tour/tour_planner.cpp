@@ -25,6 +25,7 @@ bool TourConfig::IsValid(std::string* why) const {
   else if (!(max_decay > 0 && max_decay <= 1)) os << "tour.max_decay = " << max_decay << " must be in (0, 1]";
   else if (pair_step_voxels < 1 || pair_step_voxels > 10) os << "tour.pair_step_voxels = " << pair_step_voxels << " must be in [1, 10]";
   else if (pair_max_expansions < 1) os << "tour.pair_max_expansions = " << pair_max_expansions << " must be >= 1";
+  else if (!(pair_lambda_heu >= 1 && pair_lambda_heu <= 1e6)) os << "tour.pair_lambda_heu = " << pair_lambda_heu << " must be in [1, 1e6]";
   else if (refine_max_expansions < 0) os << "tour.refine_max_expansions = " << refine_max_expansions << " must be >= 0";
   else if (!(refine_detour_factor >= 1)) os << "tour.refine_detour_factor = " << refine_detour_factor << " must be >= 1";
   else if (!(pair_fail_penalty_m >= 0)) os << "tour.pair_fail_penalty_m = " << pair_fail_penalty_m << " must be >= 0";
@@ -48,6 +49,7 @@ double TourPlanner::pathLength(const map::OccupancyMap& map, const Vec3& a_W, co
   motion::AstarConfig ac;
   ac.step_voxels = config_.pair_step_voxels;
   ac.max_expansions = config_.pair_max_expansions;
+  ac.lambda_heu = config_.pair_lambda_heu;
   const motion::PathResult r = motion::searchPath(map, a_W, b_W, ac);
   if (r.status == motion::SearchStatus::kFound) return r.length_m;
   return (b_W - a_W).norm() + config_.pair_fail_penalty_m;
@@ -206,10 +208,11 @@ TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::Fro
     return d;
   }
   Stopwatch sw;
+  const double update_ms = updateCosts(map, finder);
   std::vector<const frontier::Frontier*> ordered;
   if (clusters.size() == 1) {
     ordered = clusters;
-    d.stage_ms["cost_matrix"] = 0.0;
+    d.stage_ms["cost_matrix"] = update_ms;
     d.stage_ms["tour"] = 0.0;
   } else {
     const Eigen::MatrixXd m = costMatrix(map, clusters, state);

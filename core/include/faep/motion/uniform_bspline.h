@@ -74,6 +74,7 @@ class BsplineTrajectory final : public planner::Trajectory {
   double startTimeS() const override { return start_time_s_; }
   double durationS() const override { return position_.empty() ? 0.0 : position_.durationS(); }
   planner::TrajectoryPoint sample(double t_s) const override;
+  std::shared_ptr<const planner::Trajectory> shifted(double new_start_s) const override;
 
   const UniformBspline& position() const { return position_; }
   const UniformBspline& yaw() const { return yaw_; }

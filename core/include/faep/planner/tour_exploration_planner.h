@@ -18,6 +18,9 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   TourExplorationPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov);
 
   std::string name() const override { return method_ == Method::kFaep ? "faep" : "fuel"; }
+  // Only records the changed box: the frontier structure is updated over the union of the boxes
+  // when the planner plans (FUEL too searches frontiers when it plans), which costs one update
+  // per plan instead of one per frame.
   StageTimes onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) override;
   bool wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
   PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
@@ -31,12 +34,15 @@ class TourExplorationPlanner final : public ExplorationPlanner {
 
  private:
   double startOffsetS() const;
+  // Brings the frontier structure up to date with the map changes since the last plan.
+  void refreshFrontiers(const map::OccupancyMap& map, StageTimes* stage_ms);
 
   Method method_;
   PlannerConfig config_;
   bool adaptive_start_ = false;
   frontier::FrontierFinder finder_;
   tour::TourPlanner tour_;
+  Box3 pending_box_W_ = Box3::Empty();  // map changes not yet seen by the frontier structure
   uint64_t target_uid_ = 0;
   double last_planning_time_s_ = 0.0;
 };

@@ -24,7 +24,11 @@ class Trajectory {
   virtual double startTimeS() const = 0;
   virtual double durationS() const = 0;
   virtual TrajectoryPoint sample(double t_s) const = 0;
+  // The same trajectory starting at new_start_s (a plan from hover may start whenever it arrives).
+  virtual std::shared_ptr<const Trajectory> shifted(double new_start_s) const = 0;
   double endTimeS() const { return startTimeS() + durationS(); }
+  // Whether it starts at rest: zero velocity, acceleration and yaw rate (within tol).
+  bool startsAtRest(double tol = 1e-6) const;
 };
 
 // Piecewise-polynomial trajectory: consecutive segments, each a cubic in position per axis and a
@@ -50,6 +54,7 @@ class PiecewiseTrajectory final : public Trajectory {
   double startTimeS() const override { return start_time_s_; }
   double durationS() const override { return total_s_; }
   TrajectoryPoint sample(double t_s) const override;
+  std::shared_ptr<const Trajectory> shifted(double new_start_s) const override;
   const std::vector<Segment>& segments() const { return segments_; }
 
  private:

@@ -44,10 +44,12 @@ struct TourConfig {
   double refined_radius_m = 5.0;
   int top_view_num = 15;
   double max_decay = 0.8;
-  // Pairwise path lengths: A* on nodes every pair_step_voxels voxels with this expansion budget;
-  // a failed search costs the straight distance plus pair_fail_penalty_m.
+  // Pairwise path lengths: A* on nodes every pair_step_voxels voxels with this expansion budget and
+  // heuristic weight (> 1: greedy, FUEL's pair search uses 10000 at 0.4 m with 1 ms); a failed
+  // search costs the straight distance plus pair_fail_penalty_m. These lengths only rank clusters.
   int pair_step_voxels = 3;
   int pair_max_expansions = 4000;
+  double pair_lambda_heu = 10.0;
   double pair_fail_penalty_m = 100.0;
   // Local refinement evaluates hundreds of edges per plan. Edges from the vehicle to the first
   // layer get a short A* (this budget; 0 = none) when not in sight; edges between viewpoints are
@@ -89,7 +91,8 @@ class TourPlanner {
   TourPlanner(const TourConfig& config, double v_max_mps, double yaw_rate_max_radps, bool faep_terms);
 
   // Keeps the pairwise cost cache in step with the finder: forgets removed clusters, searches the
-  // pairs that involve new ones. Returns the time spent (ms).
+  // pairs that involve new ones. Returns the time spent (ms). plan() calls it first (as FUEL updates
+  // its cost matrix when it plans), so clusters that come and go between plans cost nothing.
   double updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder);
   TourDecision plan(const map::OccupancyMap& map, const frontier::FrontierFinder& finder, const TourState& state);
 

@@ -84,7 +84,10 @@ struct RunReport {
   int collisions = 0;
   int replans = 0;
   int plan_failures = 0;
-  int late_plans = 0;  // plans dropped because planning outlasted their start offset (FAEP)
+  // Plans whose planning outlasted their start offset: dropped and replanned (FAEP), or flown from
+  // when they were ready with a jump from the old trajectory (FUEL, classic). Plans from hover are
+  // shifted to when they are ready instead and do not count.
+  int late_plans = 0;
   int stops = 0;
   std::map<std::string, StageStats> stage_ms;
   double max_speed_mps = 0.0;
