@@ -5,10 +5,13 @@ FAEP := $(BUILD_DIR)/bin/faep
 # Sanitizer build (clang, ASan + UBSan), shared by `make test-asan` and `make fuzz`.
 ASAN_DIR ?= build-asan
 SANITIZE_FLAGS := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+# ThreadSanitizer build (clang) of the server and the live-mode tests, `make test-tsan`.
+TSAN_DIR ?= build-tsan
+TSAN_FLAGS := -O1 -g -fsanitize=thread -fno-omit-frame-pointer
 FUZZ_SECONDS ?= 60
 SOAK_SECONDS ?= 600
 
-.PHONY: deps configure build demo test bench clean configure-asan test-asan fuzz soak
+.PHONY: deps configure build demo test bench clean configure-asan test-asan configure-tsan test-tsan fuzz soak
 
 deps:
 	@scripts/install-deps
@@ -40,6 +43,18 @@ test-asan: configure-asan
 	@cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
 	  ctest --output-on-failure -j $(JOBS)
 
+configure-tsan: deps
+	@cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
+	  -DCMAKE_CXX_FLAGS="$(TSAN_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
+	  -DFAEP_BUILD_BENCH=OFF > $(TSAN_DIR).configure.log 2>&1 || (cat $(TSAN_DIR).configure.log; exit 1)
+
+# The live-mode tests (planner thread beside ingestion, LiveIngest hand-overs) and the server
+# tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
+# makes it exit non-zero (not part of `make test`).
+test-tsan: configure-tsan
+	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test
+	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest"
+
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
 # seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions).
 fuzz: configure-asan
@@ -54,4 +69,4 @@ soak: build
 	@scripts/soak --duration $(SOAK_SECONDS) --bin $(FAEP)
 
 clean:
-	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log $(ASAN_DIR) $(ASAN_DIR).configure.log
+	rm -rf $(BUILD_DIR) $(BUILD_DIR).configure.log $(ASAN_DIR) $(ASAN_DIR).configure.log $(TSAN_DIR) $(TSAN_DIR).configure.log

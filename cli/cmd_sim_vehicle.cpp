@@ -2,6 +2,9 @@
 // loop is Explorer::run's (sim/src/explorer.cpp) step for step; the map + planner side is the
 // remote session (lockstep: each frame's reply arrives before the next frame), so with the same
 // planner, seed and compute time the report is the same as in-process (wall times aside).
+// With --mode live the vehicle flies in real time (one frame per camera period of wall time) and
+// takes each trajectory notification as it comes, since live sessions plan beside ingestion and
+// frame replies carry no plan; the end of the exploration comes as a `finished` status.
 #include <unistd.h>
 
 #include <chrono>
@@ -109,6 +112,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
   double last_volume = 0.0;
   int last_frontiers = 0;
   const bool tty = isatty(fileno(stderr));
+  const bool live = args.mode == "live";
+  bool live_finished = false;
 
   auto sampleProgress = [&](double t, double volume, int frontiers) {
     sim::ProgressSample s;
@@ -132,6 +137,16 @@ void runSimVehicle(const SimVehicleArgs& args) {
         auto traj = proto::trajectoryFromJson(m.msg["params"], &w);
         if (!traj) throw CommandError("trajectory notification: " + w);
         received[m.msg["params"]["id"].get<int64_t>()] = traj;
+        if (live) {
+          pending = traj;
+          pending_activation_s = m.msg["params"]["activation_stamp"].get<double>();
+          ++report.replans;
+        }
+      } else if (live && m.msg.value("method", "") == "status" && m.msg["params"].value("state", "") == "finished") {
+        const json& p = m.msg["params"];
+        report.termination = p["termination"].get<std::string>();
+        report.termination_detail = p["termination_detail"].is_string() ? p["termination_detail"].get<std::string>() : "";
+        live_finished = true;
       } else if (m.isError()) {
         throw CommandError("server error: " + m.msg["error"].dump());
       }
@@ -168,11 +183,17 @@ void runSimVehicle(const SimVehicleArgs& args) {
 
   int step = 0;
   double t = 0.0;
+  const auto live_start = std::chrono::steady_clock::now();
   for (;; ++step) {
+    if (live_finished) break;
     t = step * dt;
     if (t > options.time_limit_s) {
       t = options.time_limit_s;
       break;
+    }
+    if (live) {
+      std::this_thread::sleep_until(live_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                     std::chrono::duration<double>(t)));
     }
     if (pending && t >= pending_activation_s) {
       current = pending;
@@ -254,7 +275,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
       next_progress_s += config.sim.progress_interval_s;
     }
 
-    if (r["plan"].is_null()) continue;
+    if (r["plan"].is_null()) continue;  // always so in live mode (see the top of this file)
     const json& plan = r["plan"];
     StageTimes plan_times;
     for (auto it = plan["stage_ms"].begin(); it != plan["stage_ms"].end(); ++it) plan_times[it.key()] = it.value();
@@ -286,6 +307,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     reconnect(why);
     if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why);
   }
+  if (live) report.plan_failures = stats["plan_failures"].get<int>();
   report.exploration_time_s = t;
   if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
   sampleProgress(t, stats["explored_volume_m3"].get<double>(), stats["frontier_count"].get<int>());

@@ -1,5 +1,16 @@
 // The faep/1 server: Asio acceptor and connections (one strand each), framing, dispatch, session
-// workers (one thread each, so a busy session never stalls another), recording (server.h).
+// workers (one thread each, so a busy session never stalls another), live-mode planner threads,
+// recording (server.h).
+//
+// Live mode, planning beside ingestion: a live session has two threads. Its worker runs the
+// session's messages in order as in lockstep, but fuses frames into a map of its own
+// (sim::LiveIngest) and never plans; its planner thread owns the sim::PlanningSession and runs
+// rounds: hand over every frame fused since the last round (copy the changed voxels, update the
+// frontiers), then the policy step at the live clock, then the trajectory / status notifications.
+// A frame fused while a plan runs waits for the next round, so frames are never skipped; a round
+// asked for while one is waiting is merged into it (a round always takes all fused frames).
+// Queries of the planner's state (frontiers.get, stats) go worker -> planner thread, so they see
+// every frame sent before them. The few session fields both threads use are under shared_mu.
 #include "faep/server/server.h"
 
 #include <fcntl.h>
@@ -27,6 +38,7 @@
 #include "faep/proto/messages.h"
 #include "faep/proto/version.h"
 #include "faep/server/framer.h"
+#include "faep/sim/live_ingest.h"
 #include "faep/sim/planning_session.h"
 
 namespace faep::server {
@@ -131,7 +143,8 @@ class Recorder {
 
 class Connection;
 
-// A session: a PlanningSession driven by its own worker thread, in message order.
+// A session: a PlanningSession driven by its own worker thread, in message order; in live mode
+// the PlanningSession belongs to the planner thread and the worker fuses frames into `ingest`.
 class Session {
  public:
   std::string id;
@@ -139,6 +152,8 @@ class Session {
   std::string planner_name;
   std::weak_ptr<Connection> owner;
   std::unique_ptr<sim::PlanningSession> planning;
+  // Live mode only (null in lockstep): the map the worker fuses frames into.
+  std::unique_ptr<sim::LiveIngest> ingest;
   std::unique_ptr<Recorder> recorder;
   double sample_rate_hz = 20.0;
   double status_interval_s = 1.0;
@@ -147,14 +162,16 @@ class Session {
   // Crash safety (empty path: off). Only the worker thread writes snapshots.
   std::string snapshot_path;
   double snapshot_interval_s = 1.0;
-  bool dirty = false;  // worker: changed since the last snapshot
+  std::atomic<bool> dirty{false};  // changed since the last snapshot
   std::chrono::steady_clock::time_point last_snapshot = std::chrono::steady_clock::now();
   // Guarded by Server::Impl::mu: no live connection owns the session (restored, or its connection
   // vanished); since when.
   bool detached = false;
   std::chrono::steady_clock::time_point detached_since;
 
-  // Worker-thread state.
+  // Worker-thread state. In live mode the planner thread uses it too: then every access is under
+  // shared_mu (in lockstep only the worker touches it).
+  std::mutex shared_mu;
   bool exploring = false;
   bool finished = false;
   std::string termination, termination_detail;
@@ -163,15 +180,43 @@ class Session {
   double last_stamp = 0.0;
   std::chrono::steady_clock::time_point odom_wall;
   bool have_odom = false;
+  // Live mode (shared_mu): the last odometry (lockstep hands it to the PlanningSession at once),
+  // and what the planner thread published after its last round.
+  planner::VehicleState odom;
+  sim::PolicySnapshot policy;
+  int planner_frontiers = 0;  // the planner's frontier count
+  int planner_frames = 0;     // frames in the planner's map
 
   // Shared with the connection thread.
-  std::atomic<int> queued_frames{0};
   std::atomic<int> frames{0};
   std::atomic<int> replans{0};
   std::atomic<bool> exploring_flag{false};
 
   void startWorker() {
     worker_ = std::thread([this] { loop(); });
+  }
+  // Live mode: the planner thread (see the top of this file).
+  void startPlanner() {
+    planner_ = std::thread([this] { plannerLoop(); });
+  }
+  // Live mode: asks the planner thread for a round; a round already waiting is replaced.
+  void requestRound(std::function<void()> round) {
+    {
+      std::lock_guard<std::mutex> lock(pmu_);
+      if (pstop_) return;
+      round_ = std::move(round);
+    }
+    pcv_.notify_one();
+  }
+  // Live mode: a task for the planner thread (queries of the planner's state), run in order and
+  // before the next round.
+  void postPlanner(std::function<void()> task) {
+    {
+      std::lock_guard<std::mutex> lock(pmu_);
+      if (pstop_) return;
+      ptasks_.push_back(std::move(task));
+    }
+    pcv_.notify_one();
   }
   void post(std::function<void()> task) {
     {
@@ -188,7 +233,18 @@ class Session {
   // Stops after the task being run; queued tasks are dropped. With final_snapshot the worker
   // writes a last snapshot before it ends (graceful stop); otherwise the snapshot file is removed
   // (the session is closed for good).
+  // The planner thread (live) stops first, after its current round or task.
   void shutdown(bool final_snapshot = false) {
+    std::deque<std::function<void()>> dropped;
+    std::function<void()> dropped_round;
+    {
+      std::lock_guard<std::mutex> lock(pmu_);
+      pstop_ = true;
+      dropped.swap(ptasks_);
+      dropped_round.swap(round_);
+    }
+    pcv_.notify_one();
+    if (planner_.joinable() && planner_.get_id() != std::this_thread::get_id()) planner_.join();
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (!stop_) final_snapshot_ = final_snapshot;
@@ -199,15 +255,18 @@ class Session {
     if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
   }
   ~Session() {
-    bool on_worker = false;
-    if (worker_.joinable()) {
+    bool on_own_thread = false;
+    if (worker_.joinable() || planner_.joinable()) {
       shutdown();
-      if (worker_.joinable()) {
-        worker_.detach();
-        on_worker = true;
+      for (std::thread* t : {&worker_, &planner_}) {
+        if (t->joinable()) {
+          t->detach();
+          on_own_thread = true;
+        }
       }
     }
-    if (on_worker) return;  // the last reference went on the worker itself: leave the rest to it
+    if (on_own_thread) return;  // the last reference went on a session thread: leave the rest to it
+    ingest.reset();
     planning.reset();
     recorder.reset();
     // A session's map and planner are large, short-lived allocations spread over per-thread malloc
@@ -216,9 +275,16 @@ class Session {
     malloc_trim(0);
   }
 
-  // Worker thread (or before the worker starts): the snapshot header (everything but the map).
-  json snapshotHeader() const {
-    const sim::PolicySnapshot p = planning->policySnapshot();
+  // Worker thread (or before the worker starts): the snapshot header (everything but the map). In
+  // live mode the policy is the planner thread's last published one, with the odometry and frame
+  // count of the ingesting side, whose map is the one written.
+  json snapshotHeader() {
+    std::lock_guard<std::mutex> lock(shared_mu);
+    sim::PolicySnapshot p = ingest ? policy : planning->policySnapshot();
+    if (ingest) {
+      p.state = odom;
+      p.frames = ingest->frames();
+    }
     return {{"format", "faep-session-snapshot/1"},
             {"session", id},
             {"create_params", create_params},
@@ -242,7 +308,8 @@ class Session {
     if (snapshot_path.empty() || !planning) return;
     std::string why;
     const std::string header = snapshotHeader().dump() + "\n";
-    if (!writeFileAtomic(snapshot_path, header, map::serializeMapSnapshot(planning->map()), &why))
+    const map::OccupancyMap& m = ingest ? ingest->map() : planning->map();
+    if (!writeFileAtomic(snapshot_path, header, map::serializeMapSnapshot(m), &why))
       std::fprintf(stderr, "faep serve: snapshot of %s failed: %s\n", id.c_str(), why.c_str());
     dirty = false;
     last_snapshot = std::chrono::steady_clock::now();
@@ -278,12 +345,42 @@ class Session {
       snapshotIfDue();
     }
   }
+  void plannerLoop() {
+    for (;;) {
+      std::function<void()> job;
+      {
+        std::unique_lock<std::mutex> lock(pmu_);
+        pcv_.wait(lock, [&] { return pstop_ || !ptasks_.empty() || round_; });
+        if (pstop_) return;
+        if (!ptasks_.empty()) {
+          job = std::move(ptasks_.front());
+          ptasks_.pop_front();
+        } else {
+          job.swap(round_);
+        }
+      }
+      try {
+        job();
+      } catch (const std::exception& e) {
+        // A planner that throws is a bug; say so and keep the session (and the server) alive.
+        std::fprintf(stderr, "faep serve: session %s: planner thread: %s\n", id.c_str(), e.what());
+      }
+    }
+  }
+
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::function<void()>> tasks_;
   bool stop_ = false;
   bool final_snapshot_ = false;
   std::thread worker_;
+  // Live mode: the planner thread, its tasks and the waiting round.
+  std::mutex pmu_;
+  std::condition_variable pcv_;
+  std::deque<std::function<void()>> ptasks_;
+  std::function<void()> round_;
+  bool pstop_ = false;
+  std::thread planner_;
 };
 
 // A session from session.create's params (throws ProtocolError with the typed error); not yet
@@ -353,6 +450,7 @@ std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& o
     const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
     proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
   }
+  if (mode == "live") s->ingest = std::make_unique<sim::LiveIngest>(cfg);
   *config_out = proto::configToJson(run);
   return s;
 }
@@ -732,6 +830,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     sessions_.push_back(s);
     s->startWorker();
+    if (s->ingest) s->startPlanner();
     reply(s, id, has_id,
           {{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
@@ -761,9 +860,12 @@ class Connection : public std::enable_shared_from_this<Connection> {
     sessions_.push_back(s);
     auto self = shared_from_this();
     s->post([self, s, id, has_id] {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      const int frames = s->ingest ? s->ingest->frames() : s->planning->framesIntegrated();
+      const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
       self->reply(s, id, has_id,
-                  {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", s->planning->framesIntegrated()},
-                   {"last_stamp", s->last_stamp}, {"explored_volume_m3", s->planning->map().exploredVolumeM3()}});
+                  {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
+                   {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
     });
   }
 
@@ -813,10 +915,17 @@ class Connection : public std::enable_shared_from_this<Connection> {
       st.yaw_rad = proto::getNumber(params, "params", "yaw");
       st.yaw_rate_radps = proto::getNumberOr(params, "params", "yaw_rate", 0.0);
       s->post([self, s, st, id, has_id] {
-        s->planning->setState(st);
-        s->have_odom = true;
+        if (s->ingest) {
+          std::lock_guard<std::mutex> lock(s->shared_mu);
+          s->odom = st;  // the planner thread takes it at its next round
+          s->have_odom = true;
+          s->odom_wall = std::chrono::steady_clock::now();
+        } else {
+          s->planning->setState(st);
+          s->have_odom = true;
+          s->odom_wall = std::chrono::steady_clock::now();
+        }
         s->dirty = true;
-        s->odom_wall = std::chrono::steady_clock::now();
         self->reply(s, id, has_id, {{"stamp", st.t_s}});
       });
       return;
@@ -854,12 +963,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
                     {{"field", proto::has(params, "data") ? "params.data" : "attachment_bytes"},
                      {"expected_bytes", expect}, {"got_bytes", bytes.size()}});
       img.data.assign(bytes.begin(), bytes.end());
-      if (s->mode == "live") ++s->queued_frames;
       s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id]() mutable {
-        if (s->mode == "live" && --s->queued_frames > 0) {
-          self->reply(s, id, has_id, {{"stamp", stamp}, {"skipped", true}});  // a newer frame waits
-          return;
-        }
+        if (s->ingest) return self->afterLiveFrame(s, stamp, s->ingest->integrateDepth(img, T_W_C), id, has_id);
         const sim::FrameUpdate u = s->planning->integrateDepth(img, T_W_C);
         self->afterFrame(s, stamp, u, id, has_id);
       });
@@ -895,6 +1000,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
       for (const Vec3& p : pts)
         if (!p.allFinite()) proto::fail(ErrorClass::kBadFrame, "params.points: every coordinate must be finite", {{"field", "params.points"}});
       s->post([self, s, stamp, origin, pts = std::move(pts), id, has_id] {
+        if (s->ingest) return self->afterLiveFrame(s, stamp, s->ingest->integratePoints(pts, origin), id, has_id);
         const sim::FrameUpdate u = s->planning->integratePoints(pts, origin);
         self->afterFrame(s, stamp, u, id, has_id);
       });
@@ -903,16 +1009,21 @@ class Connection : public std::enable_shared_from_this<Connection> {
     if (method == "explore.start" || method == "explore.stop") {
       const bool start = method == "explore.start";
       s->post([self, s, start, id, has_id] {
-        if (start && s->finished) {
-          self->send(errorReply(id, proto::makeError(ErrorClass::kWrongState, "exploration already finished: " + s->termination)),
-                     "", false, s);
-          return;
+        {
+          std::lock_guard<std::mutex> lock(s->shared_mu);
+          if (start && s->finished) {
+            self->send(errorReply(id, proto::makeError(ErrorClass::kWrongState, "exploration already finished: " + s->termination)),
+                       "", false, s);
+            return;
+          }
+          s->exploring = start;
+          s->exploring_flag = start;
+          s->dirty = true;
+          self->reply(s, id, has_id, {{"state", self->stateName(*s)}});
+          self->sendStatus(s, s->last_stamp);
         }
-        s->exploring = start;
-        s->exploring_flag = start;
-        s->dirty = true;
-        self->reply(s, id, has_id, {{"state", self->stateName(*s)}});
-        self->sendStatus(s, s->last_stamp);
+        // As in lockstep, the first policy step comes with the next frame (not here, on a map
+        // that may still be empty: that would end the exploration as no_frontier at once).
       });
       return;
     }
@@ -929,7 +1040,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
         const std::string path = std::string(tmpl) + ".bt";
         std::rename(tmpl, path.c_str());
         std::string why, bytes;
-        if (s->planning->map().writeBt(path, &why)) {
+        const map::OccupancyMap& m = s->ingest ? s->ingest->map() : s->planning->map();
+        if (m.writeBt(path, &why)) {
           std::ifstream in(path, std::ios::binary);
           bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
         }
@@ -938,8 +1050,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
           self->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, "map export failed: " + why)), "", false, s);
           return;
         }
-        json r = {{"format", "octomap-bt"}, {"bytes", bytes.size()}, {"resolution_m", s->planning->map().resolution()},
-                  {"explored_volume_m3", s->planning->map().exploredVolumeM3()}};
+        json r = {{"format", "octomap-bt"}, {"bytes", bytes.size()}, {"resolution_m", m.resolution()},
+                  {"explored_volume_m3", m.exploredVolumeM3()}};
         if (b64) {
           r["data"] = proto::base64Encode(bytes);
           self->reply(s, id, has_id, r);
@@ -950,7 +1062,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
       return;
     }
     if (method == "frontiers.get") {
-      s->post([self, s, id, has_id] {
+      auto answer = [self, s, id, has_id] {
+        if (s->ingest) self->handOverLive(s);  // live: every frame sent before the query counts
         json clusters = json::array();
         for (const auto& f : s->planning->planner().frontiers().frontiers()) {
           json vps = json::array();
@@ -963,17 +1076,38 @@ class Connection : public std::enable_shared_from_this<Connection> {
                               {"viewpoints", vps}});
         }
         self->reply(s, id, has_id, {{"clusters", clusters}, {"frontier_count", s->planning->planner().frontierCount()}});
-      });
+      };
+      // Live: the worker forwards the query to the planner thread, which owns the frontiers.
+      if (s->ingest) s->post([s, answer] { s->postPlanner(answer); });
+      else s->post(answer);
       return;
     }
     if (method == "stats") {
       s->post([self, s, id, has_id] {
-        const auto& p = *s->planning;
-        self->reply(s, id, has_id,
-                    {{"session", s->id}, {"frames", p.framesIntegrated()}, {"replans", p.replans()},
-                     {"plan_failures", p.planFailures()}, {"explored_volume_m3", p.map().exploredVolumeM3()},
-                     {"frontier_count", p.planner().frontierCount()}, {"queue_depth", s->queueDepth()},
-                     {"stage_ms", proto::stageStatsToJson(p.timings().summary())}});
+        if (!s->ingest) {
+          const auto& p = *s->planning;
+          self->reply(s, id, has_id,
+                      {{"session", s->id}, {"frames", p.framesIntegrated()}, {"replans", p.replans()},
+                       {"plan_failures", p.planFailures()}, {"explored_volume_m3", p.map().exploredVolumeM3()},
+                       {"frontier_count", p.planner().frontierCount()}, {"queue_depth", s->queueDepth()},
+                       {"stage_ms", proto::stageStatsToJson(p.timings().summary())}});
+          return;
+        }
+        // Live: the ingesting side's numbers now (every frame sent before stats is fused), the
+        // planner's after it took those frames over.
+        const int frames = s->ingest->frames();
+        const size_t queue_depth = s->queueDepth();
+        auto stages = s->ingest->timings().summary();
+        s->postPlanner([self, s, id, has_id, frames, queue_depth, stages]() mutable {
+          self->handOverLive(s);
+          const auto& p = *s->planning;
+          for (const auto& [stage, st] : p.timings().summary()) stages[stage] = st;
+          self->reply(s, id, has_id,
+                      {{"session", s->id}, {"frames", frames}, {"planner_frames", p.framesIntegrated()},
+                       {"replans", p.replans()}, {"plan_failures", p.planFailures()},
+                       {"explored_volume_m3", p.map().exploredVolumeM3()}, {"frontier_count", p.planner().frontierCount()},
+                       {"queue_depth", queue_depth}, {"stage_ms", proto::stageStatsToJson(stages)}});
+        });
       });
       return;
     }
@@ -984,7 +1118,79 @@ class Connection : public std::enable_shared_from_this<Connection> {
     return s.exploring ? "exploring" : "idle";
   }
 
-  // Worker thread: after a frame, the policy step (when exploring) and the replies.
+  // Worker thread, live mode: the reply to a frame fused into the ingesting map. Planning is the
+  // planner thread's: the reply has no plan; trajectories and status arrive as notifications.
+  void afterLiveFrame(const std::shared_ptr<Session>& s, double stamp, const sim::FrameUpdate& u, const json& id,
+                      bool has_id) {
+    if (!u.ok) {
+      send(errorReply(id, proto::makeError(ErrorClass::kBadFrame, u.message)), "", false, s);
+      return;
+    }
+    ++s->frames;
+    s->dirty = true;
+    json result;
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      s->last_stamp = stamp;
+      result = {{"stamp", stamp}, {"explored_volume_m3", u.explored_volume_m3}, {"frontier_count", s->planner_frontiers},
+                {"rays_cast", u.rays_cast}, {"stage_ms", proto::stageTimesToJson(u.stage_ms)}, {"plan", nullptr},
+                {"termination", s->finished ? json(s->termination) : json()}};
+    }
+    auto self = shared_from_this();
+    s->requestRound([self, s] { self->liveRound(s); });
+    reply(s, id, has_id, result);
+  }
+
+  // Planner thread (live): takes over the frames fused so far and publishes the planner's counts.
+  void handOverLive(const std::shared_ptr<Session>& s) {
+    const sim::LiveIngest::HandOver h = s->ingest->handOver(s->planning.get());
+    if (h.frames == 0) return;
+    std::lock_guard<std::mutex> lock(s->shared_mu);
+    s->planner_frontiers = s->planning->planner().frontierCount();
+    s->planner_frames = s->planning->framesIntegrated();
+  }
+
+  // Planner thread (live): one round -- the hand-over, then (when exploring) the policy step at the
+  // live clock and its notifications. Frames keep being fused on the worker meanwhile.
+  void liveRound(const std::shared_ptr<Session>& s) {
+    handOverLive(s);
+    sim::PlanningSession& p = *s->planning;
+    double stamp = 0.0, t = 0.0;
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      if (!s->exploring || s->finished) return;
+      stamp = t = s->last_stamp;
+      if (s->have_odom) {
+        // The live clock: the last odometry stamp plus the wall time since it arrived.
+        planner::VehicleState st = s->odom;
+        t = st.t_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - s->odom_wall).count();
+        st.t_s = t;
+        p.setState(st);
+      }
+    }
+    const sim::StepResult r = p.step(t);
+    std::lock_guard<std::mutex> lock(s->shared_mu);
+    s->policy = p.policySnapshot();
+    s->planner_frontiers = p.planner().frontierCount();
+    s->dirty = true;
+    if (r.planned && r.plan.status == planner::PlanStatus::kOk) {
+      ++s->replans;
+      json tp = proto::trajectoryToJson(*r.plan.trajectory, s->next_traj_id++, r.activation_s, s->sample_rate_hz);
+      tp["session"] = s->id;
+      send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
+    }
+    if (!r.termination.empty()) {
+      s->finished = true;
+      s->exploring = false;
+      s->exploring_flag = false;
+      s->termination = r.termination;
+      s->termination_detail = r.termination_detail;
+    }
+    if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(s, stamp, nullptr, &r);
+  }
+
+  // Worker thread, lockstep: after a frame, the policy step at its stamp (when exploring) and the
+  // replies.
   void afterFrame(const std::shared_ptr<Session>& s, double stamp, const sim::FrameUpdate& u, const json& id, bool has_id) {
     if (!u.ok) {
       send(errorReply(id, proto::makeError(ErrorClass::kBadFrame, u.message)), "", false, s);
@@ -997,15 +1203,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
                    {"rays_cast", u.rays_cast}, {"stage_ms", proto::stageTimesToJson(u.stage_ms)}, {"plan", nullptr},
                    {"termination", nullptr}};
     if (s->exploring && !s->finished) {
-      double t = stamp;
-      if (s->mode == "live" && s->have_odom) {
-        t = s->planning->state().t_s +
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - s->odom_wall).count();
-        planner::VehicleState st = s->planning->state();
-        st.t_s = t;
-        s->planning->setState(st);
-      }
-      const sim::StepResult r = s->planning->step(t);
+      const sim::StepResult r = s->planning->step(stamp);
       if (r.planned) {
         json plan = {{"status", planner::toString(r.plan.status)}, {"message", r.plan.message},
                      {"stage_ms", proto::stageTimesToJson(r.plan.stage_ms)}, {"trajectory_id", nullptr}};
@@ -1033,21 +1231,39 @@ class Connection : public std::enable_shared_from_this<Connection> {
     reply(s, id, has_id, result);
   }
 
+  // Worker thread in lockstep; in live mode the worker or the planner thread, with shared_mu held.
   void sendStatus(const std::shared_ptr<Session>& s, double stamp, const sim::FrameUpdate* u = nullptr,
                   const sim::StepResult* r = nullptr) {
     s->next_status_stamp = stamp + s->status_interval_s;
-    const auto& p = *s->planning;
+    double explored_m3 = 0.0;
+    int frontiers = 0, frames = 0, replans = 0, failures = 0;
+    if (s->ingest) {
+      // Live: the ingesting map's frames and volume; the planner's numbers as of its last round.
+      explored_m3 = s->ingest->exploredVolumeM3();
+      frames = s->ingest->frames();
+      frontiers = s->planner_frontiers;
+      replans = s->policy.replans;
+      failures = s->policy.plan_failures;
+    } else {
+      const auto& p = *s->planning;
+      explored_m3 = p.map().exploredVolumeM3();
+      frames = p.framesIntegrated();
+      frontiers = p.planner().frontierCount();
+      replans = p.replans();
+      failures = p.planFailures();
+    }
     json st = {{"session", s->id},
                {"stamp", stamp},
                {"state", stateName(*s)},
-               {"explored_volume_m3", p.map().exploredVolumeM3()},
-               {"frontier_count", p.planner().frontierCount()},
-               {"frames", p.framesIntegrated()},
-               {"replans", p.replans()},
-               {"plan_failures", p.planFailures()},
+               {"explored_volume_m3", explored_m3},
+               {"frontier_count", frontiers},
+               {"frames", frames},
+               {"replans", replans},
+               {"plan_failures", failures},
                {"stage_ms", r && r->planned ? proto::stageTimesToJson(r->plan.stage_ms) : json::object()},
                {"termination", s->finished ? json(s->termination) : json()},
                {"termination_detail", s->finished ? json(s->termination_detail) : json()}};
+    if (s->ingest) st["planner_frames"] = s->planner_frames;
     // Status is droppable: a newer one follows.
     send({{"method", "status"}, {"params", st}}, "", !s->finished, s);
   }
@@ -1183,6 +1399,13 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
       ps.frames = p.at("frames").get<int>();
       ps.late_plans = p.at("late_plans").get<int>();
       if (!s->planning->restore(ps, content.substr(nl + 1), &err)) throw std::runtime_error(err);
+      if (s->ingest) {
+        if (!s->ingest->restore(content.substr(nl + 1), ps.frames, &err)) throw std::runtime_error(err);
+        s->odom = ps.state;
+        s->policy = ps;
+        s->planner_frames = ps.frames;
+        s->planner_frontiers = s->planning->planner().frontierCount();
+      }
       s->frames = ps.frames;
       s->replans = ps.replans;
       s->snapshot_path = f.string();
@@ -1196,6 +1419,7 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
       }
       sessions[id] = s;
       s->startWorker();
+      if (s->ingest) s->startPlanner();
       ++restored;
       std::fprintf(stderr, "faep serve: restored session %s (%d frames, %.1f m3 explored) from %s\n", id.c_str(),
                    ps.frames, s->planning->map().exploredVolumeM3(), f.string().c_str());

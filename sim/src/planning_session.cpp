@@ -82,6 +82,22 @@ FrameUpdate PlanningSession::finishUpdate(const map::IntegrationResult& integ, d
   return out;
 }
 
+size_t PlanningSession::copyMapRegion(const map::OccupancyMap& source, const Box3& box_W) {
+  return map::copyMapRegion(source, box_W, map_.get());
+}
+
+FrameUpdate PlanningSession::absorbMapUpdate(const Box3& box_W, int frames, double copy_ms) {
+  FrameUpdate out;
+  frames_ += frames;
+  esdf_dirty_.expand(box_W);
+  for (const auto& [stage, ms] : planner_->onMapUpdate(*map_, box_W)) out.stage_ms[stage] = ms;
+  out.stage_ms["map_sync"] = copy_ms;
+  timings_.add(out.stage_ms);
+  out.explored_volume_m3 = map_->exploredVolumeM3();
+  out.frontier_count = planner_->frontierCount();
+  return out;
+}
+
 StepResult PlanningSession::step(double t) {
   StepResult out;
   if (terminated()) {

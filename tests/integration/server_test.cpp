@@ -1,6 +1,6 @@
 // faep serve over loopback: bad input gets typed errors while other sessions keep working,
-// sim-vehicle equals faep explore (lockstep), the committed recording replays, and every message
-// the server sent validates against the schemas.
+// sim-vehicle equals faep explore (lockstep), the committed recording replays, live sessions fuse
+// every frame while they plan, and every message the server sent validates against the schemas.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -130,10 +130,20 @@ class ServerTest : public ::testing::Test {
     std::string why;
     EXPECT_TRUE(c.call(method, params, &m, &why, att)) << why;
     transcript_->in({{"id", m.msg.value("id", json())}, {"method", method}, {"params", params}});
-    for (const auto& n : c.pending()) transcript_->out(n.msg);
+    for (const auto& n : c.pending()) {
+      transcript_->out(n.msg);
+      notifications_.push_back(n.msg);
+    }
     c.pending().clear();
     transcript_->out(m.msg);
     return m;
+  }
+  // The notifications call() has seen (trajectory, status) of session sid with this method.
+  std::vector<json> seen(const std::string& sid, const std::string& method) const {
+    std::vector<json> out;
+    for (const auto& n : notifications_)
+      if (n.value("method", "") == method && n["params"].value("session", "") == sid) out.push_back(n["params"]);
+    return out;
   }
   std::string session(Client& c) {
     Message m = call(c, "session.create",
@@ -149,6 +159,7 @@ class ServerTest : public ::testing::Test {
   }
   static std::string depthBytes() { return std::string(8 * 6 * 2, '\x10'); }
 
+  std::vector<json> notifications_;
   static inline std::filesystem::path dir_;
   static inline ServerProcess* server_ = nullptr;
   static inline Transcript* transcript_ = nullptr;
@@ -312,6 +323,96 @@ TEST_F(ServerTest, SimVehicleMatchesExploreInLockstep) {
     sb << b.rdbuf();
     EXPECT_EQ(sa.str(), sb.str()) << f;
   }
+}
+
+// Live mode plans beside ingestion: frames sent back to back as notifications (nobody waits for
+// a reply) keep being fused while the planner thread plans. With frames skipped under load (the
+// old live mode) `frames` in stats would fall short of the frames sent.
+TEST_F(ServerTest, LiveSessionFusesEveryFrameWhilePlanning) {
+  Client c;
+  connect(&c);
+  // A 64 x 48 camera (80 x 60 deg) seeing a wall 3 m ahead: enough for frontiers with viewpoints
+  // (the 8 x 6 camera of the other tests sees too few cells for a frontier cluster).
+  Message created = call(c, "session.create",
+                         {{"mode", "live"},
+                          {"exploration_box", {{"min", {-4, -4, 0}}, {"max", {4, 4, 2}}}},
+                          {"camera", {{"width", 64}, {"height", 48}, {"fx", 38.14}, {"fy", 41.57}, {"cx", 32}, {"cy", 24}}}});
+  ASSERT_TRUE(created.msg.contains("result")) << created.msg.dump();
+  const std::string sid = created.msg["result"]["session"];
+  EXPECT_EQ(created.msg["result"]["mode"], "live");
+  EXPECT_TRUE(call(c, "explore.start", {{"session", sid}}).msg.contains("result"));
+  std::string why;
+  auto odometry = [&](double stamp) {
+    ASSERT_TRUE(c.notify("odometry", {{"session", sid}, {"stamp", stamp}, {"position", {-2.8, -2.7, 1.0}}, {"yaw", 0.0}}, &why))
+        << why;
+  };
+  auto frame = [&](double stamp) {
+    json p = depthParams(sid, stamp);
+    p["width"] = 64;
+    p["height"] = 48;
+    return p;
+  };
+  std::string wall;
+  for (int i = 0; i < 64 * 48; ++i) wall += std::string("\xb8\x0b", 2);  // 3000 mm, little endian
+  odometry(0.0);
+  const int kBurst = 300;
+  int sent = 0;
+  for (; sent < kBurst; ++sent) {
+    const json p = frame(0.01 * sent);
+    ASSERT_TRUE(c.notify("frame.depth", p, &why, wall)) << why;
+    transcript_->in({{"method", "frame.depth"}, {"params", p}});
+  }
+  // stats goes through the worker (after every frame above is fused) to the planner thread
+  // (after it took them all over).
+  Message st = call(c, "stats", {{"session", sid}});
+  ASSERT_TRUE(st.msg.contains("result")) << st.msg.dump();
+  EXPECT_EQ(st.msg["result"]["frames"].get<int>(), kBurst);
+  EXPECT_EQ(st.msg["result"]["planner_frames"].get<int>(), kBurst);
+  EXPECT_EQ(st.msg["result"]["stage_ms"]["integrate"]["count"].get<int>(), kBurst);
+  EXPECT_GE(st.msg["result"]["stage_ms"]["map_sync"]["count"].get<int>(), 1);
+  // Status after a plan: how many frames were fused that the plan did not see yet.
+  int fused_meanwhile = 0;
+  for (const auto& n : seen(sid, "status")) {
+    EXPECT_LE(n["planner_frames"].get<int>(), n["frames"].get<int>());
+    fused_meanwhile = std::max(fused_meanwhile, n["frames"].get<int>() - n["planner_frames"].get<int>());
+  }
+  // A plan comes as a trajectory notification; until it does, go on streaming (bounded).
+  for (int i = 0; i < 200 && seen(sid, "trajectory").empty(); ++i, ++sent) {
+    odometry(0.01 * sent);
+    Message r = call(c, "frame.depth", frame(0.01 * sent), wall);
+    ASSERT_TRUE(r.msg.contains("result")) << r.msg.dump();
+    EXPECT_TRUE(r.msg["result"]["plan"].is_null()) << "live frame replies carry no plan";
+  }
+  const std::vector<json> trajectories = seen(sid, "trajectory");
+  ASSERT_FALSE(trajectories.empty()) << "no trajectory after " << sent << " frames";
+  EXPECT_GE(trajectories.front()["activation_stamp"].get<double>(), trajectories.front()["start_stamp"].get<double>());
+  st = call(c, "stats", {{"session", sid}});
+  EXPECT_EQ(st.msg["result"]["frames"].get<int>(), sent);
+  EXPECT_EQ(st.msg["result"]["planner_frames"].get<int>(), sent);
+  EXPECT_GE(st.msg["result"]["replans"].get<int>(), 1);
+  // The map holds every frame: it answers like a lockstep session's.
+  Message m = call(c, "map.get", {{"session", sid}});
+  ASSERT_TRUE(m.msg.contains("result"));
+  EXPECT_GT(m.msg["result"]["explored_volume_m3"].get<double>(), 0.0);
+  EXPECT_TRUE(call(c, "frontiers.get", {{"session", sid}}).msg.contains("result"));
+  std::printf("live: %d frames, %zu trajectories, %d plans; at most %d frames fused ahead of the planner\n", sent,
+              trajectories.size(), st.msg["result"]["replans"].get<int>(), fused_meanwhile);
+  EXPECT_TRUE(call(c, "session.close", {{"session", sid}}).msg.contains("result"));
+}
+
+// The simulated vehicle flies a live session in real time: it takes trajectories as they come.
+TEST_F(ServerTest, SimVehicleFliesALiveSession) {
+  const std::string out = (dir_ / "live").string();
+  ASSERT_EQ(run(kBin + "/faep sim-vehicle --connect 127.0.0.1:" + std::to_string(server_->port()) +
+                " --mode live --scene maze --planner classic --seed 1 --time-limit-s 4 --out " + out + " > /dev/null"),
+            0);
+  std::ifstream in(out + "/report.json");
+  const json report = json::parse(in);
+  // How far it flies in 4 s depends on the timing (the classic planner cuts a trajectory to the
+  // segment being flown when its target gets covered meanwhile): not asserted.
+  EXPECT_GE(report["replans"].get<int>(), 1);
+  EXPECT_EQ(report["frames_integrated"].get<int>(), 121);  // 4 s at 30 Hz, frame 0 included
+  EXPECT_GT(report["explored_volume_m3"].get<double>(), 0.0);
 }
 
 TEST_F(ServerTest, CommittedRecordingReplays) {

@@ -8,6 +8,11 @@
         reply = s.send_depth(0.0, (0, 0, 1), depth_bytes, width=640, height=480,
                              rotation=[...9 numbers...])
         for traj in s.trajectories(): ...
+
+    # crash-safe servers (faep serve --state-dir): a new connection takes a detached session over
+    with Client("127.0.0.1", 7447) as c:
+        s = c.resume_session("s1")
+        print(s.resumed["frames"], s.resumed["last_stamp"])
 """
 from .client import Client, FaepError, ProtocolViolation, Session, PROTOCOL
 

@@ -4,6 +4,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -97,6 +98,92 @@ class ClientTest(unittest.TestCase):
                                 "--save-map", bt])
         self.assertEqual(rc, 0)
         self.assertGreater(os.path.getsize(bt), 100)
+
+
+class ResumeTest(unittest.TestCase):
+    """session.resume against a crash-safe server (--state-dir): a connection vanishes, another
+    takes its session over and goes on streaming."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        cls.server = subprocess.Popen([FAEP, "serve", "--listen", "127.0.0.1:0", "--state-dir",
+                                       os.path.join(cls.tmp.name, "state")],
+                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+        line = cls.server.stdout.readline()
+        cls.port = int(line.strip().rsplit(":", 1)[1])
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.server.terminate()
+        cls.server.wait(timeout=20)
+        cls.server.stdout.close()
+        cls.tmp.cleanup()
+
+    def client(self):
+        return Client("127.0.0.1", self.port)
+
+    def resume_when_detached(self, client, sid):
+        """The server detaches a session once it has seen its connection end, which may come after
+        our request: wrong_state until then (bounded by attempts, not asserted on time)."""
+        for _ in range(400):
+            try:
+                return client.resume_session(sid)
+            except FaepError as e:
+                if e.cls != "wrong_state":
+                    raise
+                time.sleep(0.025)
+        self.fail("session %s was never detached" % sid)
+
+    def test_resume_after_the_connection_vanished(self):
+        for mode in ("lockstep", "live"):
+            with self.subTest(mode=mode):
+                self.resume_after_the_connection_vanished(mode)
+
+    def resume_after_the_connection_vanished(self, mode):
+        depth = bytes(8 * 6 * 2)
+        with self.client() as a:
+            s = a.create_session(BOX, camera=CAM, mode=mode)
+            self.assertIsNone(s.resumed)
+            first = s.send_depth(0.5, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q)
+            sid = s.id
+        with self.client() as b:
+            r = self.resume_when_detached(b, sid)
+            self.assertEqual(r.id, sid)
+            self.assertIsNone(r.created)
+            self.assertTrue(r.resumed["resumed"])
+            self.assertEqual(r.resumed["session"], sid)
+            self.assertEqual(r.resumed["state"], "idle")
+            self.assertEqual(r.resumed["frames"], 1)
+            self.assertEqual(r.resumed["last_stamp"], 0.5)
+            self.assertEqual(r.resumed["explored_volume_m3"], first["explored_volume_m3"])
+            self.assertIn(sid, [x["session"] for x in b.sessions()])
+            # The resumed session goes on where it was.
+            r.send_depth(0.6, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q)
+            self.assertEqual(r.stats()["frames"], 2)
+            with self.assertRaises(FaepError) as e:
+                b.resume_session(sid)
+            self.assertEqual(e.exception.cls, "wrong_state")
+            self.assertEqual(e.exception.data["field"], "params.session")
+            self.assertIn("already this connection's", str(e.exception))
+            with self.client() as c:
+                with self.assertRaises(FaepError) as e:
+                    c.resume_session(sid)
+                self.assertEqual(e.exception.cls, "wrong_state")
+                self.assertIn("belongs to a live connection", str(e.exception))
+            r.close()
+
+    def test_resume_errors(self):
+        with self.client() as c:
+            with self.assertRaises(FaepError) as e:
+                c.resume_session("s999")
+            self.assertEqual(e.exception.cls, "session_not_found")
+            self.assertEqual(e.exception.data["field"], "params.session")
+            with self.assertRaises(ValueError) as v:
+                c.resume_session(7)
+            self.assertIn("session_id", str(v.exception))
+            with self.assertRaises(ValueError):
+                c.resume_session("")
 
 
 if __name__ == "__main__":

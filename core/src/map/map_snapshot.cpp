@@ -1,8 +1,10 @@
-// Map snapshots (map_snapshot.h). Layout, little endian:
+// Map snapshots and region copies (map_snapshot.h). Snapshot layout, little endian:
 //   "FAEPMAP1", int32 size x/y/z, float64 resolution, float64 map box min x/y/z, uint64 voxels,
 //   then runs (uint32 count, int16 log-odds fixed point) covering every voxel in linear order.
 #include "faep/map/map_snapshot.h"
 
+#include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -15,6 +17,7 @@ struct MapSnapshotAccess {
     m->setLogOddsFixed(linear, m->fromLinear(linear), v);
   }
   static int16_t unknown() { return OccupancyMap::kUnknownLogOdds; }
+  static void setAt(OccupancyMap* m, size_t linear, const Vec3i& idx, int16_t v) { m->setLogOddsFixed(linear, idx, v); }
 };
 
 namespace {
@@ -90,6 +93,34 @@ bool deserializeMapSnapshot(const std::string& blob, OccupancyMap* map, std::str
   }
   if (pos != blob.size()) return fail("trailing bytes");
   return true;
+}
+
+size_t copyMapRegion(const OccupancyMap& source, const Box3& box_W, OccupancyMap* target) {
+  assert(source.sizeVoxels() == target->sizeVoxels() && source.resolution() == target->resolution());
+  if (box_W.empty()) return 0;
+  const Vec3i n = source.sizeVoxels();
+  Vec3i lo = source.worldToIndex(box_W.min_m) - Vec3i::Ones();
+  Vec3i hi = source.worldToIndex(box_W.max_m) + Vec3i::Ones();
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::max(lo[k], 0);
+    hi[k] = std::min(hi[k], n[k] - 1);
+    if (lo[k] > hi[k]) return 0;
+  }
+  const std::vector<int16_t>& from = MapSnapshotAccess::logOdds(source);
+  const std::vector<int16_t>& to = MapSnapshotAccess::logOdds(*target);
+  size_t changed = 0;
+  for (int x = lo.x(); x <= hi.x(); ++x)
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      // z is the contiguous axis.
+      const size_t row = source.linearIndex(Vec3i(x, y, lo.z()));
+      for (int z = lo.z(); z <= hi.z(); ++z) {
+        const size_t i = row + static_cast<size_t>(z - lo.z());
+        if (from[i] == to[i]) continue;
+        MapSnapshotAccess::setAt(target, i, Vec3i(x, y, z), from[i]);
+        ++changed;
+      }
+    }
+  return changed;
 }
 
 }  // namespace faep::map

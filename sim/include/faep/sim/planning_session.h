@@ -91,6 +91,14 @@ class PlanningSession {
   // Fuses a point cloud measured from origin_W, then the same updates.
   FrameUpdate integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W);
 
+  // Live server sessions (live_ingest.h) fuse frames into a map of their own and hand them over
+  // in batches. copyMapRegion makes this session's map equal to `source` (same configuration)
+  // inside box_W; call it while nothing writes source. absorbMapUpdate then does for that box what
+  // integrate* does after a frame (frontier update, ESDF dirty box, explored volume), counting
+  // `frames` frames; its stage_ms has the copy time as "map_sync" instead of "integrate".
+  size_t copyMapRegion(const map::OccupancyMap& source, const Box3& box_W);
+  FrameUpdate absorbMapUpdate(const Box3& box_W, int frames, double copy_ms);
+
   // The replanning policy at time t_s: activates a pending trajectory whose time has come, then
   // plans when nothing is pending, the retry delay has passed and the planner wants to.
   StepResult step(double t_s);
