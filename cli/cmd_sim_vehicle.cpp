@@ -337,7 +337,7 @@ void setupSimVehicle(CLI::App& app) {
   sub->add_option("--compute-time", args->compute_time, "Planning latency charged: measured, zero or seconds")
       ->capture_default_str();
   sub->add_option("--config", args->config, "JSON configuration override (see faep config --dump)");
-  sub->add_option("--mode", args->mode, "Session mode: lockstep or live")->capture_default_str();
+  sub->add_option("--mode", args->mode, "Session mode: lockstep or live (flies in real time)")->capture_default_str();
   sub->add_option("--token", args->token, "Token for the server's hello");
   sub->add_option("--reconnect-s", args->reconnect_s,
                   "After a lost connection, reconnect and session.resume for up to this long (0: fail)")

@@ -126,10 +126,10 @@ class Recorder {
   bool ok() const { return out_.good(); }
   void write(const char* dir, const json& msg, const std::string& attachment) {
     const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
-    json rec = {{"seq", seq_}, {"t_s", t}, {"dir", dir}, {"msg", msg}};
+    json rec = {{"seq", 0}, {"t_s", t}, {"dir", dir}, {"msg", msg}};
     if (!attachment.empty()) rec["attachment_b64"] = proto::base64Encode(attachment);
     std::lock_guard<std::mutex> lock(mu_);
-    rec["seq"] = seq_++;
+    rec["seq"] = seq_++;  // connection strand and session threads write: seq_ only under mu_
     out_ << rec.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
     out_.flush();
   }
@@ -306,12 +306,12 @@ class Session {
   // Worker thread: writes the snapshot now (atomically).
   void snapshotNow() {
     if (snapshot_path.empty() || !planning) return;
+    dirty = false;  // before reading: a change made meanwhile (live planner thread) marks it again
     std::string why;
     const std::string header = snapshotHeader().dump() + "\n";
     const map::OccupancyMap& m = ingest ? ingest->map() : planning->map();
     if (!writeFileAtomic(snapshot_path, header, map::serializeMapSnapshot(m), &why))
       std::fprintf(stderr, "faep serve: snapshot of %s failed: %s\n", id.c_str(), why.c_str());
-    dirty = false;
     last_snapshot = std::chrono::steady_clock::now();
   }
   void snapshotIfDue() {
@@ -496,7 +496,15 @@ class Connection : public std::enable_shared_from_this<Connection> {
   }
 
   // over_limit: the connection limit was reached; the client gets a final error and nothing else.
+  // Thread-safe: the rest runs on the connection's strand (the accept handler is not on it, and
+  // the socket and timers must only be touched from the strand).
   void start(bool over_limit = false) {
+    auto self = shared_from_this();
+    asio::dispatch(strand_, [self, over_limit] { self->startOnStrand(over_limit); });
+  }
+
+ private:
+  void startOnStrand(bool over_limit) {
     if (over_limit) {
       sendAndClose(proto::makeError(ErrorClass::kConnectionLimit,
                                     "the server already serves " + std::to_string(server_->options.max_connections) +
@@ -526,6 +534,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     read();
   }
 
+ public:
   // Thread-safe: queue a message (and attachment) for the socket.
   void send(json msg, std::string attachment = std::string(), bool droppable = false,
             const std::shared_ptr<Session>& record_for = nullptr) {
