@@ -1178,16 +1178,24 @@ class Connection : public std::enable_shared_from_this<Connection> {
       }
     }
     const sim::StepResult r = p.step(t);
-    std::lock_guard<std::mutex> lock(s->shared_mu);
-    s->policy = p.policySnapshot();
-    s->planner_frontiers = p.planner().frontierCount();
-    s->dirty = true;
-    if (r.planned && r.plan.status == planner::PlanStatus::kOk) {
+    const bool ok = r.planned && r.plan.status == planner::PlanStatus::kOk;
+    int64_t tid = 0;
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      s->policy = p.policySnapshot();
+      s->planner_frontiers = p.planner().frontierCount();
+      s->dirty = true;
+      if (ok) tid = s->next_traj_id++;
+    }
+    if (ok) {
+      // Built outside the lock (samples of a long trajectory take a while); only this thread sends
+      // the session's trajectories, so their order holds.
       ++s->replans;
-      json tp = proto::trajectoryToJson(*r.plan.trajectory, s->next_traj_id++, r.activation_s, s->sample_rate_hz);
+      json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
       tp["session"] = s->id;
       send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
     }
+    std::lock_guard<std::mutex> lock(s->shared_mu);
     if (!r.termination.empty()) {
       s->finished = true;
       s->exploring = false;
