@@ -133,6 +133,7 @@ void bindOptimizer(B& b, motion::BsplineOptimizerConfig& c) {
   b("hard_start", c.hard_start);
   b("hard_end", c.hard_end);
   b("max_evaluations", c.max_evaluations);
+  b("lbfgs_memory", c.lbfgs_memory);
   b("max_time_s", c.max_time_s);
   b("max_rounds", c.max_rounds);
 }
@@ -142,6 +143,7 @@ void bindMotion(B& b, planner::MotionConfig& c) {
   b("guided_search", c.guided_search);
   b("max_goal_distance_m", c.max_goal_distance_m);
   b("short_path_m", c.short_path_m);
+  b("guide_step_voxels", c.guide_step_voxels);
   b("knot_span_s", c.knot_span_s);
   b.section("kino", [&](B& s) { bindKino(s, c.kino); });
   b.section("optimizer", [&](B& s) { bindOptimizer(s, c.optimizer); });

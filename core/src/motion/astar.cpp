@@ -175,14 +175,11 @@ std::vector<Vec3> prunePath(const OccupancyMap& map, const std::vector<Vec3>& pa
   std::vector<Vec3> out{path_W.front()};
   size_t anchor = 0;
   while (anchor + 1 < path_W.size()) {
-    // Farthest point visible from the anchor.
+    // Walk forward while the next point is still in sight of the anchor (FUEL's shortenPath is
+    // greedy the same way). Scanning back from the end for the farthest visible point instead
+    // costs O(n^2) line-of-sight checks on long paths.
     size_t next = anchor + 1;
-    for (size_t j = path_W.size() - 1; j > anchor + 1; --j) {
-      if (lineOfSight(map, path_W[anchor], path_W[j])) {
-        next = j;
-        break;
-      }
-    }
+    while (next + 1 < path_W.size() && lineOfSight(map, path_W[anchor], path_W[next + 1])) ++next;
     out.push_back(path_W[next]);
     anchor = next;
   }

@@ -20,6 +20,7 @@ bool BsplineOptimizerConfig::IsValid(std::string* why) const {
   else if (max_evaluations < 1) os << "bspline_opt.max_evaluations = " << max_evaluations << " must be >= 1";
   else if (!(max_time_s > 0)) os << "bspline_opt.max_time_s = " << max_time_s << " must be > 0";
   else if (!(xtol_rel >= 0)) os << "bspline_opt.xtol_rel = " << xtol_rel << " must be >= 0";
+  else if (lbfgs_memory < 1 || lbfgs_memory > 1000) os << "bspline_opt.lbfgs_memory = " << lbfgs_memory << " must be in [1, 1000]";
   else if (max_rounds < 1) os << "bspline_opt.max_rounds = " << max_rounds << " must be >= 1";
   else if (!(check_dt_s > 0)) os << "bspline_opt.check_dt_s = " << check_dt_s << " must be > 0";
   else if (!(vel_tolerance >= 1 && acc_tolerance >= 1)) os << "bspline_opt tolerances must be >= 1";
@@ -251,6 +252,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     opt.set_maxeval(c.max_evaluations);
     opt.set_maxtime(c.max_time_s);
     opt.set_xtol_rel(c.xtol_rel);
+    opt.set_vector_storage(static_cast<unsigned>(c.lbfgs_memory));
     std::vector<double> x(n);
     for (int i = lo; i < hi; ++i)
       for (int k = 0; k < 3; ++k) x[3 * (i - lo) + k] = q(k, i);

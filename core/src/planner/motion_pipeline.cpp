@@ -12,6 +12,7 @@ bool MotionConfig::IsValid(std::string* why) const {
   if (!(max_goal_distance_m >= 1.0)) os << "motion.max_goal_distance_m = " << max_goal_distance_m << " must be >= 1";
   else if (!(short_path_m >= 0)) os << "motion.short_path_m = " << short_path_m << " must be >= 0";
   else if (!(knot_span_s >= 0.02 && knot_span_s <= 1.0)) os << "motion.knot_span_s = " << knot_span_s << " must be in [0.02, 1]";
+  else if (guide_step_voxels < 1 || guide_step_voxels > 5) os << "motion.guide_step_voxels = " << guide_step_voxels << " must be in [1, 5]";
   if (!os.str().empty()) {
     if (why) *why = os.str();
     return false;
@@ -75,7 +76,13 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   MotionOutcome out;
   Stopwatch sw;
   // 1. Guide path: geometric A* and pruning, cut at the local goal distance.
-  const motion::PathResult path = motion::searchPath(map, req.p_W, req.goal_W, astar);
+  motion::PathResult path;
+  if (config.guide_step_voxels > astar.step_voxels) {
+    motion::AstarConfig coarse = astar;
+    coarse.step_voxels = config.guide_step_voxels;
+    path = motion::searchPath(map, req.p_W, req.goal_W, coarse);
+  }
+  if (path.status != motion::SearchStatus::kFound) path = motion::searchPath(map, req.p_W, req.goal_W, astar);
   if (path.status != motion::SearchStatus::kFound) {
     out.status = MotionStatus::kNoGuidePath;
     out.message = std::string("no geometric path to the viewpoint: ") + motion::toString(path.status);
@@ -85,6 +92,8 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   std::vector<Vec3> guide = motion::prunePath(map, path.path_W);
   if (motion::pathLength(guide) > config.max_goal_distance_m) guide = motion::truncatePath(guide, config.max_goal_distance_m);
   const Vec3 goal = guide.back();
+  out.stage_ms["trajectory.guide"] = sw.elapsedMs();  // parts of "trajectory", for profiling
+  Stopwatch sw_part;
 
   // 2. Heading time lower bound: FUEL's single turn, or FAEP's two-stage T_min (Algorithm 1, l. 1-5).
   heading::HeadingDecision decision;
@@ -128,10 +137,13 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     initial = splineFromPolyline(guide, req.v_W, req.a_W, 0.6 * config.optimizer.max_vel_mps, config.knot_span_s);
   }
 
+  out.stage_ms["trajectory.search"] = sw_part.elapsedMs();
+  sw_part.restart();
   // 4. B-spline optimisation (clearance, smoothness, feasibility) with the heading's T_min.
   const motion::BsplineOptimizer optimizer(config.optimizer);
   const motion::OptimizerResult opt =
       optimizer.optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(), decision.t_min_s);
+  out.stage_ms["trajectory.optimize"] = sw_part.elapsedMs();
   out.stage_ms["trajectory"] = sw.elapsedMs();
   if (!opt.ok()) {
     out.status = MotionStatus::kOptimizerFailed;

@@ -32,6 +32,10 @@ struct BsplineOptimizerConfig {
   int max_evaluations = 2000;
   double max_time_s = 0.1;
   double xtol_rel = 1e-5;
+  // L-BFGS memory (correction pairs). NLopt's default heuristic stores up to ~2^17 / n of them, so
+  // each iteration costs O(iterations x n) and a long optimisation grows quadratically; 10 is the
+  // customary L-BFGS value.
+  int lbfgs_memory = 10;
   // Optimise / time-scale rounds: after each optimisation, if the sampled speed or acceleration
   // exceeds the limit (or the duration is below the time lower bound), the knot span is scaled up,
   // the start control points re-pinned and the control points optimised again.

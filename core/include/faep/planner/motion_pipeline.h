@@ -27,6 +27,10 @@ struct MotionConfig {
   // Below this guide length the initial trajectory comes straight from the guide path, without a
   // kinodynamic search (FUEL: 1.5 m) (m).
   double short_path_m = 1.5;
+  // The guide path's A* first searches a lattice of this many voxels (FUEL's A* uses 0.2 m, i.e. 2
+  // at 0.1 m; a 3-D search at full resolution expanded ~20k nodes for a 10 m path in the maze),
+  // and again at astar.step_voxels when that finds no path (narrow passages).
+  int guide_step_voxels = 2;
   // Knot span of the fitted position B-spline (FUEL: 0.35 m control-point distance at 2 m/s) (s).
   double knot_span_s = 0.175;
   motion::KinoConfig kino;
