@@ -194,6 +194,7 @@ void bindNbvp(B& b, planner::NbvpConfig& c) {
 template <class B>
 void bindPlanner(B& b, planner::PlannerConfig& c) {
   b("max_segment_length_m", c.max_segment_length_m);
+  b("unreachable_attempts", c.unreachable_attempts);
 }
 
 template <class B>

@@ -114,6 +114,24 @@ TEST_F(FrontierFinderTest, IncrementalUpdateReplacesOnlyTouchedClusters) {
   EXPECT_TRUE(found_shifted);
 }
 
+TEST_F(FrontierFinderTest, UnreachableClusterIsSetAsideAfterRepeatedFailures) {
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  finder.update(*map_, map_->explorationBox());
+  ASSERT_EQ(finder.frontiers().size(), 2u);
+  const uint64_t uid = finder.frontiers().front().uid;
+  // Three failures in a row set it aside; a success in between starts the count again.
+  EXPECT_FALSE(finder.noteUnreachable(uid, 3));
+  EXPECT_FALSE(finder.noteUnreachable(uid, 3));
+  finder.noteReachable(uid);
+  EXPECT_FALSE(finder.noteUnreachable(uid, 3));
+  EXPECT_FALSE(finder.noteUnreachable(uid, 3));
+  EXPECT_NE(finder.find(uid), nullptr);
+  EXPECT_TRUE(finder.noteUnreachable(uid, 3));
+  EXPECT_EQ(finder.frontiers().size(), 1u);
+  EXPECT_EQ(finder.dormant().size(), 1u);
+  EXPECT_EQ(finder.dormant().front().uid, uid);
+}
+
 TEST(FrontierFinder, SmallClustersAreDropped) {
   MapConfig mc;
   OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));

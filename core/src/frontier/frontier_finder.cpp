@@ -243,6 +243,12 @@ bool FrontierFinder::deactivate(uint64_t uid) {
   return false;
 }
 
+bool FrontierFinder::noteUnreachable(uint64_t uid, int max_failures) {
+  if (++unreachable_[uid] < max_failures) return false;
+  unreachable_.erase(uid);
+  return deactivate(uid);
+}
+
 int FrontierFinder::deactivateReached(const Vec3& p_W, double yaw_rad, double min_dist_m, double yaw_tol_rad) {
   std::vector<uint64_t> reached;
   for (const Frontier& f : frontiers_) {

@@ -138,9 +138,15 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   if (best == nullptr) {
     result.status = PlanStatus::kNoPath;
     result.message = "no path to any of " + std::to_string(candidates.size()) + " frontier viewpoints";
+    std::vector<uint64_t> uids;
+    for (const Candidate& c : candidates) uids.push_back(c.f->uid);
+    int set_aside = 0;
+    for (uint64_t uid : uids) set_aside += finder_.noteUnreachable(uid, config_.unreachable_attempts) ? 1 : 0;
+    if (set_aside > 0) result.message += "; " + std::to_string(set_aside) + " set aside as unreachable";
     result.stage_ms["total"] = sw.elapsedMs();
     return result;
   }
+  finder_.noteReachable(best->f->uid);
   Stopwatch sw_traj;
   std::vector<Vec3> pruned = motion::prunePath(map, best_path.path_W);
   double final_yaw = best->vp->yaw_rad;

@@ -39,6 +39,10 @@ bool PlannerConfig::IsValid(std::string* why) const {
     }
     return false;
   }
+  if (unreachable_attempts < 1) {
+    if (why) *why = "planner.unreachable_attempts = " + std::to_string(unreachable_attempts) + " must be >= 1";
+    return false;
+  }
   return true;
 }
 

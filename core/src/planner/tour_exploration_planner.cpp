@@ -138,8 +138,11 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   if (m.status != MotionStatus::kOk) {
     result.status = m.status == MotionStatus::kNoGuidePath ? PlanStatus::kNoPath : PlanStatus::kFailed;
     result.message = m.message;
+    if (m.status == MotionStatus::kNoGuidePath && finder_.noteUnreachable(d.target_uid, config_.unreachable_attempts))
+      result.message += "; cluster set aside as unreachable";
     return result;
   }
+  if (m.status == MotionStatus::kOk) finder_.noteReachable(d.target_uid);
   target_uid_ = d.target_uid;
   result.trajectory = m.trajectory;
   result.status = PlanStatus::kOk;

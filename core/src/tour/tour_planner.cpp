@@ -217,6 +217,7 @@ TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::Fro
   } else {
     const Eigen::MatrixXd m = costMatrix(map, clusters, state);
     d.stage_ms["cost_matrix"] = sw.elapsedMs();
+    d.stage_ms["cost_matrix.pairs"] = update_ms;  // part of cost_matrix: the new pairs' searches
     sw.restart();
     const AtspResult r = solveAtsp(m, AtspMode::kOpenPathFromFirst, config_.atsp);
     d.stage_ms["tour"] = sw.elapsedMs();

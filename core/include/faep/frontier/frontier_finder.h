@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -84,6 +85,12 @@ class FrontierFinder {
   // lies within min_dist_m of p_W and the vehicle looks within yaw_tol_rad of the best one's yaw.
   // Without this a planner would pick such a cluster again and again from where it stands.
   int deactivateReached(const Vec3& p_W, double yaw_rad, double min_dist_m, double yaw_tol_rad);
+  // Records that no path to the cluster's viewpoint was found; after max_failures such plans in a
+  // row the cluster is deactivated (returns true then): it is walled off by unknown or occupied
+  // space as far as the map knows. Like a reached cluster it comes back once its cells change.
+  bool noteUnreachable(uint64_t uid, int max_failures);
+  // A path to the cluster was found: its failure count starts again.
+  void noteReachable(uint64_t uid) { unreachable_.erase(uid); }
 
   // Whether a cell is a frontier cell: free, inside the box, above the ignored floor band, with an
   // unknown 6-neighbour inside the box.
@@ -111,6 +118,7 @@ class FrontierFinder {
   std::vector<Frontier> frontiers_;
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;
+  std::map<uint64_t, int> unreachable_;  // uid -> failed plans in a row
 };
 
 }  // namespace faep::frontier
