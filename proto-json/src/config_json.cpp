@@ -152,7 +152,9 @@ void bindMotion(B& b, planner::MotionConfig& c) {
 template <class B>
 void bindHeading(B& b, planner::PlannerConfig& c) {
   b("two_stage", c.heading_two_stage);
+  b("small_area_only", c.heading_small_area_only);
   b("tau", c.heading.tau);
+  b("two_stage_bounds_time", c.heading.two_stage_bounds_time);
   b("local_radius_m", c.heading.local_radius_m);
   b("max_bearing_deg", c.heading.max_bearing_deg);
   b("knot_span_s", c.heading.knot_span_s);

@@ -144,7 +144,12 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
           if (dx == 0 && dy == 0 && dz == 0) continue;
           const Vec3i nb = cur + step * Vec3i(dx, dy, dz);
           if (!passable(nb)) continue;
-          if (step > 1 && !lineOfSight(map, map.indexToWorld(cur), map.indexToWorld(nb))) continue;
+          // On a coarse lattice the move passes the voxels cur + k (dx, dy, dz), k < step: check
+          // those (a full line-of-sight test per neighbour made each expansion ~5x dearer; the
+          // corner-touching voxels it adds lie inside the obstacle inflation anyway).
+          bool clear = true;
+          for (int k = 1; k < step && clear; ++k) clear = passable(cur + k * Vec3i(dx, dy, dz));
+          if (!clear) continue;
           const double g = top.g + step * res * std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz));
           const int64_t k = keyOf(nb);
           auto it = nodes.find(k);

@@ -70,6 +70,14 @@ motion::UniformBspline splineFromPolyline(const std::vector<Vec3>& path_W, const
   return motion::UniformBspline::fromPoints(pts, v0_W, Vec3::Zero(), a0_W, Vec3::Zero(), dt);
 }
 
+// Largest |yaw rate| over the spline, bounded by its derivative control points (convex hull).
+static double peakRate(const motion::UniformBspline& yaw) {
+  const Eigen::MatrixXd& q = yaw.controlPoints();
+  double peak = 0.0;
+  for (int i = 0; i + 1 < q.cols(); ++i) peak = std::max(peak, std::fabs(q(0, i + 1) - q(0, i)) / yaw.knotSpanS());
+  return peak;
+}
+
 MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEnv& env, const MotionRequest& req,
                          const MotionConfig& config, const motion::AstarConfig& astar,
                          const heading::HeadingConfig& heading_config) {
@@ -142,7 +150,10 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   // 4. B-spline optimisation (clearance, smoothness, feasibility) with the heading's T_min.
   const motion::BsplineOptimizer optimizer(config.optimizer);
   const motion::OptimizerResult opt =
-      optimizer.optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(), decision.t_min_s);
+      optimizer.optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(),
+                         decision.two_stage && !heading_config.two_stage_bounds_time
+                             ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
+                             : decision.t_min_s);
   out.stage_ms["trajectory.optimize"] = sw_part.elapsedMs();
   out.stage_ms["trajectory"] = sw.elapsedMs();
   if (!opt.ok()) {
@@ -159,6 +170,16 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
                                                             heading_config, req.yaw_rate_radps)
                              : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, t_real, heading_config,
                                                 req.yaw_rate_radps);
+  // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it
+  // more time (the vehicle then holds its final position while it finishes the turn).
+  for (int i = 0; i < 3 && yaw.ok(); ++i) {
+    const double peak = peakRate(yaw.yaw);
+    if (peak <= heading_config.yaw_rate_max_radps) break;
+    const double t_yaw = yaw.yaw.durationS() * peak / heading_config.yaw_rate_max_radps * 1.05;
+    yaw = req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, t_yaw,
+                                                               heading_config, req.yaw_rate_radps)
+                                : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, t_yaw, heading_config, req.yaw_rate_radps);
+  }
   out.stage_ms["heading"] = sw.elapsedMs();
   if (!yaw.ok()) {
     out.status = MotionStatus::kHeadingFailed;

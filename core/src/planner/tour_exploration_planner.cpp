@@ -1,6 +1,8 @@
 // FUEL / FAEP planners over the shared frontier, tour, motion and heading stages.
 #include "faep/planner/tour_exploration_planner.h"
 
+#include "faep/tour/cost_terms.h"
+
 #include <cmath>
 
 namespace faep::planner {
@@ -126,10 +128,18 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   req.goal_yaw_rad = d.next.yaw_rad;
   req.two_stage_heading = config_.heading_two_stage;
   if (req.two_stage_heading) {
-    // Candidates for ViewpointsInLocal: the other refined viewpoints and each cluster's best one.
-    for (size_t i = 1; i < d.refined.size(); ++i) req.nearby_viewpoints.push_back({d.refined[i].p_W, d.refined[i].yaw_rad});
+    // Candidates for ViewpointsInLocal: the other refined viewpoints and each cluster's best one
+    // (with heading_small_area_only, those of small-area clusters only).
+    auto wanted = [&](const frontier::Frontier* f, const frontier::Viewpoint& vp) {
+      if (f == nullptr || f->uid == d.target_uid) return false;
+      if (!config_.heading_small_area_only) return true;
+      if ((vp.p_W - req.p_W).norm() >= config_.heading.local_radius_m) return false;  // not local anyway
+      return tour::bottomRayDepth(map, vp.p_W, f->mean_W, config_.tour.h_max_m) < config_.tour.h_max_m;  // FAEP Eq. (2) h_k
+    };
+    for (size_t i = 1; i < d.refined.size() && i < d.order.size(); ++i)
+      if (wanted(finder_.find(d.order[i]), d.refined[i])) req.nearby_viewpoints.push_back({d.refined[i].p_W, d.refined[i].yaw_rad});
     for (const auto& f : finder_.frontiers())
-      if (f.uid != d.target_uid) req.nearby_viewpoints.push_back({f.viewpoints.front().p_W, f.viewpoints.front().yaw_rad});
+      if (wanted(&f, f.viewpoints.front())) req.nearby_viewpoints.push_back({f.viewpoints.front().p_W, f.viewpoints.front().yaw_rad});
   }
   const motion::MapEnv env(map);
   MotionOutcome m = planMotion(map, env, req, config_.motion, config_.astar, config_.heading);

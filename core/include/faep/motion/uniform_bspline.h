@@ -3,6 +3,8 @@
 // type that carries a position spline and a yaw spline.
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Core>
 #include <vector>
 
@@ -72,7 +74,11 @@ class BsplineTrajectory final : public planner::Trajectory {
   BsplineTrajectory(const UniformBspline& position, const UniformBspline& yaw, double start_time_s);
 
   double startTimeS() const override { return start_time_s_; }
-  double durationS() const override { return position_.empty() ? 0.0 : position_.durationS(); }
+  // The longer of the two splines: a yaw spline that outlasts the position one finishes its turn
+  // with the vehicle holding its final position.
+  double durationS() const override {
+    return std::max(position_.empty() ? 0.0 : position_.durationS(), yaw_.empty() ? 0.0 : yaw_.durationS());
+  }
   planner::TrajectoryPoint sample(double t_s) const override;
   std::shared_ptr<const planner::Trajectory> shifted(double new_start_s) const override;
 

@@ -93,6 +93,11 @@ struct PlannerConfig {
   heading::HeadingConfig heading;
   // FAEP's two-stage heading (Algorithm 1); off = FUEL's single stage.
   bool heading_two_stage = true;
+  // ViewpointsInLocal counts only viewpoints of "small area" clusters: those whose bottom ray
+  // (FAEP Eq. (2)'s h_k) ends before tour.h_max_m, i.e. pockets a glance can clear. The paper
+  // counts every nearby viewpoint; the public FAEP code keeps the small-area ones. Counting all of
+  // them made the two-stage turn (and its T_min, which slows the flight) fire on almost every plan.
+  bool heading_small_area_only = true;
   ReplanConfig replan;
   NbvpConfig nbvp;
   // A target whose path is longer than this is approached in pieces: the trajectory ends
