@@ -132,13 +132,17 @@ TEST(Bspline, TrajectorySamplesPositionAndYawAndHoldsTheEnd) {
   for (int i = 0; i < 6; ++i) yq(0, i) = i;  // yaw(t) = 1 + t over 3 spans of 1 s
   const UniformBspline yaw(yq, 3, 1.0);
   const BsplineTrajectory traj(pos, yaw, 10.0);
-  EXPECT_NEAR(traj.durationS(), 2.0, 1e-12);
+  EXPECT_NEAR(traj.durationS(), 3.0, 1e-12);  // the longer spline: the yaw's 3 s
   const auto mid = traj.sample(11.0);
   EXPECT_LT((mid.p_W - c.p(1.0)).norm(), 1e-9);
   EXPECT_LT((mid.v_W - c.v(1.0)).norm(), 1e-9);
   EXPECT_LT((mid.a_W - c.a(1.0)).norm(), 1e-9);
   EXPECT_NEAR(mid.yaw_rad, 2.0, 1e-12);
   EXPECT_NEAR(mid.yaw_rate_radps, 1.0, 1e-12);
+  const auto holding = traj.sample(12.5);  // position ended at 12 s, the yaw still turns
+  EXPECT_LT((holding.p_W - c.p(2.0)).norm(), 1e-9);
+  EXPECT_EQ(holding.v_W.norm(), 0.0);
+  EXPECT_NEAR(holding.yaw_rate_radps, 1.0, 1e-12);
   const auto after = traj.sample(100.0);
   EXPECT_LT((after.p_W - c.p(2.0)).norm(), 1e-9);
   EXPECT_EQ(after.v_W.norm(), 0.0);
