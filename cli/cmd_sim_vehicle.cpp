@@ -18,6 +18,7 @@
 #include "faep/proto/config_json.h"
 #include "faep/proto/messages.h"
 #include "faep/sim/depth_renderer.h"
+#include "faep/sim/vehicle.h"
 #include "report_files.h"
 #include "run_setup.h"
 
@@ -100,14 +101,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
   StageTimingLog timings;
   std::map<int64_t, std::shared_ptr<const planner::Trajectory>> received;
 
-  planner::VehicleState state;
-  state.p_W = scene.start_position_W;
-  state.yaw_rad = scene.start_yaw_rad;
-  std::shared_ptr<const planner::Trajectory> current, pending;
-  double pending_activation_s = 0.0, next_progress_s = 0.0;
-  bool in_collision = false;
-  double slow_since_s = -1.0;
-  Vec3 prev_v = Vec3::Zero();
+  sim::SimulatedVehicle vehicle(scene.truth, config.sim, scene.start_position_W, scene.start_yaw_rad, dt, &report);
+  double next_progress_s = 0.0;
   report.termination = "time_limit";
   double last_volume = 0.0;
   int last_frontiers = 0;
@@ -138,8 +133,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
         if (!traj) throw CommandError("trajectory notification: " + w);
         received[m.msg["params"]["id"].get<int64_t>()] = traj;
         if (live) {
-          pending = traj;
-          pending_activation_s = m.msg["params"]["activation_stamp"].get<double>();
+          vehicle.setPending(traj, m.msg["params"]["activation_stamp"].get<double>());
           ++report.replans;
         }
       } else if (live && m.msg.value("method", "") == "status" && m.msg["params"].value("state", "") == "finished") {
@@ -171,7 +165,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
                        "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
                        "frames up to %.2f s (lost: %d frames, %.2f s of simulated flight)\n",
                        sid.c_str(), res.value("frames", 0), res.value("last_stamp", 0.0), report.frames_integrated,
-                       state.t_s, report.frames_integrated - res.value("frames", 0), state.t_s - res.value("last_stamp", 0.0));
+                       vehicle.state().t_s, report.frames_integrated - res.value("frames", 0),
+                       vehicle.state().t_s - res.value("last_stamp", 0.0));
           return;
         }
       }
@@ -195,52 +190,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
       std::this_thread::sleep_until(live_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                      std::chrono::duration<double>(t)));
     }
-    if (pending && t >= pending_activation_s) {
-      current = pending;
-      pending.reset();
-    }
-    planner::TrajectoryPoint cmd;
-    if (current) {
-      cmd = current->sample(t);
-    } else {
-      cmd.p_W = state.p_W;
-      cmd.yaw_rad = state.yaw_rad;
-    }
-    const Vec3 prev_p = state.p_W;
-    const double prev_yaw = state.yaw_rad;
-    if (config.sim.tracking_lag_s > 0 && step > 0) {
-      const double k = 1.0 - std::exp(-dt / config.sim.tracking_lag_s);
-      state.p_W += k * (cmd.p_W - state.p_W);
-      state.yaw_rad = wrapAngle(state.yaw_rad + k * wrapAngle(cmd.yaw_rad - state.yaw_rad));
-      state.v_W = (state.p_W - prev_p) / dt;
-      state.yaw_rate_radps = wrapAngle(state.yaw_rad - prev_yaw) / dt;
-    } else {
-      state.p_W = cmd.p_W;
-      state.v_W = cmd.v_W;
-      state.a_W = cmd.a_W;
-      state.yaw_rad = wrapAngle(cmd.yaw_rad);
-      state.yaw_rate_radps = cmd.yaw_rate_radps;
-    }
-    state.t_s = t;
-
-    if (step > 0) {
-      report.flight_distance_m += (state.p_W - prev_p).norm();
-      report.max_acc_mps2 = std::max(report.max_acc_mps2, (state.v_W - prev_v).norm() / dt);
-    }
-    prev_v = state.v_W;
-    const double speed = state.v_W.norm();
-    report.max_speed_mps = std::max(report.max_speed_mps, speed);
-    report.max_yaw_rate_radps = std::max(report.max_yaw_rate_radps, std::fabs(state.yaw_rate_radps));
-    if (speed < 0.1) {
-      if (slow_since_s < 0) slow_since_s = t;
-    } else {
-      if (slow_since_s >= 0 && t - slow_since_s > 0.5) ++report.stops;
-      slow_since_s = -1.0;
-    }
-    const bool colliding = scene.truth.collides(state.p_W, config.sim.vehicle_radius_m);
-    if (colliding && !in_collision) ++report.collisions;
-    in_collision = colliding;
-    report.flown.push_back({t, state.p_W, state.v_W, state.yaw_rad});
+    vehicle.advance(t);
+    const planner::VehicleState& state = vehicle.state();
 
     // Sense; the server maps and plans.
     const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
@@ -284,8 +235,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     if (!plan["trajectory_id"].is_null()) {
       auto it = received.find(plan["trajectory_id"].get<int64_t>());
       if (it == received.end()) throw CommandError("reply names a trajectory that was never sent");
-      pending = it->second;
-      pending_activation_s = plan["activation_stamp"].get<double>();
+      vehicle.setPending(it->second, plan["activation_stamp"].get<double>());
       ++report.replans;
       continue;
     }
@@ -309,7 +259,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   }
   if (live) report.plan_failures = stats["plan_failures"].get<int>();
   report.exploration_time_s = t;
-  if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
+  vehicle.finish(t);
   sampleProgress(t, stats["explored_volume_m3"].get<double>(), stats["frontier_count"].get<int>());
   if (tty) std::fprintf(stderr, "\n");
   report.explored_volume_m3 = stats["explored_volume_m3"].get<double>();

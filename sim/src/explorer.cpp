@@ -6,6 +6,7 @@
 
 #include "faep/sim/depth_renderer.h"
 #include "faep/sim/planning_session.h"
+#include "faep/sim/vehicle.h"
 
 namespace faep::sim {
 
@@ -83,18 +84,10 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   const double dt = 1.0 / config_.sim.camera_rate_hz;
   StageTimingLog render_timings;
 
-  // Vehicle state (the commanded state under perfect tracking). The vehicle side keeps its own
-  // copy of the trajectory being flown; the planning session (the same class the server wraps)
-  // owns the map, the planner and the replanning policy.
-  planner::VehicleState state;
-  state.p_W = scene_.start_position_W;
-  state.yaw_rad = scene_.start_yaw_rad;
-  std::shared_ptr<const planner::Trajectory> current, pending;
-  double pending_activation_s = 0.0;
+  // The vehicle keeps its own copy of the trajectory being flown (as `faep sim-vehicle` does); the
+  // planning session (the same class the server wraps) owns the map, planner and replanning policy.
+  SimulatedVehicle vehicle(scene_.truth, config_.sim, scene_.start_position_W, scene_.start_yaw_rad, dt, &report);
   double next_progress_s = 0.0;
-  bool in_collision = false;
-  double slow_since_s = -1.0;
-  Vec3 prev_v = Vec3::Zero();
   report.termination = "time_limit";
 
   auto sampleProgress = [&](double t) {
@@ -115,55 +108,9 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
       t = options_.time_limit_s;
       break;
     }
-    // 1. Vehicle: switch to a pending trajectory once it is active, then track the command.
-    if (pending && t >= pending_activation_s) {
-      current = pending;
-      pending.reset();
-    }
-    planner::TrajectoryPoint cmd;
-    if (current) {
-      cmd = current->sample(t);
-    } else {
-      cmd.p_W = state.p_W;
-      cmd.yaw_rad = state.yaw_rad;
-    }
-    const Vec3 prev_p = state.p_W;
-    const double prev_yaw = state.yaw_rad;
-    if (config_.sim.tracking_lag_s > 0 && step > 0) {
-      const double k = 1.0 - std::exp(-dt / config_.sim.tracking_lag_s);
-      state.p_W += k * (cmd.p_W - state.p_W);
-      state.yaw_rad = wrapAngle(state.yaw_rad + k * wrapAngle(cmd.yaw_rad - state.yaw_rad));
-      state.v_W = (state.p_W - prev_p) / dt;
-      state.yaw_rate_radps = wrapAngle(state.yaw_rad - prev_yaw) / dt;
-    } else {
-      state.p_W = cmd.p_W;
-      state.v_W = cmd.v_W;
-      state.a_W = cmd.a_W;
-      state.yaw_rad = wrapAngle(cmd.yaw_rad);
-      state.yaw_rate_radps = cmd.yaw_rate_radps;
-    }
-    state.t_s = t;
-
-    // 2. Measures of the flown path. Acceleration by finite differences of velocity, so that a
-    //    jump between trajectories shows up.
-    if (step > 0) {
-      report.flight_distance_m += (state.p_W - prev_p).norm();
-      report.max_acc_mps2 = std::max(report.max_acc_mps2, (state.v_W - prev_v).norm() / dt);
-    }
-    prev_v = state.v_W;
-    const double speed = state.v_W.norm();
-    report.max_speed_mps = std::max(report.max_speed_mps, speed);
-    report.max_yaw_rate_radps = std::max(report.max_yaw_rate_radps, std::fabs(state.yaw_rate_radps));
-    if (speed < 0.1) {
-      if (slow_since_s < 0) slow_since_s = t;
-    } else {
-      if (slow_since_s >= 0 && t - slow_since_s > 0.5) ++report.stops;
-      slow_since_s = -1.0;
-    }
-    const bool colliding = scene_.truth.collides(state.p_W, config_.sim.vehicle_radius_m);
-    if (colliding && !in_collision) ++report.collisions;
-    in_collision = colliding;
-    report.flown.push_back({t, state.p_W, state.v_W, state.yaw_rad});
+    // 1-2. Vehicle: switch to a pending trajectory once it is active, track the command, measure.
+    vehicle.advance(t);
+    const planner::VehicleState& state = vehicle.state();
 
     // 3. Sense and map (odometry, then the frame, as a vehicle would send them).
     session_->setState(state);
@@ -181,8 +128,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     // 4. The replanning policy.
     const StepResult r = session_->step(t);
     if (r.planned && r.plan.status == planner::PlanStatus::kOk && !r.dropped_late) {
-      pending = r.plan.trajectory;
-      pending_activation_s = r.activation_s;
+      vehicle.setPending(r.plan.trajectory, r.activation_s);
     }
     if (!r.termination.empty()) {
       report.termination = r.termination;
@@ -191,7 +137,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     }
   }
   report.exploration_time_s = t;
-  if (slow_since_s >= 0 && t - slow_since_s > 0.5 && report.termination != "no_frontier") ++report.stops;
+  vehicle.finish(t);
   sampleProgress(t);
   report.explored_volume_m3 = map().exploredVolumeM3();
   report.coverage_ratio = coverageRatio();

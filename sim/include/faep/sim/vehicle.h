@@ -1,0 +1,46 @@
+// The simulated vehicle that `faep explore` (in process) and `faep sim-vehicle` (through the
+// server) both fly: it switches to a pending trajectory once that is active, tracks the command
+// (perfectly, or with a first-order lag) and measures the flight into a RunReport.
+#pragma once
+
+#include <memory>
+
+#include "faep/planner/planner.h"
+#include "faep/planner/trajectory.h"
+#include "faep/sim/explorer.h"
+#include "faep/sim/scene.h"
+
+namespace faep::sim {
+
+class SimulatedVehicle {
+ public:
+  // Starts at rest at p_W, yaw_rad; steps of dt_s; measures go to *report (which must outlive it).
+  SimulatedVehicle(const GroundTruth& truth, const SimConfig& sim, const Vec3& p_W, double yaw_rad, double dt_s,
+                   RunReport* report);
+
+  // The trajectory to fly from activation_s on (replaces an earlier pending one).
+  void setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s);
+  // Moves to time t: activates the pending trajectory when due, tracks the command and records
+  // distance, peak speed / acceleration (finite differences of velocity, so a jump between
+  // trajectories shows) / yaw rate, stops (speed < 0.1 m/s for > 0.5 s), collisions, the path.
+  void advance(double t);
+  // At the end of the run: a stop still under way counts unless the run ended with no_frontier.
+  void finish(double t);
+
+  const planner::VehicleState& state() const { return state_; }
+
+ private:
+  const GroundTruth& truth_;
+  SimConfig sim_;
+  double dt_s_;
+  RunReport* report_;
+  planner::VehicleState state_;
+  std::shared_ptr<const planner::Trajectory> current_, pending_;
+  double pending_activation_s_ = 0.0;
+  bool first_ = true;
+  bool in_collision_ = false;
+  double slow_since_s_ = -1.0;
+  Vec3 prev_v_ = Vec3::Zero();
+};
+
+}  // namespace faep::sim

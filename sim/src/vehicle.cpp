@@ -1,0 +1,77 @@
+// The simulated vehicle; see vehicle.h.
+#include "faep/sim/vehicle.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace faep::sim {
+
+SimulatedVehicle::SimulatedVehicle(const GroundTruth& truth, const SimConfig& sim, const Vec3& p_W, double yaw_rad,
+                                   double dt_s, RunReport* report)
+    : truth_(truth), sim_(sim), dt_s_(dt_s), report_(report) {
+  state_.p_W = p_W;
+  state_.yaw_rad = yaw_rad;
+}
+
+void SimulatedVehicle::setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s) {
+  pending_ = std::move(trajectory);
+  pending_activation_s_ = activation_s;
+}
+
+void SimulatedVehicle::advance(double t) {
+  if (pending_ && t >= pending_activation_s_) {
+    current_ = pending_;
+    pending_.reset();
+  }
+  planner::TrajectoryPoint cmd;
+  if (current_) {
+    cmd = current_->sample(t);
+  } else {
+    cmd.p_W = state_.p_W;
+    cmd.yaw_rad = state_.yaw_rad;
+  }
+  const Vec3 prev_p = state_.p_W;
+  const double prev_yaw = state_.yaw_rad;
+  const double dt = dt_s_;
+  if (sim_.tracking_lag_s > 0 && !first_) {
+    const double k = 1.0 - std::exp(-dt / sim_.tracking_lag_s);
+    state_.p_W += k * (cmd.p_W - state_.p_W);
+    state_.yaw_rad = wrapAngle(state_.yaw_rad + k * wrapAngle(cmd.yaw_rad - state_.yaw_rad));
+    state_.v_W = (state_.p_W - prev_p) / dt;
+    state_.yaw_rate_radps = wrapAngle(state_.yaw_rad - prev_yaw) / dt;
+  } else {
+    state_.p_W = cmd.p_W;
+    state_.v_W = cmd.v_W;
+    state_.a_W = cmd.a_W;
+    state_.yaw_rad = wrapAngle(cmd.yaw_rad);
+    state_.yaw_rate_radps = cmd.yaw_rate_radps;
+  }
+  state_.t_s = t;
+
+  RunReport& r = *report_;
+  if (!first_) {
+    r.flight_distance_m += (state_.p_W - prev_p).norm();
+    r.max_acc_mps2 = std::max(r.max_acc_mps2, (state_.v_W - prev_v_).norm() / dt);
+  }
+  first_ = false;
+  prev_v_ = state_.v_W;
+  const double speed = state_.v_W.norm();
+  r.max_speed_mps = std::max(r.max_speed_mps, speed);
+  r.max_yaw_rate_radps = std::max(r.max_yaw_rate_radps, std::fabs(state_.yaw_rate_radps));
+  if (speed < 0.1) {
+    if (slow_since_s_ < 0) slow_since_s_ = t;
+  } else {
+    if (slow_since_s_ >= 0 && t - slow_since_s_ > 0.5) ++r.stops;
+    slow_since_s_ = -1.0;
+  }
+  const bool colliding = truth_.collides(state_.p_W, sim_.vehicle_radius_m);
+  if (colliding && !in_collision_) ++r.collisions;
+  in_collision_ = colliding;
+  r.flown.push_back({t, state_.p_W, state_.v_W, state_.yaw_rad});
+}
+
+void SimulatedVehicle::finish(double t) {
+  if (slow_since_s_ >= 0 && t - slow_since_s_ > 0.5 && report_->termination != "no_frontier") ++report_->stops;
+}
+
+}  // namespace faep::sim
