@@ -148,11 +148,6 @@ Vec3 OccupancyMap::indexToWorld(const Vec3i& idx) const {
   return map_box_.min_m + (idx.cast<double>() + Vec3::Constant(0.5)) * config_.resolution_m;
 }
 
-bool OccupancyMap::isInMap(const Vec3i& idx) const {
-  return idx.x() >= 0 && idx.y() >= 0 && idx.z() >= 0 && idx.x() < size_.x() && idx.y() < size_.y() &&
-         idx.z() < size_.z();
-}
-
 bool OccupancyMap::isInMap(const Vec3& p_W) const { return isInMap(worldToIndex(p_W)); }
 
 bool OccupancyMap::isInBox(const Vec3& p_W) const { return exploration_box_.contains(p_W); }
@@ -171,18 +166,6 @@ Vec3i OccupancyMap::fromLinear(size_t linear) const {
 
 // ---------------------------------------------------------------------------------------------
 // Queries and direct edits.
-
-Occupancy OccupancyMap::occupancy(const Vec3i& idx) const {
-  if (!isInMap(idx)) return Occupancy::kUnknown;
-  const int16_t v = log_odds_[linearIndex(idx)];
-  if (v == kUnknownLogOdds) return Occupancy::kUnknown;
-  return v >= occ_fx_ ? Occupancy::kOccupied : Occupancy::kFree;
-}
-
-bool OccupancyMap::isInflatedOccupied(const Vec3i& idx) const {
-  // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
-  return isInMap(idx) && inflation_count_[linearIndex(idx)] > 0;
-}
 
 float OccupancyMap::logOdds(const Vec3i& idx) const {
   if (!isInMap(idx)) return std::numeric_limits<float>::quiet_NaN();

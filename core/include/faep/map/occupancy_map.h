@@ -99,7 +99,11 @@ class OccupancyMap {
   // Index <-> world. Index (0,0,0) is the voxel whose min corner is mapBox().min_m.
   Vec3i worldToIndex(const Vec3& p_W) const;
   Vec3 indexToWorld(const Vec3i& idx) const;  // voxel centre
-  bool isInMap(const Vec3i& idx) const;
+  // (isInMap, occupancy and isInflatedOccupied are inline: searches call them per voxel.)
+  bool isInMap(const Vec3i& idx) const {
+    return idx.x() >= 0 && idx.y() >= 0 && idx.z() >= 0 && idx.x() < size_.x() && idx.y() < size_.y() &&
+           idx.z() < size_.z();
+  }
   bool isInMap(const Vec3& p_W) const;
   bool isInBox(const Vec3& p_W) const;  // inside the exploration box
   bool isInBox(const Vec3i& idx) const;
@@ -116,11 +120,17 @@ class OccupancyMap {
                                     const IntegrationConfig& config);
 
   // Queries. Outside the map everything is unknown.
-  Occupancy occupancy(const Vec3i& idx) const;
+  Occupancy occupancy(const Vec3i& idx) const {
+    if (!isInMap(idx)) return Occupancy::kUnknown;
+    const int16_t v = log_odds_[linearIndex(idx)];
+    if (v == kUnknownLogOdds) return Occupancy::kUnknown;
+    return v >= occ_fx_ ? Occupancy::kOccupied : Occupancy::kFree;
+  }
   Occupancy occupancy(const Vec3& p_W) const { return occupancy(worldToIndex(p_W)); }
   bool isKnown(const Vec3i& idx) const { return occupancy(idx) != Occupancy::kUnknown; }
   // Occupied after growing obstacles by inflation_m (a ball, see above). False outside the map.
-  bool isInflatedOccupied(const Vec3i& idx) const;
+  // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
+  bool isInflatedOccupied(const Vec3i& idx) const { return isInMap(idx) && inflation_count_[linearIndex(idx)] > 0; }
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
   // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;

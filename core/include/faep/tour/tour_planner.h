@@ -48,7 +48,7 @@ struct TourConfig {
   // heuristic weight (> 1: greedy, FUEL's pair search uses 10000 at 0.4 m with 1 ms); a failed
   // search costs the straight distance plus pair_fail_penalty_m. These lengths only rank clusters.
   int pair_step_voxels = 3;
-  int pair_max_expansions = 4000;
+  int pair_max_expansions = 1000;  // about FUEL's 1 ms per pair search
   double pair_lambda_heu = 10.0;
   double pair_fail_penalty_m = 100.0;
   // Local refinement evaluates hundreds of edges per plan. Edges from the vehicle to the first
