@@ -138,7 +138,7 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   if (best == nullptr) {
     result.status = PlanStatus::kNoPath;
     result.message = "no path to any of " + std::to_string(candidates.size()) + " frontier viewpoints";
-    std::vector<uint64_t> uids;
+    std::vector<uint64_t> uids;  // copied first: setting a cluster aside moves it out of frontiers()
     for (const Candidate& c : candidates) uids.push_back(c.f->uid);
     int set_aside = 0;
     for (uint64_t uid : uids) set_aside += finder_.noteUnreachable(uid, config_.unreachable_attempts) ? 1 : 0;

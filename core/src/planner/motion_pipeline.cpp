@@ -165,20 +165,19 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   // 5. Heading over the real duration (Algorithm 1, l. 6-15).
   sw.restart();
   const double t_real = opt.spline.durationS();
-  heading::YawPlan yaw = req.two_stage_heading
-                             ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, t_real,
-                                                            heading_config, req.yaw_rate_radps)
-                             : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, t_real, heading_config,
-                                                req.yaw_rate_radps);
+  auto planHeading = [&](double duration_s) {
+    return req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, duration_s,
+                                                                heading_config, req.yaw_rate_radps)
+                                 : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, heading_config,
+                                                    req.yaw_rate_radps);
+  };
+  heading::YawPlan yaw = planHeading(t_real);
   // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it
   // more time (the vehicle then holds its final position while it finishes the turn).
   for (int i = 0; i < 3 && yaw.ok(); ++i) {
     const double peak = peakRate(yaw.yaw);
     if (peak <= heading_config.yaw_rate_max_radps) break;
-    const double t_yaw = yaw.yaw.durationS() * peak / heading_config.yaw_rate_max_radps * 1.05;
-    yaw = req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, t_yaw,
-                                                               heading_config, req.yaw_rate_radps)
-                                : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, t_yaw, heading_config, req.yaw_rate_radps);
+    yaw = planHeading(yaw.yaw.durationS() * peak / heading_config.yaw_rate_max_radps * 1.05);
   }
   out.stage_ms["heading"] = sw.elapsedMs();
   if (!yaw.ok()) {

@@ -152,7 +152,7 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
       result.message += "; cluster set aside as unreachable";
     return result;
   }
-  if (m.status == MotionStatus::kOk) finder_.noteReachable(d.target_uid);
+  finder_.noteReachable(d.target_uid);
   target_uid_ = d.target_uid;
   result.trajectory = m.trajectory;
   result.status = PlanStatus::kOk;
