@@ -180,6 +180,8 @@ void bindNbvp(B& b, planner::NbvpConfig& c) {
   b("extension_range_m", c.extension_range_m);
   b("degressive_coeff", c.degressive_coeff);
   b("min_gain_m3", c.min_gain_m3);
+  b("exhausted_iterations", c.exhausted_iterations);
+  b("gain_unknown_depth_m", c.gain_unknown_depth_m);
   b("yaw_samples", c.yaw_samples);
   b("gain_step_voxels", c.gain_step_voxels);
   b("sample_margin_m", c.sample_margin_m);

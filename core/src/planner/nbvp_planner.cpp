@@ -11,8 +11,10 @@
 namespace faep::planner {
 
 ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
-                          int yaw_samples, int step_voxels, const Vec3i& lattice_offset) {
+                          const GainOptions& opt, std::vector<Vec3>* counted_W) {
   ViewGain out;
+  if (counted_W) counted_W->clear();
+  const int step = std::max(1, opt.step_voxels);
   const double r = fov.max_range_m;
   const double tan_top = std::tan(fov.top_half_angle_rad);
   const Box3& box = map.explorationBox();
@@ -22,36 +24,43 @@ ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel&
   Vec3i lo = map.worldToIndex(lo_W), hi = map.worldToIndex(hi_W);
   // Align the lattice to the map grid so that nearby poses sample the same voxels.
   for (int i = 0; i < 3; ++i) {
-    const int o = ((lattice_offset[i] % step_voxels) + step_voxels) % step_voxels;
-    lo[i] = ((lo[i] - o + step_voxels - 1) / step_voxels) * step_voxels + o;
+    const int o = ((opt.lattice_offset[i] % step) + step) % step;
+    lo[i] = ((lo[i] - o + step - 1) / step) * step + o;
   }
   std::vector<Vec3> visible;  // centres of the unknown lattice voxels with a line of sight
   const Vec3i p_idx = map.worldToIndex(p_W);
-  for (int x = lo.x(); x <= hi.x(); x += step_voxels) {
-    for (int y = lo.y(); y <= hi.y(); y += step_voxels) {
-      for (int z = lo.z(); z <= hi.z(); z += step_voxels) {
+  const Vec3& grid_min = map.mapBox().min_m;
+  const double res = map.resolution();
+  for (int x = lo.x(); x <= hi.x(); x += step) {
+    for (int y = lo.y(); y <= hi.y(); y += step) {
+      for (int z = lo.z(); z <= hi.z(); z += step) {
         const Vec3i idx(x, y, z);
         if (!map.isInBox(idx) || map.occupancy(idx) != map::Occupancy::kUnknown) continue;
         const Vec3 c = map.indexToWorld(idx);
         const Vec3 d = c - p_W;
-        const double dist = d.norm();
-        if (dist > r) continue;
+        if (d.squaredNorm() > r * r) continue;
         // Necessary for any yaw (pitch zero): inside the vertical half-angle.
         if (std::fabs(d.z()) > d.head<2>().norm() * tan_top) continue;
-        bool blocked = false;
-        traverseVoxels(map.mapBox().min_m, map.resolution(), p_W, c, [&](const Vec3i& v) {
-          if (v == idx) return false;
-          if (v != p_idx && map.occupancy(v) == map::Occupancy::kOccupied) {
-            blocked = true;
+        // The ray from the camera to the voxel: blocked by an occupied voxel, and truncated after
+        // max_unknown_voxels unknown ones (the target included): deeper unknown space is taken to
+        // lie behind a surface the camera will see first.
+        int unknown = 0;
+        bool visible_voxel = true;
+        traverseVoxels(grid_min, res, p_W, c, [&](const Vec3i& v) {
+          if (v == p_idx) return true;
+          const map::Occupancy o = v == idx ? map::Occupancy::kUnknown : map.occupancy(v);
+          if (o == map::Occupancy::kOccupied || (o == map::Occupancy::kUnknown && ++unknown > opt.max_unknown_voxels)) {
+            visible_voxel = false;
             return false;
           }
-          return true;
+          return v != idx;
         });
-        if (!blocked) visible.push_back(c);
+        if (visible_voxel) visible.push_back(c);
       }
     }
   }
   int best = -1;
+  const int yaw_samples = std::max(1, opt.yaw_samples);
   for (int k = 0; k < yaw_samples; ++k) {
     const double yaw = wrapAngle(2.0 * M_PI * k / yaw_samples);
     int count = 0;
@@ -61,15 +70,18 @@ ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel&
       out.yaw_rad = yaw;
     }
   }
-  const double cell = step_voxels * map.resolution();
+  const double cell = step * res;
   out.visible_unknown = std::max(best, 0);
   out.gain_m3 = out.visible_unknown * cell * cell * cell;
+  if (counted_W)
+    for (const Vec3& c : visible)
+      if (fov.inside(p_W, out.yaw_rad, c)) counted_W->push_back(c);
   return out;
 }
 
 NbvPlanner::NbvPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov)
     : method_(method), config_(config), fov_(fov), finder_(config.frontier, fov),
-      rng_(static_cast<uint32_t>(config.nbvp.seed)) {
+      rng_(static_cast<uint32_t>(config.nbvp.seed)), exhaustion_(config.nbvp.exhausted_iterations) {
   // The same motion constraints as FUEL: its kinodynamic search and single-stage heading.
   config_.motion.guided_search = false;
   config_.heading_two_stage = false;
@@ -114,14 +126,22 @@ bool NbvPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& s
   return false;
 }
 
+GainOptions NbvPlanner::gainOptions(const map::OccupancyMap& map) const {
+  GainOptions o;
+  o.yaw_samples = config_.nbvp.yaw_samples;
+  o.step_voxels = config_.nbvp.gain_step_voxels;
+  o.max_unknown_voxels = std::max(1, static_cast<int>(std::lround(config_.nbvp.gain_unknown_depth_m / map.resolution())));
+  o.lattice_offset = lattice_offset_;
+  return o;
+}
+
 ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
   if (method_ == Method::kAeplanner) {
     auto it = cache_.find(cacheKey(p_W));
     if (it != cache_.end() && (it->second.p_W - p_W).norm() <= config_.nbvp.cache_resolution_m) return it->second.gain;
   }
   ++gain_evaluations_;
-  const ViewGain g = evaluateViewGain(map, fov_, p_W, config_.nbvp.yaw_samples, config_.nbvp.gain_step_voxels,
-                                        lattice_offset_);
+  const ViewGain g = evaluateViewGain(map, fov_, p_W, gainOptions(map));
   if (method_ == Method::kAeplanner) cache_[cacheKey(p_W)] = {p_W, g};
   return g;
 }
@@ -203,30 +223,40 @@ bool NbvPlanner::globalGoal(const map::OccupancyMap& map, const Vec3& start_W, V
     double yaw_rad;
     double gain_m3;
     double estimate;
+    int64_t cache_key;      // cached point, or -1
+    uint64_t frontier_uid;  // frontier viewpoint, or 0
   };
   std::vector<Candidate> candidates;
   for (const auto& [key, e] : cache_)
     if (e.gain.gain_m3 >= c.min_gain_m3 && (e.p_W - start_W).norm() > 0.5)
-      candidates.push_back({e.p_W, e.gain.yaw_rad, e.gain.gain_m3, 0.0});
+      candidates.push_back({e.p_W, e.gain.yaw_rad, e.gain.gain_m3, 0.0, key, 0});
+  // Frontier viewpoints count with their own (truncated) gain: a cluster whose unknown side no
+  // pose can see has none and does not keep the exploration alive.
   for (const auto& f : finder_.frontiers()) {
     const auto& vp = f.viewpoints.front();
     const ViewGain g = gainAt(map, vp.p_W);
-    // A frontier viewpoint keeps its own yaw and counts at least as the threshold: its cluster is
-    // unexplored surface even when the lattice misses it.
-    candidates.push_back({vp.p_W, vp.yaw_rad, std::max(g.gain_m3, c.min_gain_m3), 0.0});
+    if (g.gain_m3 >= c.min_gain_m3) candidates.push_back({vp.p_W, g.yaw_rad, g.gain_m3, 0.0, -1, f.uid});
   }
   if (candidates.empty()) {
-    if (why) *why = "no cached point or frontier viewpoint with gain left";
+    if (why) *why = "no cached point or frontier viewpoint with gain >= " + std::to_string(c.min_gain_m3) + " m3";
     return false;
   }
   for (auto& k : candidates) k.estimate = k.gain_m3 * std::exp(-c.degressive_coeff * (k.p_W - start_W).norm());
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.estimate > b.estimate; });
   double best_score = -1.0;
+  int unreachable = 0;
   for (size_t i = 0; i < candidates.size() && i < static_cast<size_t>(c.global_candidates) * 3; ++i) {
     const Candidate& k = candidates[i];
     if (best_score >= 0 && k.estimate <= best_score) break;  // the path is never shorter than the line
     const motion::PathResult path = motion::searchPath(map, start_W, k.p_W, config_.astar);
-    if (path.status != motion::SearchStatus::kFound) continue;
+    if (path.status != motion::SearchStatus::kFound) {
+      // Not reachable through known free space: forget the cached point; park the frontier until
+      // its cells change (it then comes back as a new cluster).
+      ++unreachable;
+      if (k.cache_key >= 0) cache_.erase(k.cache_key);
+      if (k.frontier_uid != 0) finder_.deactivate(k.frontier_uid);
+      continue;
+    }
     const double score = k.gain_m3 * std::exp(-c.degressive_coeff * path.length_m);
     if (score > best_score) {
       best_score = score;
@@ -235,7 +265,8 @@ bool NbvPlanner::globalGoal(const map::OccupancyMap& map, const Vec3& start_W, V
     }
   }
   if (best_score < 0) {
-    if (why) *why = "no path to any of " + std::to_string(candidates.size()) + " global candidates";
+    if (why) *why = "no path to " + std::to_string(unreachable) + " of " + std::to_string(candidates.size()) +
+                    " global candidates (dropped)";
     return false;
   }
   return true;
@@ -283,29 +314,28 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
     std::ostringstream os;
     os << name() << ": best gain " << best_gain << " m3 < " << config_.nbvp.min_gain_m3 << " m3 after " << tree.size()
        << " nodes";
-    if (method_ == Method::kNbvp) {
-      // NBVP has no global step: done when no frontier is left either; otherwise it tries again
-      // with a new random tree (and ends as `stuck` when that keeps failing).
-      const bool done = finder_.frontiers().empty();
-      result.status = done ? PlanStatus::kNoFrontier : PlanStatus::kFailed;
-      result.message = os.str() + (done ? std::string(" and no frontier with a viewpoint left")
-                                        : "; " + std::to_string(finder_.frontiers().size()) + " frontier clusters left");
-      result.stage_ms["total"] = sw_total.elapsedMs();
-      return result;
-    }
-    // AEPlanner's global step.
-    Stopwatch sw_global;
     std::string why;
-    if (!globalGoal(map, req.p_W, &req.goal_W, &req.goal_yaw_rad, &why)) {
+    bool have_goal = false;
+    if (method_ == Method::kAeplanner) {
+      // AEPlanner's global step: the best reachable cached point or frontier viewpoint.
+      Stopwatch sw_global;
+      have_goal = globalGoal(map, req.p_W, &req.goal_W, &req.goal_yaw_rad, &why);
       result.stage_ms["global"] = sw_global.elapsedMs();
+      if (!have_goal) os << "; global step: " << why;
+    }
+    if (!have_goal) {
+      // NBVP has no global step. Either way: complete after exhausted_iterations such
+      // iterations in a row; until then try again (a new random tree after the retry interval).
+      const bool done = exhaustion_.record(true);
       result.stage_ms["total"] = sw_total.elapsedMs();
-      const bool done = finder_.frontiers().empty();
-      result.status = done ? PlanStatus::kNoFrontier : PlanStatus::kNoPath;
-      result.message = os.str() + "; global step: " + why;
+      result.status = done ? PlanStatus::kNoFrontier : PlanStatus::kFailed;
+      result.message = (done ? "exploration complete: " : "") + os.str() + " (" + std::to_string(exhaustion_.streak()) +
+                       " of " + std::to_string(config_.nbvp.exhausted_iterations) + " exhausted iterations in a row)";
       return result;
     }
-    result.stage_ms["global"] = sw_global.elapsedMs();
+    exhaustion_.record(false);
   } else {
+    exhaustion_.record(false);
     // Fly the first edge of the best branch; keep the rest for the next tree.
     std::vector<int> branch;
     for (int i = best; i > 0; i = tree[i].parent) branch.push_back(i);

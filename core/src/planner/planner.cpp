@@ -50,6 +50,10 @@ bool NbvpConfig::IsValid(std::string* why) const {
   else if (!(extension_range_m > 0.1 && extension_range_m <= 10)) os << "nbvp.extension_range_m = " << extension_range_m << " must be in (0.1, 10]";
   else if (!(degressive_coeff >= 0 && degressive_coeff <= 10)) os << "nbvp.degressive_coeff = " << degressive_coeff << " must be in [0, 10]";
   else if (!(min_gain_m3 >= 0)) os << "nbvp.min_gain_m3 = " << min_gain_m3 << " must be >= 0";
+  else if (!(exhausted_iterations >= 1 && exhausted_iterations <= 1000))
+    os << "nbvp.exhausted_iterations = " << exhausted_iterations << " must be in [1, 1000]";
+  else if (!(gain_unknown_depth_m > 0 && gain_unknown_depth_m <= 100))
+    os << "nbvp.gain_unknown_depth_m = " << gain_unknown_depth_m << " must be in (0, 100]";
   else if (!(yaw_samples >= 1 && yaw_samples <= 360)) os << "nbvp.yaw_samples = " << yaw_samples << " must be in [1, 360]";
   else if (!(gain_step_voxels >= 1 && gain_step_voxels <= 10)) os << "nbvp.gain_step_voxels = " << gain_step_voxels << " must be in [1, 10]";
   else if (!(sample_margin_m >= 0)) os << "nbvp.sample_margin_m = " << sample_margin_m << " must be >= 0";

@@ -6,25 +6,60 @@
 #pragma once
 
 #include <random>
+#include <vector>
 #include <unordered_map>
 
 #include "faep/planner/planner.h"
 
 namespace faep::planner {
 
-// Unknown volume visible from p_W: voxels on a lattice of step_voxels (aligned to the map grid)
-// inside the exploration box that are unknown, inside the FOV for the yaw and have a line of
-// sight to p_W that meets no occupied voxel (unknown ones do not block, as in NBVP). The yaw is
-// the best of yaw_samples headings (k 2 pi / yaw_samples); gain_m3 = count x (step res)^3.
+// NBVP's view gain (Bircher et al. 2016, Sec. III-B: the unmapped volume visible from a
+// configuration, by ray casting that stops at occupied voxels): lattice voxels of step_voxels
+// (aligned to the map grid) inside the exploration box that are unknown, inside the FOV for the
+// yaw, and on whose ray from p_W
+//   - no voxel is occupied (unknown and free ones do not block, as in NBVP), and
+//   - at most max_unknown_voxels voxels are unknown, the target included (our truncation: the
+//     camera sees the first surface in unknown space, so unknown space deeper than this is not
+//     counted; without it the voxels inside walls and furniture, under surfaces seen from one
+//     side and outside the reachable space keep the gain above the termination threshold for
+//     ever).
+// The yaw is the best of yaw_samples headings (k 2 pi / yaw_samples); gain_m3 = count x (step
+// res)^3. lattice_offset (each in [0, step_voxels)) shifts the lattice; the planners draw a new
+// one per tree so that thin unknown layers are not missed for ever by the same lattice.
+struct GainOptions {
+  int yaw_samples = 12;
+  int step_voxels = 3;
+  int max_unknown_voxels = 10;
+  Vec3i lattice_offset = Vec3i::Zero();
+};
 struct ViewGain {
   double gain_m3 = 0.0;
   double yaw_rad = 0.0;
   int visible_unknown = 0;  // lattice voxels counted for the best yaw
 };
-// lattice_offset (each in [0, step_voxels)) shifts the lattice; the planners draw a new one per
-// tree so that thin unknown layers are not missed for ever by the same lattice.
+// counted_W (optional) receives the centres of the voxels counted for the best yaw.
 ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel& fov, const Vec3& p_W,
-                          int yaw_samples, int step_voxels, const Vec3i& lattice_offset = Vec3i::Zero());
+                          const GainOptions& options, std::vector<Vec3>* counted_W = nullptr);
+
+// The termination rule of both planners (NBVP's published code stops when the best gain of a
+// tree is below its zero-gain threshold; we ask for `iterations` consecutive exhausted planning
+// iterations, each with a new random tree, so that one unlucky tree does not end the run).
+// For AEPlanner an iteration is exhausted only when its global step found no reachable cached
+// point or frontier viewpoint with gain either.
+class ExhaustionCounter {
+ public:
+  explicit ExhaustionCounter(int iterations) : iterations_(iterations) {}
+  // Records one planning iteration; true once the last `iterations` ones were all exhausted.
+  bool record(bool exhausted) {
+    streak_ = exhausted ? streak_ + 1 : 0;
+    return streak_ >= iterations_;
+  }
+  int streak() const { return streak_; }
+
+ private:
+  int iterations_;
+  int streak_ = 0;
+};
 
 // One node of the receding-horizon tree.
 struct RrtNode {
@@ -56,6 +91,7 @@ class NbvPlanner final : public ExplorationPlanner {
 
  private:
   ViewGain gainAt(const map::OccupancyMap& map, const Vec3& p_W);
+  GainOptions gainOptions(const map::OccupancyMap& map) const;
   bool addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W);
   // AEPlanner's global step: the best cached point or frontier viewpoint, by gain exp(-lambda path).
   bool globalGoal(const map::OccupancyMap& map, const Vec3& start_W, Vec3* goal_W, double* goal_yaw_rad,
@@ -75,6 +111,7 @@ class NbvPlanner final : public ExplorationPlanner {
   Vec3i lattice_offset_ = Vec3i::Zero();
   std::vector<Vec3> kept_branch_;  // the rest of the best branch, re-inserted into the next tree
   std::unordered_map<int64_t, CacheEntry> cache_;
+  ExhaustionCounter exhaustion_;
   int gain_evaluations_ = 0;
 };
 

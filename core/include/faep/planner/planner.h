@@ -53,29 +53,42 @@ struct ReplanConfig {
 // FAEP Eq. (15): the start-time offset of the i-th plan from the previous planning time.
 double adaptiveStartOffset(double previous_planning_time_s, double rho, double t_min_s);
 
-// The next-best-view baselines (NBVP, AEPlanner); NBVP's published defaults where they apply.
+// The next-best-view baselines (NBVP, AEPlanner; core/planner/nbvp_planner.h). Each field names
+// its source: "NBVP code" = the defaults of Bircher et al.'s published implementation, "paper" =
+// the papers' text, "ours" = our choice for this re-implementation.
 struct NbvpConfig {
   // The tree has at least initial_nodes nodes and grows up to cutoff_nodes while the best gain
-  // stays below min_gain_m3 (NBVP: initial_iterations 15, cutoff_iterations 200).
+  // stays below min_gain_m3 (NBVP code: initial_iterations 15, cutoff_iterations 200).
   int initial_nodes = 15;
   int cutoff_nodes = 200;
-  // RRT extension range (NBVP: 1 m) (m).
+  // RRT extension range (NBVP code: 1 m) (m).
   double extension_range_m = 1.0;
-  // Degressive coefficient lambda of gain exp(-lambda cost) (NBVP: 0.5) (1/m).
+  // Degressive coefficient lambda of gain exp(-lambda cost) (NBVP paper Eq. 1; code: 0.5) (1/m).
   double degressive_coeff = 0.5;
-  // Exploration is exhausted when the best node gain stays below this after cutoff_nodes (m^3;
-  // 0.05 = 50 voxels of 0.1 m: about the unknown band behind a small frontier cluster).
-  double min_gain_m3 = 0.05;
-  // Headings tried per node (the node's yaw is the best of them).
+  // A tree (or, for AEPlanner, a global step) is exhausted when its best gain is below this
+  // (NBVP code: the "zero gain" threshold below which it stops; the value is ours: 0.5 m^3 =
+  // 500 voxels of 0.1 m, about a 1.6 m x 1.6 m x 0.2 m unknown layer in view; the residue
+  // of voxels no pose can observe stays below it with the truncation below) (m^3).
+  double min_gain_m3 = 0.5;
+  // Exploration is complete after this many consecutive exhausted planning iterations, each with
+  // a new random tree (ours; NBVP's code stops at the first).
+  int exhausted_iterations = 3;
+  // Gain rays count at most this depth of unknown voxels (the target included) and stop at
+  // occupied ones: the camera sees the first surface in unknown space (ours) (m).
+  double gain_unknown_depth_m = 1.0;
+  // Headings tried per node; the node's yaw is the best of them (ours; NBVP samples the yaw at
+  // random with the position, AEPlanner picks the best yaw of its gain) .
   int yaw_samples = 12;
-  // Gain lattice step in voxels (1 = every voxel; 3 = one sample per 0.3 m cube at 0.1 m).
+  // Gain lattice step in voxels (1 = every voxel, as NBVP code; 3 = one sample per 0.3 m cube
+  // at 0.1 m: ours, for runtime).
   int gain_step_voxels = 3;
-  // Nodes are sampled this far inside the exploration box (m).
+  // Nodes are sampled this far inside the exploration box (ours) (m).
   double sample_margin_m = 0.3;
-  // AEPlanner: gains cached per cell of this size; an entry is dropped when the map changes within
-  // sensor range of it (m).
+  // AEPlanner: gains cached per cell of this size; an entry is dropped when the map changes
+  // within sensor range of it (paper: cached gains, re-evaluated when stale; the size is ours) (m).
   double cache_resolution_m = 0.5;
-  // AEPlanner: global candidates whose A* path is computed (best by gain exp(-lambda distance)).
+  // AEPlanner: global candidates whose A* path is computed (best by gain exp(-lambda distance))
+  // (ours).
   int global_candidates = 6;
   // Random seed of the tree sampling (faep explore and faep bench set it to the run's seed).
   int seed = 1;
