@@ -186,7 +186,6 @@ void bindNbvp(B& b, planner::NbvpConfig& c) {
   b("gain_step_voxels", c.gain_step_voxels);
   b("sample_margin_m", c.sample_margin_m);
   b("cache_resolution_m", c.cache_resolution_m);
-  b("global_candidates", c.global_candidates);
   b("seed", c.seed);
 }
 

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <queue>
 #include <sstream>
 
 #include "faep/common/voxel_ray.h"
@@ -78,6 +80,84 @@ ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel&
       if (fov.inside(p_W, out.yaw_rad, c)) counted_W->push_back(c);
   return out;
 }
+
+namespace {
+
+// One Dijkstra search from start_W over the 26-connected voxel grid, through the voxels A* may use
+// (traversable; known free within escape_radius_m of the start), settling goal voxels on the way:
+// the length of the shortest grid path to each goal, or infinity. `settled(goal, length)` is
+// called once per goal reached; the search stops early when `stop(length)` holds for the current
+// distance. Returns true when the search ran out of voxels (every unreached goal is unreachable).
+template <class Settled, class Stop>
+bool gridPathLengths(const map::OccupancyMap& map, const Vec3& start_W, const std::vector<Vec3>& goals_W,
+                     double escape_radius_m, std::vector<double>* lengths, Settled&& settled, Stop&& stop) {
+  const double inf = std::numeric_limits<double>::infinity();
+  lengths->assign(goals_W.size(), inf);
+  const Vec3i start = map.worldToIndex(start_W);
+  if (!map.isInMap(start)) return true;
+  std::unordered_map<size_t, std::vector<int>> goal_at;
+  for (size_t i = 0; i < goals_W.size(); ++i) {
+    const Vec3i g = map.worldToIndex(goals_W[i]);
+    if (map.isInMap(g)) goal_at[map.linearIndex(g)].push_back(static_cast<int>(i));
+  }
+  size_t left = goals_W.size();
+  const double res = map.resolution();
+  const double escape2 = std::pow(escape_radius_m / res, 2);
+  auto passable = [&](const Vec3i& v) {
+    if (motion::isTraversable(map, v)) return true;
+    return map.isInMap(v) && map.occupancy(v) == map::Occupancy::kFree && (v - start).squaredNorm() <= escape2;
+  };
+  struct Step {
+    Vec3i d;
+    float cost;
+  };
+  std::vector<Step> steps;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz)
+        if (dx || dy || dz) steps.push_back({Vec3i(dx, dy, dz), static_cast<float>(res * std::sqrt(dx * dx + dy * dy + dz * dz))});
+  std::vector<float> dist(map.voxelCount(), std::numeric_limits<float>::infinity());
+  using Entry = std::pair<float, size_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
+  const Vec3i size = map.sizeVoxels();
+  auto fromLinear = [&](size_t l) {
+    const int z = static_cast<int>(l % size.z());
+    const size_t xy = l / size.z();
+    return Vec3i(static_cast<int>(xy / size.y()), static_cast<int>(xy % size.y()), z);
+  };
+  dist[map.linearIndex(start)] = 0.f;
+  open.push({0.f, map.linearIndex(start)});
+  while (!open.empty()) {
+    const auto [d, l] = open.top();
+    open.pop();
+    if (d > dist[l]) continue;
+    if (stop(static_cast<double>(d))) return false;
+    auto it = goal_at.find(l);
+    if (it != goal_at.end()) {
+      for (int g : it->second) {
+        (*lengths)[g] = d;
+        settled(g, static_cast<double>(d));
+      }
+      left -= it->second.size();
+      goal_at.erase(it);
+      if (left == 0) return false;
+    }
+    const Vec3i v = fromLinear(l);
+    for (const Step& s : steps) {
+      const Vec3i n = v + s.d;
+      if (!passable(n)) continue;
+      const size_t nl = map.linearIndex(n);
+      const float nd = d + s.cost;
+      if (nd < dist[nl]) {
+        dist[nl] = nd;
+        open.push({nd, nl});
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 NbvPlanner::NbvPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov)
     : method_(method), config_(config), fov_(fov), finder_(config.frontier, fov),
@@ -215,61 +295,70 @@ std::vector<RrtNode> NbvPlanner::growTree(const map::OccupancyMap& map, const Ve
   return tree;
 }
 
-bool NbvPlanner::globalGoal(const map::OccupancyMap& map, const Vec3& start_W, Vec3* goal_W, double* goal_yaw_rad,
-                            std::string* why) {
+bool NbvPlanner::globalGoal(const map::OccupancyMap& map, const Vec3& start_W, GlobalGoal* goal, std::string* why) {
   const NbvpConfig& c = config_.nbvp;
   struct Candidate {
     Vec3 p_W;
     double yaw_rad;
     double gain_m3;
-    double estimate;
     int64_t cache_key;      // cached point, or -1
     uint64_t frontier_uid;  // frontier viewpoint, or 0
   };
   std::vector<Candidate> candidates;
   for (const auto& [key, e] : cache_)
     if (e.gain.gain_m3 >= c.min_gain_m3 && (e.p_W - start_W).norm() > 0.5)
-      candidates.push_back({e.p_W, e.gain.yaw_rad, e.gain.gain_m3, 0.0, key, 0});
+      candidates.push_back({e.p_W, e.gain.yaw_rad, e.gain.gain_m3, key, 0});
   // Frontier viewpoints count with their own (truncated) gain: a cluster whose unknown side no
   // pose can see has none and does not keep the exploration alive.
   for (const auto& f : finder_.frontiers()) {
     const auto& vp = f.viewpoints.front();
     const ViewGain g = gainAt(map, vp.p_W);
-    if (g.gain_m3 >= c.min_gain_m3) candidates.push_back({vp.p_W, g.yaw_rad, g.gain_m3, 0.0, -1, f.uid});
+    if (g.gain_m3 >= c.min_gain_m3) candidates.push_back({vp.p_W, g.yaw_rad, g.gain_m3, -1, f.uid});
   }
   if (candidates.empty()) {
     if (why) *why = "no cached point or frontier viewpoint with gain >= " + std::to_string(c.min_gain_m3) + " m3";
     return false;
   }
-  for (auto& k : candidates) k.estimate = k.gain_m3 * std::exp(-c.degressive_coeff * (k.p_W - start_W).norm());
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.estimate > b.estimate; });
-  double best_score = -1.0;
-  int unreachable = 0;
-  for (size_t i = 0; i < candidates.size() && i < static_cast<size_t>(c.global_candidates) * 3; ++i) {
-    const Candidate& k = candidates[i];
-    if (best_score >= 0 && k.estimate <= best_score) break;  // the path is never shorter than the line
-    const motion::PathResult path = motion::searchPath(map, start_W, k.p_W, config_.astar);
-    if (path.status != motion::SearchStatus::kFound) {
-      // Not reachable through known free space: forget the cached point; park the frontier until
-      // its cells change (it then comes back as a new cluster).
-      ++unreachable;
-      if (k.cache_key >= 0) cache_.erase(k.cache_key);
-      if (k.frontier_uid != 0) finder_.deactivate(k.frontier_uid);
-      continue;
-    }
-    const double score = k.gain_m3 * std::exp(-c.degressive_coeff * path.length_m);
-    if (score > best_score) {
-      best_score = score;
-      *goal_W = k.p_W;
-      *goal_yaw_rad = k.yaw_rad;
-    }
+  // Path lengths to all candidates from one Dijkstra search (A* per candidate costs a full search
+  // of the reachable space for each unreachable one). The search stops once no unsettled
+  // candidate can beat the best score: the path is never shorter than the search radius.
+  double max_gain = 0.0;
+  std::vector<Vec3> goals_W;
+  for (const auto& k : candidates) {
+    max_gain = std::max(max_gain, k.gain_m3);
+    goals_W.push_back(k.p_W);
   }
-  if (best_score < 0) {
-    if (why) *why = "no path to " + std::to_string(unreachable) + " of " + std::to_string(candidates.size()) +
-                    " global candidates (dropped)";
+  double best_score = -1.0;
+  int best = -1;
+  std::vector<double> lengths;
+  const bool searched_all = gridPathLengths(
+      map, start_W, goals_W, config_.astar.start_escape_radius_m, &lengths,
+      [&](int g, double length) {
+        const double score = candidates[g].gain_m3 * std::exp(-c.degressive_coeff * length);
+        if (score > best_score) {
+          best_score = score;
+          best = g;
+        }
+      },
+      [&](double radius) { return best >= 0 && max_gain * std::exp(-c.degressive_coeff * radius) <= best_score; });
+  // Candidates the exhausted search never reached are not reachable through known free space:
+  // forget the cached points; park the frontiers until their cells change (they then come back as
+  // new clusters).
+  if (searched_all)
+    for (size_t i = 0; i < candidates.size(); ++i)
+      if (!std::isfinite(lengths[i])) dropGlobalCandidate(candidates[i].cache_key, candidates[i].frontier_uid);
+  if (best < 0) {
+    if (why) *why = "no path to any of " + std::to_string(candidates.size()) + " global candidates (dropped)";
     return false;
   }
+  const Candidate& k = candidates[best];
+  *goal = {k.p_W, k.yaw_rad, k.cache_key, k.frontier_uid};
   return true;
+}
+
+void NbvPlanner::dropGlobalCandidate(int64_t cache_key, uint64_t frontier_uid) {
+  if (cache_key >= 0) cache_.erase(cache_key);
+  if (frontier_uid != 0) finder_.deactivate(frontier_uid);
 }
 
 PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
@@ -277,7 +366,9 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
   Stopwatch sw_total;
   finder_.deactivateReached(state.p_W, state.yaw_rad, config_.tour.min_candidate_dist_m, 20.0 * M_PI / 180.0);
   result.frontier_count = frontierCount();
-  // Start point: on the current trajectory, ahead by FUEL's start offset, or its end.
+  // Start point: on the current trajectory, ahead by FUEL's start offset, or its end state when it
+  // ends before that; at rest at its end point once the vehicle is past the end (it holds the end
+  // point, while the B-spline's soft end condition may leave a small end velocity).
   MotionRequest req;
   req.start_time_s = state.t_s;
   req.p_W = state.p_W;
@@ -286,14 +377,25 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
   req.yaw_rad = state.yaw_rad;
   req.yaw_rate_radps = state.yaw_rate_radps;
   if (current != nullptr) {
-    const double t_start = std::min(state.t_s + config_.replan.start_offset_s, current->endTimeS());
-    const TrajectoryPoint s = current->sample(t_start);
-    req.start_time_s = std::max(state.t_s, t_start);
-    req.p_W = s.p_W;
-    req.v_W = s.v_W;
-    req.a_W = s.a_W;
-    req.yaw_rad = s.yaw_rad;
-    req.yaw_rate_radps = s.yaw_rate_radps;
+    const double t_start = state.t_s + config_.replan.start_offset_s;
+    if (t_start < current->endTimeS()) {
+      const TrajectoryPoint s = current->sample(t_start);
+      req.start_time_s = t_start;
+      req.p_W = s.p_W;
+      req.v_W = s.v_W;
+      req.a_W = s.a_W;
+      req.yaw_rad = s.yaw_rad;
+      req.yaw_rate_radps = s.yaw_rate_radps;
+    } else {
+      const TrajectoryPoint s = current->sample(current->endTimeS());
+      const bool moving = state.t_s < current->endTimeS();
+      req.start_time_s = std::max(state.t_s, current->endTimeS());
+      req.p_W = s.p_W;
+      req.v_W = moving ? s.v_W : Vec3::Zero();
+      req.a_W = moving ? s.a_W : Vec3::Zero();
+      req.yaw_rad = s.yaw_rad;
+      req.yaw_rate_radps = moving ? s.yaw_rate_radps : 0.0;
+    }
   }
 
   Stopwatch sw;
@@ -310,6 +412,7 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
 
   const bool exhausted = best < 0 || best_gain < config_.nbvp.min_gain_m3;
   kept_branch_.clear();
+  GlobalGoal global_goal;
   if (exhausted) {
     std::ostringstream os;
     os << name() << ": best gain " << best_gain << " m3 < " << config_.nbvp.min_gain_m3 << " m3 after " << tree.size()
@@ -319,9 +422,14 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
     if (method_ == Method::kAeplanner) {
       // AEPlanner's global step: the best reachable cached point or frontier viewpoint.
       Stopwatch sw_global;
-      have_goal = globalGoal(map, req.p_W, &req.goal_W, &req.goal_yaw_rad, &why);
+      have_goal = globalGoal(map, req.p_W, &global_goal, &why);
       result.stage_ms["global"] = sw_global.elapsedMs();
-      if (!have_goal) os << "; global step: " << why;
+      if (have_goal) {
+        req.goal_W = global_goal.p_W;
+        req.goal_yaw_rad = global_goal.yaw_rad;
+      } else {
+        os << "; global step: " << why;
+      }
     }
     if (!have_goal) {
       // NBVP has no global step. Either way: complete after exhausted_iterations such
@@ -353,6 +461,8 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
   result.stage_ms["total"] = sw_total.elapsedMs();
   if (m.status != MotionStatus::kOk) {
     kept_branch_.clear();
+    // A global goal the motion stage cannot reach is not chosen again and again.
+    dropGlobalCandidate(global_goal.cache_key, global_goal.frontier_uid);
     result.status = m.status == MotionStatus::kNoGuidePath ? PlanStatus::kNoPath : PlanStatus::kFailed;
     result.message = m.message;
     return result;

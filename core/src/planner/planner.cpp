@@ -58,7 +58,6 @@ bool NbvpConfig::IsValid(std::string* why) const {
   else if (!(gain_step_voxels >= 1 && gain_step_voxels <= 10)) os << "nbvp.gain_step_voxels = " << gain_step_voxels << " must be in [1, 10]";
   else if (!(sample_margin_m >= 0)) os << "nbvp.sample_margin_m = " << sample_margin_m << " must be >= 0";
   else if (!(cache_resolution_m > 0)) os << "nbvp.cache_resolution_m = " << cache_resolution_m << " must be > 0";
-  else if (!(global_candidates >= 1)) os << "nbvp.global_candidates = " << global_candidates << " must be >= 1";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;

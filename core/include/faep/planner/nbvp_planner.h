@@ -2,7 +2,15 @@
 // al. 2019). Both grow an RRT in known free space from the start pose, score nodes by the unknown
 // volume visible from them discounted by path cost, and fly the first edge of the best branch
 // with the shared motion pipeline (FUEL's options). AEPlanner adds a gain cache and a global step
-// to the best cached point or frontier viewpoint when the local gain is exhausted.
+// to the best reachable cached point or frontier viewpoint when the local gain is exhausted.
+//
+// Termination (both): a planning iteration is exhausted when the best node gain of its tree is
+// below nbvp.min_gain_m3 and, for AEPlanner, its global step found no reachable cached point or
+// frontier viewpoint with at least that gain. After nbvp.exhausted_iterations exhausted
+// iterations in a row plan() returns kNoFrontier ("exploration complete: ..."; the report's
+// termination `no_frontier`); before that kFailed, and the session retries after its retry
+// interval with a new random tree. NBVP thus ends where its tree sees nothing more, even with
+// frontiers out of the tree's reach (the limitation AEPlanner's global step addresses).
 #pragma once
 
 #include <random>
@@ -93,9 +101,17 @@ class NbvPlanner final : public ExplorationPlanner {
   ViewGain gainAt(const map::OccupancyMap& map, const Vec3& p_W);
   GainOptions gainOptions(const map::OccupancyMap& map) const;
   bool addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W);
-  // AEPlanner's global step: the best cached point or frontier viewpoint, by gain exp(-lambda path).
-  bool globalGoal(const map::OccupancyMap& map, const Vec3& start_W, Vec3* goal_W, double* goal_yaw_rad,
-                  std::string* why);
+  // AEPlanner's global step: the best cached point or frontier viewpoint with gain >= min_gain_m3,
+  // by gain exp(-lambda path length); unreachable candidates are dropped (dropGlobalCandidate).
+  struct GlobalGoal {
+    Vec3 p_W = Vec3::Zero();
+    double yaw_rad = 0.0;
+    int64_t cache_key = -1;      // the cached point it came from, or -1
+    uint64_t frontier_uid = 0;   // the frontier cluster it came from, or 0
+  };
+  bool globalGoal(const map::OccupancyMap& map, const Vec3& start_W, GlobalGoal* goal, std::string* why);
+  // Forgets a cached point; parks a frontier cluster until its cells change.
+  void dropGlobalCandidate(int64_t cache_key, uint64_t frontier_uid);
 
   struct CacheEntry {
     Vec3 p_W;

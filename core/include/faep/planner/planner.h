@@ -87,9 +87,6 @@ struct NbvpConfig {
   // AEPlanner: gains cached per cell of this size; an entry is dropped when the map changes
   // within sensor range of it (paper: cached gains, re-evaluated when stale; the size is ours) (m).
   double cache_resolution_m = 0.5;
-  // AEPlanner: global candidates whose A* path is computed (best by gain exp(-lambda distance))
-  // (ours).
-  int global_candidates = 6;
   // Random seed of the tree sampling (faep explore and faep bench set it to the run's seed).
   int seed = 1;
 
