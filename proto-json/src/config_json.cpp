@@ -184,6 +184,7 @@ void bindNbvp(B& b, planner::NbvpConfig& c) {
   b("gain_unknown_depth_m", c.gain_unknown_depth_m);
   b("yaw_samples", c.yaw_samples);
   b("gain_step_voxels", c.gain_step_voxels);
+  b("exact_recount_factor", c.exact_recount_factor);
   b("sample_margin_m", c.sample_margin_m);
   b("cache_resolution_m", c.cache_resolution_m);
   b("seed", c.seed);

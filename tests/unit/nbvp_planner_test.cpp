@@ -273,6 +273,33 @@ TEST(NbvpTree, StaysInKnownFreeSpace) {
   EXPECT_TRUE(passed_pillar);  // the tree grows around the pillar
 }
 
+TEST(NbvpTree, GainsNearTheThresholdAreRecountedOnEveryVoxel) {
+  // Known free except an unknown 0.7 x 0.7 x 0.8 m block (392 voxels, 0.392 m^3) at x 3.0 .. 3.7:
+  // gains of nodes that see it lie around 0.39 m^3, within [0.5 / 2, 0.5 x 2): each such node
+  // carries the exact count (step 1), not the lattice estimate (a multiple of 0.027 m^3).
+  auto block = [](const Vec3& c) {
+    return c.x() > 3.0 && c.x() < 3.7 && c.y() > 1.7 && c.y() < 2.4 && c.z() > 1.1 && c.z() < 1.9;
+  };
+  const map::OccupancyMap m = makeMap([&](const Vec3& c) { return !block(c); }, [](const Vec3&) { return false; });
+  PlannerConfig config;
+  config.nbvp.initial_nodes = 40;
+  config.nbvp.cutoff_nodes = 40;
+  NbvPlanner planner(NbvPlanner::Method::kNbvp, config, sensing::FovModel{});
+  const std::vector<RrtNode> tree = planner.growTree(m, Vec3(1.5, 2.0, 1.5), 0.0);
+  GainOptions exact;
+  exact.step_voxels = 1;
+  int in_band = 0;
+  for (size_t i = 1; i < tree.size(); ++i) {
+    const RrtNode& n = tree[i];
+    EXPECT_LE(n.gain_m3, 0.392 + 1e-9);
+    if (n.gain_m3 < 0.25 || n.gain_m3 >= 1.0) continue;
+    ++in_band;
+    EXPECT_NEAR(n.gain_m3, evaluateViewGain(m, sensing::FovModel{}, n.p_W, exact).gain_m3, 1e-12) << n.p_W.transpose();
+  }
+  EXPECT_GT(in_band, 0);
+  EXPECT_GT(planner.exactRecounts(), 0);
+}
+
 TEST(NbvpPlanner, RegisteredByName) {
   std::string why;
   for (const char* name : {"nbvp", "aeplanner"}) {

@@ -221,7 +221,17 @@ ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
     if (it != cache_.end() && (it->second.p_W - p_W).norm() <= config_.nbvp.cache_resolution_m) return it->second.gain;
   }
   ++gain_evaluations_;
-  const ViewGain g = evaluateViewGain(map, fov_, p_W, gainOptions(map));
+  GainOptions o = gainOptions(map);
+  ViewGain g = evaluateViewGain(map, fov_, p_W, o);
+  // Near the threshold the lattice estimate is recounted on every voxel: the maximum of many noisy
+  // estimates is biased high (it kept exhausted runs alive) and a low one could end a run early.
+  const double min_gain = config_.nbvp.min_gain_m3, f = config_.nbvp.exact_recount_factor;
+  if (o.step_voxels > 1 && g.gain_m3 >= min_gain / f && g.gain_m3 < min_gain * f) {
+    o.step_voxels = 1;
+    o.lattice_offset = Vec3i::Zero();
+    g = evaluateViewGain(map, fov_, p_W, o);
+    ++exact_recounts_;
+  }
   if (method_ == Method::kAeplanner) cache_[cacheKey(p_W)] = {p_W, g};
   return g;
 }

@@ -55,6 +55,8 @@ bool NbvpConfig::IsValid(std::string* why) const {
   else if (!(gain_unknown_depth_m > 0 && gain_unknown_depth_m <= 100))
     os << "nbvp.gain_unknown_depth_m = " << gain_unknown_depth_m << " must be in (0, 100]";
   else if (!(yaw_samples >= 1 && yaw_samples <= 360)) os << "nbvp.yaw_samples = " << yaw_samples << " must be in [1, 360]";
+  else if (!(exact_recount_factor >= 1 && exact_recount_factor <= 100))
+    os << "nbvp.exact_recount_factor = " << exact_recount_factor << " must be in [1, 100]";
   else if (!(gain_step_voxels >= 1 && gain_step_voxels <= 10)) os << "nbvp.gain_step_voxels = " << gain_step_voxels << " must be in [1, 10]";
   else if (!(sample_margin_m >= 0)) os << "nbvp.sample_margin_m = " << sample_margin_m << " must be >= 0";
   else if (!(cache_resolution_m > 0)) os << "nbvp.cache_resolution_m = " << cache_resolution_m << " must be > 0";

@@ -96,6 +96,9 @@ class NbvPlanner final : public ExplorationPlanner {
   // line of sight through traversable voxels. Returns the nodes, root first.
   std::vector<RrtNode> growTree(const map::OccupancyMap& map, const Vec3& root_W, double root_yaw_rad);
   size_t cacheSize() const { return cache_.size(); }
+  // Gain evaluations so far, and how many of them were recounted on every voxel.
+  int gainEvaluations() const { return gain_evaluations_; }
+  int exactRecounts() const { return exact_recounts_; }
 
  private:
   ViewGain gainAt(const map::OccupancyMap& map, const Vec3& p_W);
@@ -129,6 +132,7 @@ class NbvPlanner final : public ExplorationPlanner {
   std::unordered_map<int64_t, CacheEntry> cache_;
   ExhaustionCounter exhaustion_;
   int gain_evaluations_ = 0;
+  int exact_recounts_ = 0;
 };
 
 }  // namespace faep::planner

@@ -82,6 +82,10 @@ struct NbvpConfig {
   // Gain lattice step in voxels (1 = every voxel, as NBVP code; 3 = one sample per 0.3 m cube
   // at 0.1 m: ours, for runtime).
   int gain_step_voxels = 3;
+  // A lattice gain within this factor of min_gain_m3 (in [min / f, min x f)) is recounted on
+  // every voxel, so that lattice noise neither keeps an exhausted exploration alive (the best of
+  // many noisy estimates is biased high) nor ends one early (ours; 1 = never recount).
+  double exact_recount_factor = 2.0;
   // Nodes are sampled this far inside the exploration box (ours) (m).
   double sample_margin_m = 0.3;
   // AEPlanner: gains cached per cell of this size; an entry is dropped when the map changes
