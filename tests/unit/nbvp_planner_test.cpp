@@ -219,6 +219,7 @@ TEST(NbvpTermination, AeplannerFliesToAReachableFrontierNbvpDoesNot) {
   // NBVP has no global step: its tree sees nothing, so it ends although the cube is unknown.
   NbvPlanner nbvp(NbvPlanner::Method::kNbvp, smallTreeConfig(), sensing::FovModel{});
   nbvp.onMapUpdate(m, m.mapBox());
+  EXPECT_EQ(nbvp.frontierCount(), 0);  // NBVP keeps no frontiers
   EXPECT_EQ(nbvp.plan(m, s, nullptr).status, PlanStatus::kFailed);
   EXPECT_EQ(nbvp.plan(m, s, nullptr).status, PlanStatus::kFailed);
   EXPECT_EQ(nbvp.plan(m, s, nullptr).status, PlanStatus::kNoFrontier);

@@ -182,9 +182,12 @@ int64_t NbvPlanner::cacheKey(const Vec3& p_W) const {
 }
 
 StageTimes NbvPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& updated_box_W) {
+  // NBVP has no frontiers (its decisions use its own gain only): skip the frontier stage, which
+  // took about 45 % of an office run's wall time.
+  if (method_ == Method::kNbvp) return {};
   const frontier::FrontierUpdate u = finder_.update(map, updated_box_W);
   StageTimes t{{"frontier", u.detect_ms}, {"viewpoints", u.viewpoints_ms}};
-  if (method_ == Method::kAeplanner && !updated_box_W.empty()) {
+  if (!updated_box_W.empty()) {
     // AEPlanner: a cached gain is stale once the map changed within sensor range of its point.
     Stopwatch sw;
     Box3 grown = updated_box_W;
