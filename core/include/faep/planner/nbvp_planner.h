@@ -14,8 +14,8 @@
 #pragma once
 
 #include <random>
-#include <vector>
 #include <unordered_map>
+#include <vector>
 
 #include "faep/planner/planner.h"
 

@@ -67,8 +67,10 @@ struct NbvpConfig {
   double degressive_coeff = 0.5;
   // A tree (or, for AEPlanner, a global step) is exhausted when its best gain is below this
   // (NBVP code: the "zero gain" threshold below which it stops; the value is ours: 0.5 m^3 =
-  // 500 voxels of 0.1 m, about a 1.6 m x 1.6 m x 0.2 m unknown layer in view; the residue
-  // of voxels no pose can observe stays below it with the truncation below) (m^3).
+  // 500 voxels of 0.1 m, about a 1.6 m x 1.6 m x 0.2 m unknown layer in view; the office,
+  // outdoor, complex_office and pillar runs end with coverage >= 0.997 and a last best gain of
+  // 0.13 .. 0.49 m^3, while replaying an office run's gains, 0.75 would have ended NBVP in a
+  // local dip at coverage 0.84) (m^3).
   double min_gain_m3 = 0.5;
   // Exploration is complete after this many consecutive exhausted planning iterations, each with
   // a new random tree (ours; NBVP's code stops at the first).
@@ -77,7 +79,7 @@ struct NbvpConfig {
   // occupied ones: the camera sees the first surface in unknown space (ours) (m).
   double gain_unknown_depth_m = 1.0;
   // Headings tried per node; the node's yaw is the best of them (ours; NBVP samples the yaw at
-  // random with the position, AEPlanner picks the best yaw of its gain) .
+  // random with the position, AEPlanner picks the best yaw of its gain).
   int yaw_samples = 12;
   // Gain lattice step in voxels (1 = every voxel, as NBVP code; 3 = one sample per 0.3 m cube
   // at 0.1 m: ours, for runtime).
