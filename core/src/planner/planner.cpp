@@ -54,11 +54,16 @@ bool NbvpConfig::IsValid(std::string* why) const {
   else if (!(extension_range_m > 0.1 && extension_range_m <= 10)) os << "nbvp.extension_range_m = " << extension_range_m << " must be in (0.1, 10]";
   else if (!(degressive_coeff >= 0 && degressive_coeff <= 10)) os << "nbvp.degressive_coeff = " << degressive_coeff << " must be in [0, 10]";
   else if (!(min_gain_m3 >= 0)) os << "nbvp.min_gain_m3 = " << min_gain_m3 << " must be >= 0";
+  else if (!(exhausted_iterations >= 1 && exhausted_iterations <= 1000))
+    os << "nbvp.exhausted_iterations = " << exhausted_iterations << " must be in [1, 1000]";
+  else if (!(gain_unknown_depth_m > 0 && gain_unknown_depth_m <= 100))
+    os << "nbvp.gain_unknown_depth_m = " << gain_unknown_depth_m << " must be in (0, 100]";
   else if (!(yaw_samples >= 1 && yaw_samples <= 360)) os << "nbvp.yaw_samples = " << yaw_samples << " must be in [1, 360]";
+  else if (!(exact_recount_factor >= 1 && exact_recount_factor <= 100))
+    os << "nbvp.exact_recount_factor = " << exact_recount_factor << " must be in [1, 100]";
   else if (!(gain_step_voxels >= 1 && gain_step_voxels <= 10)) os << "nbvp.gain_step_voxels = " << gain_step_voxels << " must be in [1, 10]";
   else if (!(sample_margin_m >= 0)) os << "nbvp.sample_margin_m = " << sample_margin_m << " must be >= 0";
   else if (!(cache_resolution_m > 0)) os << "nbvp.cache_resolution_m = " << cache_resolution_m << " must be > 0";
-  else if (!(global_candidates >= 1)) os << "nbvp.global_candidates = " << global_candidates << " must be >= 1";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;
