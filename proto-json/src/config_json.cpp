@@ -132,6 +132,7 @@ void bindOptimizer(B& b, motion::BsplineOptimizerConfig& c) {
   b("dist0_m", c.dist0_m);
   b("hard_start", c.hard_start);
   b("hard_end", c.hard_end);
+  b("end_at_rest", c.end_at_rest);
   b("max_evaluations", c.max_evaluations);
   b("lbfgs_memory", c.lbfgs_memory);
   b("max_time_s", c.max_time_s);

@@ -99,6 +99,33 @@ TEST(Optimizer, HardEndKeepsTheEndState) {
   EXPECT_GT(minDistance(env, r.spline), 0.4);
 }
 
+// A path that arrives at 1 m/s: the soft end term alone (FUEL) leaves a residual end velocity;
+// end_at_rest ties the last three control points, so v(T) = a(T) = 0 exactly.
+TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
+  const BoxWorld env = wallWorld();
+  BoundaryState start;
+  start.p_W = Vec3(0, -3, 1);
+  start.v_W = Vec3(0, 1, 0);
+  const Vec3 goal(0, 3, 1);
+  BsplineOptimizerConfig soft;
+  soft.end_at_rest = false;
+  const OptimizerResult r0 = BsplineOptimizer(soft).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
+  ASSERT_EQ(r0.status, OptimizerStatus::kSuccess) << r0.message;
+  const double v_soft = r0.spline.derivative().evaluate(r0.spline.durationS()).norm();
+  EXPECT_GT(v_soft, 0.01) << "the soft end term is expected to leave some end velocity";
+
+  BsplineOptimizerConfig rest;
+  rest.end_at_rest = true;
+  const OptimizerResult r = BsplineOptimizer(rest).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
+  ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
+  const double T = r.spline.durationS();
+  EXPECT_LT(r.spline.derivative().evaluate(T).norm(), 1e-9);
+  EXPECT_LT(r.spline.derivative().derivative().evaluate(T).norm(), 1e-9);
+  EXPECT_LT(r.end_error_m, 0.3);
+  EXPECT_LE(r.max_acc_mps2, 1.1 * 2.0);
+  RecordProperty("soft_end_speed_mps", std::to_string(v_soft));
+}
+
 TEST(Optimizer, GradientMatchesFiniteDifferences) {
   // Soft start and end so that every term is active; a path near the wall and too fast (4 m/s).
   const BoxWorld env = wallWorld();

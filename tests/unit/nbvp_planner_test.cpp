@@ -214,7 +214,11 @@ TEST(NbvpTermination, AeplannerFliesToAReachableFrontierNbvpDoesNot) {
     const PlanResult r = aep.plan(m, s, nullptr);
     ASSERT_EQ(r.status, PlanStatus::kOk) << r.message;  // the global step, never exhausted
     EXPECT_GT(r.stage_ms.count("global"), 0u);
-    EXPECT_GT(r.trajectory->sample(r.trajectory->endTimeS()).p_W.x(), 6.0);
+    const auto end = r.trajectory->sample(r.trajectory->endTimeS());
+    EXPECT_GT(end.p_W.x(), 6.0);
+    // Each flight ends at rest (motion.optimizer.end_at_rest): nothing left for one control step to kill.
+    EXPECT_LT(end.v_W.norm(), 1e-6);
+    EXPECT_LT(end.a_W.norm(), 1e-6);
   }
   // NBVP has no global step: its tree sees nothing, so it ends although the cube is unknown.
   NbvPlanner nbvp(NbvPlanner::Method::kNbvp, smallTreeConfig(), sensing::FovModel{});

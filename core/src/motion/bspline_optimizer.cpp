@@ -146,6 +146,7 @@ struct ObjectiveData {
   const CollisionEnv* env = nullptr;
   Eigen::MatrixXd q;  // full control points; free columns [lo, hi) are overwritten from x
   int lo = 0, hi = 0;
+  bool tie_end = false;  // end_at_rest: columns hi, hi + 1 copy column hi - 1
   double dt = 0;
   BoundaryState start;
   Vec3 end_p, end_v;
@@ -161,6 +162,7 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
   ++d->evaluations;
   for (int i = d->lo; i < d->hi; ++i)
     for (int k = 0; k < 3; ++k) d->q(k, i) = x[3 * (i - d->lo) + k];
+  if (d->tie_end) d->q.col(d->hi) = d->q.col(d->hi + 1) = d->q.col(d->hi - 1);
   Eigen::MatrixXd g;
   double f = 0;
   try {
@@ -178,6 +180,7 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
     d->best_f = f;
     d->best_x = x;
   }
+  if (d->tie_end) g.col(d->hi - 1) += g.col(d->hi) + g.col(d->hi + 1);
   if (!grad.empty())
     for (int i = d->lo; i < d->hi; ++i)
       for (int k = 0; k < 3; ++k) grad[3 * (i - d->lo) + k] = g(k, i);
@@ -204,7 +207,8 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   double dt = initial.knotSpanS();
   const int N = static_cast<int>(q.cols());
   const int lo = c.hard_start ? 3 : 0;
-  const int hi = c.hard_end ? N - 3 : N;
+  const bool tie_end = !c.hard_end && c.end_at_rest && end_v.isZero(0.0);
+  const int hi = c.hard_end ? N - 3 : (tie_end ? N - 2 : N);
   if (hi <= lo) {
     res.message = "no free control points";
     return res;
@@ -219,6 +223,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     res.time_scale = k0;
   }
   if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
+  if (tie_end) q.col(N - 2) = q.col(N - 1) = q.col(N - 3);
 
   try {
     res.cost_initial = cost(env, q, dt, start, end_p, end_v, nullptr);
@@ -243,6 +248,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     data.q = q;
     data.lo = lo;
     data.hi = hi;
+    data.tie_end = tie_end;
     data.dt = dt;
     data.start = start;
     data.end_p = end_p;
@@ -291,6 +297,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     res.evaluations += data.evaluations;
     for (int i = lo; i < hi; ++i)
       for (int k = 0; k < 3; ++k) q(k, i) = x[3 * (i - lo) + k];
+    if (tie_end) q.col(N - 2) = q.col(N - 1) = q.col(N - 3);
 
     // Time scaling to the limits and the lower bound; with a hard start, re-pin the start control
     // points at the new knot span (scaling alone would divide the start velocity by k) and optimise

@@ -171,6 +171,9 @@ NbvPlanner::NbvPlanner(Method method, const PlannerConfig& config, const sensing
   config_.motion.optimizer.max_acc_mps2 = config_.limits.max_acc_mps2;
   config_.heading.yaw_rate_max_radps = config_.limits.yaw_rate_max_radps;
   config_.heading.yaw_acc_max_radps2 = config_.limits.yaw_acc_max_radps2;
+  // NBVP flies each edge to its end and plans the next one from there (Bircher et al.), so each
+  // trajectory must end at rest: FUEL's soft end left up to 0.4 m/s, killed in one control step.
+  config_.motion.optimizer.end_at_rest = true;
 }
 
 int64_t NbvPlanner::cacheKey(const Vec3& p_W) const {

@@ -28,6 +28,13 @@ struct BsplineOptimizerConfig {
   // Hard end: the last three control points stay as given (end p, v, a of the initial spline).
   // Otherwise end position and velocity are a soft ld_end term (FUEL).
   bool hard_end = false;
+  // End at rest: with a soft end and a zero end velocity, the last three control points are tied
+  // together (q[N-2] = q[N-1] = q[N-3], only q[N-3] is free), so the spline ends with exactly zero
+  // velocity and acceleration and the end position stays soft. FUEL's soft end leaves a residual
+  // end velocity (0.3-0.4 m/s seen), which the vehicle must kill in one control step when no next
+  // plan arrives before the end. Off by default (FUEL; FUEL and FAEP replan before the end, and on
+  // the office the tied end made FAEP 4 % slower over 3 seeds); NBVP and AEPlanner turn it on.
+  bool end_at_rest = false;
   // NLopt budget: evaluations decide (deterministic); the time limit is only a safety net.
   int max_evaluations = 2000;
   double max_time_s = 0.1;
