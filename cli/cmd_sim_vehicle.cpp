@@ -153,27 +153,15 @@ void runSimVehicle(const SimVehicleArgs& args) {
   auto reconnect = [&](const std::string& lost) {
     if (!(args.reconnect_s > 0)) throw CommandError(lost);
     std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
-    const auto t0 = std::chrono::steady_clock::now();
-    for (;;) {
-      std::string w;
-      cl.close();
-      if (cl.connect(host, port, &w, args.token)) {
-        json res;
-        if (cl.callOk("session.resume", {{"session", sid}}, &res, &w)) {
-          ++reconnects;
-          std::fprintf(stderr,
-                       "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
-                       "frames up to %.2f s (lost: %d frames, %.2f s of simulated flight)\n",
-                       sid.c_str(), res.value("frames", 0), res.value("last_stamp", 0.0), report.frames_integrated,
-                       vehicle.state().t_s, report.frames_integrated - res.value("frames", 0),
-                       vehicle.state().t_s - res.value("last_stamp", 0.0));
-          return;
-        }
-      }
-      if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > args.reconnect_s)
-        throw CommandError("could not resume " + sid + " within --reconnect-s: " + w);
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
+    client::ResumedSession res;
+    std::string w;
+    if (!cl.reconnectAndResume(host, port, args.token, sid, args.reconnect_s, &res, &w)) throw CommandError(w);
+    ++reconnects;
+    std::fprintf(stderr,
+                 "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
+                 "frames up to %.2f s (lost: %d frames, %.2f s of simulated flight)\n",
+                 sid.c_str(), res.frames, res.last_stamp_s, report.frames_integrated, vehicle.state().t_s,
+                 report.frames_integrated - res.frames, vehicle.state().t_s - res.last_stamp_s);
   };
 
   int step = 0;

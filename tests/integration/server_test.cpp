@@ -286,6 +286,28 @@ TEST_F(ServerTest, VanishingClientDoesNotDisturbOtherSessions) {
   EXPECT_TRUE(call(b, "session.close", {{"session", sb}}).msg.contains("result"));
 }
 
+// The C++ client's resume helper reports the server's error class.
+TEST_F(ServerTest, ClientResumeSessionReportsTheErrorClass) {
+  Client a, b;
+  connect(&a);
+  connect(&b);
+  faep::client::ResumedSession res;
+  std::string why, cls;
+  EXPECT_FALSE(b.resumeSession("s999", &res, &why, &cls));
+  EXPECT_EQ(cls, "session_not_found") << why;
+  EXPECT_NE(why.find("session.resume: session_not_found"), std::string::npos) << why;
+  EXPECT_FALSE(b.resumeSession("", &res, &why, &cls));
+  EXPECT_EQ(cls, "invalid_params");
+  // A session its own connection still holds cannot be taken over.
+  const std::string sa = session(a);
+  EXPECT_FALSE(b.resumeSession(sa, &res, &why, &cls));
+  EXPECT_EQ(cls, "wrong_state") << why;
+  // Reconnecting gives up after the timeout with the last failure.
+  EXPECT_FALSE(b.reconnectAndResume("127.0.0.1", server_->port(), "", "s999", 0.2, &res, &why, 50));
+  EXPECT_NE(why.find("session_not_found"), std::string::npos) << why;
+  EXPECT_TRUE(call(a, "session.close", {{"session", sa}}).msg.contains("result"));
+}
+
 TEST_F(ServerTest, SessionLimit) {
   Client c;
   connect(&c);

@@ -1,6 +1,10 @@
 // The blocking faep/1 client (client.h).
 #include "faep/client/client.h"
 
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
 #include <boost/asio.hpp>
 
 namespace faep::client {
@@ -158,6 +162,50 @@ bool Client::callOk(const std::string& method, const json& params, json* result,
   }
   if (result) *result = reply.msg["result"];
   return true;
+}
+
+bool Client::resumeSession(const std::string& session_id, ResumedSession* out, std::string* why,
+                           std::string* error_class) {
+  if (error_class) error_class->clear();
+  if (session_id.empty()) {
+    if (why) *why = "session.resume: the session id is empty (expected an id such as \"s1\")";
+    if (error_class) *error_class = "invalid_params";
+    return false;
+  }
+  Message reply;
+  if (!call("session.resume", {{"session", session_id}}, &reply, why)) return false;
+  if (reply.isError()) {
+    const json& e = reply.msg["error"];
+    if (error_class) *error_class = e.value("class", "");
+    if (why) *why = "session.resume: " + e.value("class", "") + ": " + e.value("message", "");
+    return false;
+  }
+  const json& r = reply.msg["result"];
+  if (out) {
+    out->session = r.value("session", session_id);
+    out->state = r.value("state", "");
+    out->frames = r.value("frames", 0);
+    out->last_stamp_s = r.value("last_stamp", 0.0);
+    out->explored_volume_m3 = r.value("explored_volume_m3", 0.0);
+  }
+  return true;
+}
+
+bool Client::reconnectAndResume(const std::string& host, uint16_t port, const std::string& token,
+                                const std::string& session_id, double timeout_s, ResumedSession* out,
+                                std::string* why, int retry_ms) {
+  const auto t0 = std::chrono::steady_clock::now();
+  std::string last = "not tried";
+  for (;;) {
+    close();
+    std::string w;
+    if (connect(host, port, &w, token) && resumeSession(session_id, out, &w)) return true;
+    last = w;
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= timeout_s) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::max(1, retry_ms)));
+  }
+  if (why) *why = "could not resume " + session_id + " within " + std::to_string(timeout_s) + " s: " + last;
+  return false;
 }
 
 bool Client::next(Message* m, std::string* why) {

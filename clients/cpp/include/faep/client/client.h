@@ -19,6 +19,16 @@ struct Message {
   bool isError() const { return msg.contains("error"); }
 };
 
+// session.resume's reply: where the server's copy of the session ends, so the caller knows which
+// frames to send again.
+struct ResumedSession {
+  std::string session;
+  std::string state;           // "idle", "exploring", "finished"
+  int frames = 0;              // frames the server has integrated
+  double last_stamp_s = 0.0;   // stamp of the last of them
+  double explored_volume_m3 = 0.0;
+};
+
 // "host:port" -> host, port; false when malformed.
 bool parseHostPort(const std::string& text, std::string* host, uint16_t* port);
 
@@ -44,6 +54,17 @@ class Client {
   // Like call() but fails (with the error's message) when the reply is an error.
   bool callOk(const std::string& method, const json& params, json* result, std::string* why,
               const std::string& attachment = "");
+  // Takes over a detached session of a crash-safe server (`faep serve --state-dir`): one restored
+  // after a restart, or one left by a connection that vanished. False with why = "session.resume:
+  // <class>: <message>" on an error reply (error_class, when given, gets the class alone:
+  // session_not_found, wrong_state, ...) or a transport failure (error_class "").
+  bool resumeSession(const std::string& session_id, ResumedSession* out, std::string* why,
+                     std::string* error_class = nullptr);
+  // After a lost connection: close, connect again and resume the session, retrying every
+  // retry_ms until timeout_s has passed. why holds the last failure.
+  bool reconnectAndResume(const std::string& host, uint16_t port, const std::string& token,
+                          const std::string& session_id, double timeout_s, ResumedSession* out, std::string* why,
+                          int retry_ms = 100);
   // The next message: a queued notification first, else from the socket. False on EOF / error.
   bool next(Message* m, std::string* why);
   std::deque<Message>& pending() { return pending_; }
