@@ -99,6 +99,7 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("pair_fail_penalty_m", c.pair_fail_penalty_m);
   b("refine_max_expansions", c.refine_max_expansions);
   b("refine_detour_factor", c.refine_detour_factor);
+  b("search_threads", c.search_threads);
   b.section("atsp", [&](B& s) { bindAtsp(s, c.atsp); });
 }
 

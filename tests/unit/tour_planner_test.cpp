@@ -87,3 +87,42 @@ TEST_F(TourPlannerTest, PlanPicksAReachableViewpoint) {
 }
 
 }  // namespace
+
+// The pair and first-row searches run on tour.search_threads threads: the matrix must not depend
+// on how many. A wall with a gap makes some of them real A* searches.
+TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
+  const Vec3i n = map_->sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        const Vec3 p = map_->indexToWorld(idx);
+        if (map_->isInBox(idx) && p.x() > 2.2 && p.x() < 2.4 && p.y() < 6.0) map_->setOccupancy(idx, Occupancy::kOccupied);
+      }
+  finder_->update(*map_, map_->explorationBox());
+  ASSERT_GE(finder_->frontiers().size(), 2u);
+  std::vector<const faep::frontier::Frontier*> clusters;
+  for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
+  const TourState state{Vec3(3.1, 2, 1), Vec3::Zero(), 0.0};  // between the wall and the frontier
+  Eigen::MatrixXd ref;
+  for (int threads : {1, 2, 5}) {
+    TourConfig cfg;
+    cfg.search_threads = threads;
+    TourPlanner tour(cfg, 2.0, 1.0, /*faep_terms=*/true);
+    tour.updateCosts(*map_, *finder_);
+    const Eigen::MatrixXd m = tour.costMatrix(*map_, clusters, state);
+    if (threads == 1) {
+      ref = m;
+      // The viewpoint behind the wall is reached around its end at y = 6: far longer than straight.
+      bool detour = false;
+      for (size_t k = 0; k < clusters.size(); ++k) {
+        const auto& vp = clusters[k]->viewpoints.front();
+        if (vp.p_W.x() < 2.2 && vp.p_W.y() < 6.0 && m(0, k + 1) > (vp.p_W - state.p_W).norm() / 2.0 + 1.0) detour = true;
+      }
+      EXPECT_TRUE(detour);
+      continue;
+    }
+    ASSERT_EQ(m.rows(), ref.rows());
+    EXPECT_EQ((m - ref).cwiseAbs().maxCoeff(), 0.0) << threads << " threads";
+  }
+}

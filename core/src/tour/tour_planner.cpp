@@ -7,6 +7,7 @@
 #include <set>
 #include <sstream>
 
+#include "faep/common/parallel.h"
 #include "faep/motion/astar.h"
 #include "faep/tour/cost_terms.h"
 
@@ -29,6 +30,7 @@ bool TourConfig::IsValid(std::string* why) const {
   else if (refine_max_expansions < 0) os << "tour.refine_max_expansions = " << refine_max_expansions << " must be >= 0";
   else if (!(refine_detour_factor >= 1)) os << "tour.refine_detour_factor = " << refine_detour_factor << " must be >= 1";
   else if (!(pair_fail_penalty_m >= 0)) os << "tour.pair_fail_penalty_m = " << pair_fail_penalty_m << " must be >= 0";
+  else if (search_threads < 1 || search_threads > 64) os << "tour.search_threads = " << search_threads << " must be in [1, 64]";
   if (!os.str().empty()) {
     if (why) *why = os.str();
     return false;
@@ -82,18 +84,18 @@ double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::Fr
     else ++it;
   }
   const auto& fs = finder.frontiers();
-  for (size_t i = 0; i < fs.size(); ++i) {
-    for (size_t j = 0; j < fs.size(); ++j) {
-      if (fs[i].uid >= fs[j].uid) continue;
-      const auto key = std::make_pair(fs[i].uid, fs[j].uid);
-      if (pair_cost_.count(key)) continue;
-      const auto& a = fs[i].viewpoints.front();
-      const auto& b = fs[j].viewpoints.front();
-      // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb(V_k1, V_k2).
-      pair_cost_[key] = timeLowerBound(pathLength(map, a.p_W, b.p_W), a.yaw_rad, b.yaw_rad, v_max_mps_,
-                                       yaw_rate_max_radps_);
-    }
-  }
+  std::vector<std::pair<size_t, size_t>> todo;  // new pairs (i, j), uid_i < uid_j
+  for (size_t i = 0; i < fs.size(); ++i)
+    for (size_t j = 0; j < fs.size(); ++j)
+      if (fs[i].uid < fs[j].uid && !pair_cost_.count({fs[i].uid, fs[j].uid})) todo.emplace_back(i, j);
+  std::vector<double> costs(todo.size());
+  parallelFor(todo.size(), config_.search_threads, [&](size_t k) {
+    const auto& a = fs[todo[k].first].viewpoints.front();
+    const auto& b = fs[todo[k].second].viewpoints.front();
+    // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb(V_k1, V_k2).
+    costs[k] = timeLowerBound(pathLength(map, a.p_W, b.p_W), a.yaw_rad, b.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
+  });
+  for (size_t k = 0; k < todo.size(); ++k) pair_cost_[{fs[todo[k].first].uid, fs[todo[k].second].uid}] = costs[k];
   return sw.elapsedMs();
 }
 
@@ -123,7 +125,8 @@ Eigen::MatrixXd TourPlanner::costMatrix(const map::OccupancyMap& map,
                                         const TourState& state) const {
   const int n = static_cast<int>(clusters.size());
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(n + 1, n + 1);  // FUEL Eq. (6): M(k, 0) = 0
-  for (int k = 0; k < n; ++k) m(0, k + 1) = firstRowEntry(map, *clusters[k], state);
+  parallelFor(static_cast<size_t>(n), config_.search_threads,
+              [&](size_t k) { m(0, k + 1) = firstRowEntry(map, *clusters[k], state); });
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const uint64_t a = std::min(clusters[i]->uid, clusters[j]->uid), b = std::max(clusters[i]->uid, clusters[j]->uid);

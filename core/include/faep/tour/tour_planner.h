@@ -57,6 +57,9 @@ struct TourConfig {
   // searches there by 1 ms each; without a bound the refinement dominated the replan).
   int refine_max_expansions = 300;
   double refine_detour_factor = 1.5;
+  // Threads for the new pairs' and the first row's path searches (independent; the costs do not
+  // depend on the number of threads). 1 = FUEL's single thread.
+  int search_threads = 2;
   // The ATSP solver. The default is deterministic (no time limit; iteration caps).
   AtspConfig atsp = [] {
     AtspConfig c;
