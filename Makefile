@@ -5,7 +5,7 @@ FAEP := $(BUILD_DIR)/bin/faep
 # Sanitizer build (clang, ASan + UBSan), shared by `make test-asan` and `make fuzz`.
 ASAN_DIR ?= build-asan
 SANITIZE_FLAGS := -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
-# ThreadSanitizer build (clang) of the server and the live-mode tests, `make test-tsan`.
+# ThreadSanitizer build (clang) of the server, the live-mode and the parallel-search tests, `make test-tsan`.
 TSAN_DIR ?= build-tsan
 TSAN_FLAGS := -O1 -g -fsanitize=thread -fno-omit-frame-pointer
 FUZZ_SECONDS ?= 60
@@ -48,12 +48,12 @@ configure-tsan: deps
 	  -DCMAKE_CXX_FLAGS="$(TSAN_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
 	  -DFAEP_BUILD_BENCH=OFF > $(TSAN_DIR).configure.log 2>&1 || (cat $(TSAN_DIR).configure.log; exit 1)
 
-# The live-mode tests (planner thread beside ingestion, LiveIngest hand-overs) and the server
-# tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
+# The live-mode tests (planner thread beside ingestion, LiveIngest hand-overs), the tour's parallel
+# path searches and the server tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
 # makes it exit non-zero (not part of `make test`).
 test-tsan: configure-tsan
-	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test
-	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest"
+	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test tour_planner_test parallel_test
+	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest|TourPlanner|ParallelFor"
 
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
 # seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions).
