@@ -39,6 +39,7 @@ struct BenchArgs {
   double time_limit_s = 1200.0;
   std::string compute_time = "measured";
   std::string config;
+  bool resume = false;
 };
 
 std::vector<std::string> splitList(const std::string& text) {
@@ -69,6 +70,7 @@ struct Job {
 // What the table and the page keep of one run.
 struct JobResult {
   bool ok = false;
+  bool reused = false;  // read back from DIR/runs/LABEL/bench-run.json (--resume)
   std::string error;
   std::string dir;
   sim::RunReport report;  // flown and progress kept for the page
@@ -100,10 +102,10 @@ class ProgressLine {
       std::fprintf(stderr, "\r\033[K");
     }
     if (r.ok) {
-      std::fprintf(stderr, "[%zu/%zu] %s: %s after %.1f s, %.1f m, %.1f m3 (coverage %.3f), %d collisions, wall %.1f s\n",
+      std::fprintf(stderr, "[%zu/%zu] %s: %s after %.1f s, %.1f m, %.1f m3 (coverage %.3f), %d collisions, wall %.1f s%s\n",
                    done_, total_, label.c_str(), r.report.termination.c_str(), r.report.exploration_time_s,
                    r.report.flight_distance_m, r.report.explored_volume_m3, r.report.coverage_ratio,
-                   r.report.collisions, r.report.wall_time_s);
+                   r.report.collisions, r.report.wall_time_s, r.reused ? " (reused)" : "");
     } else {
       std::fprintf(stderr, "[%zu/%zu] %s: FAILED: %s\n", done_, total_, label.c_str(), r.error.c_str());
     }
@@ -153,6 +155,93 @@ JobResult runJob(const Job& job, const BenchArgs& args, const sim::RunConfig& ba
     r.error = e.what();
   }
   return r;
+}
+
+// --resume: each finished run leaves DIR/runs/LABEL/bench-run.json with what the table and the
+// page need (report, progress, thinned path, top-down map) and the key it was run with. A later
+// bench with --resume reads a run back instead of flying it again when the key is the same: scene
+// argument, planner, seed, time limit, compute-time mode and the whole configuration. It cannot
+// see a change of the faep binary itself.
+json runKey(const Job& job, const BenchArgs& args, const json& config_json) {
+  return {{"scene", job.scene_arg}, {"planner", job.planner}, {"seed", job.seed},
+          {"time_limit_s", args.time_limit_s}, {"compute_time", args.compute_time}, {"config", config_json}};
+}
+
+void writeRunCache(const JobResult& r, const json& key) {
+  json progress = json::array(), flown = json::array();
+  for (const auto& p : r.report.progress) progress.push_back({p.t_s, p.explored_volume_m3, p.coverage_ratio, p.frontiers});
+  for (const auto& f : r.report.flown) flown.push_back({f.t_s, f.p_W.x(), f.p_W.y(), f.p_W.z()});
+  const json doc = {{"format", "faep-bench-run/1"},
+                    {"key", key},
+                    {"report", proto::reportToJson(r.report)},
+                    {"progress", progress},
+                    {"flown", flown},
+                    {"grid", {{"nx", r.nx}, {"ny", r.ny}, {"res", r.res}, {"cells", r.grid}}},
+                    {"box", {{"min", {r.box.min_m.x(), r.box.min_m.y(), r.box.min_m.z()}},
+                             {"max", {r.box.max_m.x(), r.box.max_m.y(), r.box.max_m.z()}}}}};
+  const std::string path = r.dir + "/bench-run.json", tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp);
+    if (!out) throw CommandError("cannot write '" + tmp + "'");
+    out << doc.dump() << "\n";
+    if (!out) throw CommandError("cannot write '" + tmp + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw CommandError("cannot rename '" + tmp + "' to '" + path + "': " + ec.message());
+}
+
+// The cached run of dir when its key matches; false (with why) when absent, unreadable or stale.
+bool readRunCache(const std::string& dir, const json& key, JobResult* r, std::string* why) {
+  const std::string path = dir + "/bench-run.json";
+  std::ifstream in(path);
+  if (!in) {
+    *why = "no " + path;
+    return false;
+  }
+  try {
+    const json doc = json::parse(in);
+    if (doc.value("format", "") != "faep-bench-run/1") {
+      *why = path + ": format is not faep-bench-run/1";
+      return false;
+    }
+    if (doc.at("key") != key) {
+      *why = path + ": run with other options or configuration";
+      return false;
+    }
+    r->report = proto::reportFromJson(doc.at("report"));
+    for (const auto& p : doc.at("progress")) {
+      sim::ProgressSample s;
+      s.t_s = p.at(0).get<double>();
+      s.explored_volume_m3 = p.at(1).get<double>();
+      s.coverage_ratio = p.at(2).get<double>();
+      s.frontiers = p.at(3).get<int>();
+      r->report.progress.push_back(s);
+    }
+    for (const auto& f : doc.at("flown")) {
+      sim::FlownSample s;  // the page needs the path only: velocity and yaw are not kept
+      s.t_s = f.at(0).get<double>();
+      s.p_W = Vec3(f.at(1).get<double>(), f.at(2).get<double>(), f.at(3).get<double>());
+      r->report.flown.push_back(s);
+    }
+    const json& g = doc.at("grid");
+    r->nx = g.at("nx").get<int>();
+    r->ny = g.at("ny").get<int>();
+    r->res = g.at("res").get<double>();
+    r->grid = g.at("cells").get<std::string>();
+    const json& b = doc.at("box");
+    for (int k = 0; k < 3; ++k) {
+      r->box.min_m[k] = b.at("min").at(k).get<double>();
+      r->box.max_m[k] = b.at("max").at(k).get<double>();
+    }
+  } catch (const json::exception& e) {
+    *why = path + ": " + e.what();
+    return false;
+  }
+  r->dir = dir;
+  r->ok = true;
+  r->reused = true;
+  return true;
 }
 
 // Per (scene, method): the runs' values of one measure.
@@ -447,6 +536,7 @@ void runBench(const BenchArgs& args) {
   if (ec) throw CommandError("cannot create '" + args.out + "/runs': " + ec.message());
 
   auto sceneLabel = [](const std::string& s) { return sanitize(fs::path(s).stem().string()); };
+  const json config_json = proto::configToJson(config);
   std::vector<JobResult> results(jobs.size());
   std::atomic<size_t> next{0};
   ProgressLine progress(jobs.size());
@@ -454,15 +544,28 @@ void runBench(const BenchArgs& args) {
     for (size_t i = next++; i < jobs.size(); i = next++) {
       const Job& j = jobs[i];
       const std::string label = sceneLabel(j.scene_arg) + "-" + sanitize(j.planner) + "-s" + std::to_string(j.seed);
+      const std::string dir = args.out + "/runs/" + label;
+      const json key = runKey(j, args, config_json);
       progress.started(label);
-      results[i] = runJob(j, args, config, args.out + "/runs/" + label);
-      // The page needs progress and a thinned path only.
-      auto& flown = results[i].report.flown;
-      if (flown.size() > 6000) {
-        std::vector<sim::FlownSample> thin;
-        const size_t stride = flown.size() / 3000;
-        for (size_t k = 0; k < flown.size(); k += stride) thin.push_back(flown[k]);
-        flown.swap(thin);
+      std::string stale;
+      if (!(args.resume && readRunCache(dir, key, &results[i], &stale))) {
+        if (args.resume) std::fprintf(stderr, "faep bench: %s runs again: %s\n", label.c_str(), stale.c_str());
+        results[i] = runJob(j, args, config, dir);
+        // The page needs progress and a thinned path only.
+        auto& flown = results[i].report.flown;
+        if (flown.size() > 6000) {
+          std::vector<sim::FlownSample> thin;
+          const size_t stride = flown.size() / 3000;
+          for (size_t k = 0; k < flown.size(); k += stride) thin.push_back(flown[k]);
+          flown.swap(thin);
+        }
+        if (results[i].ok) {
+          try {
+            writeRunCache(results[i], key);
+          } catch (const std::exception& e) {
+            std::fprintf(stderr, "faep bench: %s (the run is kept, --resume will fly it again)\n", e.what());
+          }
+        }
       }
       progress.finished(label, results[i]);
     }
@@ -495,8 +598,9 @@ void runBench(const BenchArgs& args) {
   writeSummaryAndPage(args.out, groups, args, skipped, failed, config);
   std::ifstream in(args.out + "/table.md");
   std::cout << in.rdbuf();
-  std::printf("\nbench: %zu runs (%zu failed); %s/table.md, table.csv, summary.json, index.html\n", jobs.size(),
-              failed.size(), args.out.c_str());
+  const size_t reused = static_cast<size_t>(std::count_if(results.begin(), results.end(), [](const JobResult& r) { return r.reused; }));
+  std::printf("\nbench: %zu runs (%zu reused, %zu failed); %s/table.md, table.csv, summary.json, index.html\n",
+              jobs.size(), reused, failed.size(), args.out.c_str());
   if (!failed.empty()) throw CommandError(std::to_string(failed.size()) + " run(s) failed", 1);
 }
 
@@ -518,6 +622,9 @@ void setupBench(CLI::App& app) {
   sub->add_option("--compute-time", args->compute_time,
                   "Planning latency charged in simulated time: measured, zero or seconds")
       ->capture_default_str();
+  sub->add_flag("--resume", args->resume,
+               "Reuse the runs DIR/runs already holds from a bench with the same options and configuration "
+               "(an interrupted bench goes on where it stopped; a changed faep binary is not detected)");
   sub->add_option("--config", args->config, "JSON file with a partial configuration override (see faep config --dump)");
   sub->callback([args] { runBench(*args); });
 }

@@ -391,4 +391,35 @@ json reportToJson(const sim::RunReport& r) {
   return j;
 }
 
+sim::RunReport reportFromJson(const json& j) {
+  sim::RunReport r;
+  r.scene = j.at("scene").get<std::string>();
+  r.planner = j.at("planner").get<std::string>();
+  r.seed = j.at("seed").get<uint64_t>();
+  r.exploration_time_s = j.at("exploration_time_s").get<double>();
+  r.flight_distance_m = j.at("flight_distance_m").get<double>();
+  r.explored_volume_m3 = j.at("explored_volume_m3").get<double>();
+  r.coverage_ratio = j.at("coverage_ratio").get<double>();
+  r.termination = j.at("termination").get<std::string>();
+  r.termination_detail = j.value("termination_detail", "");
+  r.collisions = j.at("collisions").get<int>();
+  r.replans = j.value("replans", 0);
+  r.plan_failures = j.value("plan_failures", 0);
+  r.late_plans = j.value("late_plans", 0);
+  r.stops = j.value("stops", 0);
+  const json stages = j.value("stage_ms", json::object());  // named: items() of a temporary dangles
+  for (const auto& [name, s] : stages.items())
+    r.stage_ms[name] = StageStats{s.at("mean").get<double>(), s.at("p95").get<double>(), s.at("max").get<double>(),
+                                  s.at("count").get<int>()};
+  r.max_speed_mps = j.value("max_speed_mps", 0.0);
+  r.max_acc_mps2 = j.value("max_acc_mps2", 0.0);
+  r.max_yaw_rate_radps = j.value("max_yaw_rate_radps", 0.0);
+  r.wall_time_s = j.value("wall_time_s", 0.0);
+  r.realtime_factor = j.value("realtime_factor", 0.0);
+  r.frames_integrated = j.value("frames_integrated", 0);
+  r.observable_voxels = j.value("observable_voxels", size_t{0});
+  r.box_volume_m3 = j.value("box_volume_m3", 0.0);
+  return r;
+}
+
 }  // namespace faep::proto

@@ -89,3 +89,30 @@ TEST(BenchCli, RejectsUnknownPlanner) {
 }
 
 }  // namespace
+
+// --resume reads finished runs back (same table) and flies again what ran with other options.
+TEST(BenchCli, ResumeReusesRunsWithTheSameOptionsOnly) {
+  const fs::path dir = fs::temp_directory_path() / ("faep_test_bench_resume_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string base = "bench --scenes maze --planners classic --seeds 1 --compute-time zero --out " + dir.string();
+  const RunResult first = run(base + " --time-limit-s 20");
+  ASSERT_EQ(first.exit_code, 0) << first.output;
+  ASSERT_TRUE(fs::exists(dir / "runs/maze-classic-s1/bench-run.json"));
+  const std::string table = readText(dir / "table.csv");
+  const std::string summary = readText(dir / "summary.json");
+
+  const RunResult again = run(base + " --time-limit-s 20 --resume");
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("(reused)"), std::string::npos) << again.output;
+  EXPECT_NE(again.output.find("1 runs (1 reused, 0 failed)"), std::string::npos) << again.output;
+  EXPECT_EQ(readText(dir / "table.csv"), table);
+  // The page data and the summary come back too (the report's wall time included).
+  EXPECT_EQ(readText(dir / "summary.json"), summary);
+
+  // Another time limit is another run.
+  const RunResult other = run(base + " --time-limit-s 10 --resume");
+  ASSERT_EQ(other.exit_code, 0) << other.output;
+  EXPECT_EQ(other.output.find("(reused)"), std::string::npos) << other.output;
+  EXPECT_NE(readText(dir / "table.csv"), table);
+  fs::remove_all(dir);
+}

@@ -19,5 +19,8 @@ bool applyConfigFile(const std::string& path, sim::RunConfig* config, std::strin
 
 // The report.json document of a run.
 nlohmann::json reportToJson(const sim::RunReport& report);
+// Its inverse (progress and flown samples are not in the document and stay empty). Throws
+// nlohmann::json::exception when a field has the wrong type.
+sim::RunReport reportFromJson(const nlohmann::json& j);
 
 }  // namespace faep::proto
