@@ -40,3 +40,8 @@ add_test(NAME python_client_unittest
 set_tests_properties(python_client_unittest PROPERTIES
   ENVIRONMENT "FAEP_BIN=${CMAKE_BINARY_DIR}/bin/faep;PYTHONPATH=${CMAKE_SOURCE_DIR}/clients/python"
   TIMEOUT 600)
+# deploy/faep.service checked by systemd-analyze (verify and the hardening score); skipped when
+# systemd-analyze is not installed.
+add_test(NAME deploy_service_unit_check
+  COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-service-unit ${CMAKE_BINARY_DIR}/bin/faep)
+set_tests_properties(deploy_service_unit_check PROPERTIES SKIP_RETURN_CODE 77)
