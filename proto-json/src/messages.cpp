@@ -392,13 +392,29 @@ std::shared_ptr<const planner::Trajectory> trajectoryFromJson(const json& j, std
       return nullptr;
     }
     auto traj = std::make_shared<planner::PiecewiseTrajectory>(start);
-    for (const json& s : j.at("segments")) {
+    const json& segments = j.at("segments");
+    if (!segments.is_array()) badField("params.segments", "expected an array of segments");
+    // Exact shapes before any element access: a const json operator[] past the end is undefined
+    // (found by fuzz/fuzz_protocol.cpp: a segment with two position rows).
+    auto numbers = [](const json& a, size_t n, const char* what) {
+      if (!a.is_array() || a.size() != n) badField(std::string("params.segments[].") + what, "expected " + std::to_string(n) + " numbers");
+      for (const json& v : a)
+        if (!v.is_number()) badField(std::string("params.segments[].") + what, "expected numbers");
+    };
+    for (const json& s : segments) {
+      if (!s.is_object()) badField("params.segments", "expected objects");
       planner::PiecewiseTrajectory::Segment seg;
       seg.duration_s = s.at("duration_s").get<double>();
       if (!(std::isfinite(seg.duration_s) && seg.duration_s >= 0)) badField("params.segments", "duration_s must be >= 0");
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 4; ++c) seg.pos_coeffs(r, c) = s.at("position_coeffs")[r][c].get<double>();
-      for (int c = 0; c < 4; ++c) seg.yaw_coeffs(c) = s.at("yaw_coeffs")[c].get<double>();
+      const json& pos = s.at("position_coeffs");
+      if (!pos.is_array() || pos.size() != 3) badField("params.segments[].position_coeffs", "expected 3 rows (x, y, z) of 4 numbers");
+      for (int r = 0; r < 3; ++r) {
+        numbers(pos[r], 4, "position_coeffs[]");
+        for (int c = 0; c < 4; ++c) seg.pos_coeffs(r, c) = pos[r][c].get<double>();
+      }
+      const json& yaw = s.at("yaw_coeffs");
+      numbers(yaw, 4, "yaw_coeffs");
+      for (int c = 0; c < 4; ++c) seg.yaw_coeffs(c) = yaw[c].get<double>();
       traj->addSegment(seg);
     }
     return traj;
