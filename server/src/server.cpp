@@ -1197,13 +1197,18 @@ class Connection : public std::enable_shared_from_this<Connection> {
     }
     std::lock_guard<std::mutex> lock(s->shared_mu);
     if (!r.termination.empty()) {
-      s->finished = true;
-      s->exploring = false;
-      s->exploring_flag = false;
-      s->termination = r.termination;
-      s->termination_detail = r.termination_detail;
+      markFinished(s.get(), r);
     }
     if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(s, stamp, nullptr, &r);
+  }
+
+  // The exploration of s ended with r's termination (callers hold what guards these fields).
+  static void markFinished(Session* s, const sim::StepResult& r) {
+    s->finished = true;
+    s->exploring = false;
+    s->exploring_flag = false;
+    s->termination = r.termination;
+    s->termination_detail = r.termination_detail;
   }
 
   // Worker thread, lockstep: after a frame, the policy step at its stamp (when exploring) and the
@@ -1236,11 +1241,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
         result["plan"] = plan;
       }
       if (!r.termination.empty()) {
-        s->finished = true;
-        s->exploring = false;
-        s->exploring_flag = false;
-        s->termination = r.termination;
-        s->termination_detail = r.termination_detail;
+        markFinished(s.get(), r);
         result["termination"] = r.termination;
       }
       if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(s, stamp, &u, &r);

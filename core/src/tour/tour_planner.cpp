@@ -89,14 +89,17 @@ double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::Fr
     for (size_t j = 0; j < fs.size(); ++j)
       if (fs[i].uid < fs[j].uid && !pair_cost_.count({fs[i].uid, fs[j].uid})) todo.emplace_back(i, j);
   std::vector<double> costs(todo.size());
-  parallelFor(todo.size(), config_.search_threads, [&](size_t k) {
-    const auto& a = fs[todo[k].first].viewpoints.front();
-    const auto& b = fs[todo[k].second].viewpoints.front();
-    // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb(V_k1, V_k2).
-    costs[k] = timeLowerBound(pathLength(map, a.p_W, b.p_W), a.yaw_rad, b.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
-  });
+  parallelFor(todo.size(), config_.search_threads,
+              [&](size_t k) { costs[k] = pairCost(map, fs[todo[k].first], fs[todo[k].second]); });
   for (size_t k = 0; k < todo.size(); ++k) pair_cost_[{fs[todo[k].first].uid, fs[todo[k].second].uid}] = costs[k];
   return sw.elapsedMs();
+}
+
+double TourPlanner::pairCost(const map::OccupancyMap& map, const frontier::Frontier& a,
+                             const frontier::Frontier& b) const {
+  const auto& va = a.viewpoints.front();
+  const auto& vb = b.viewpoints.front();
+  return timeLowerBound(pathLength(map, va.p_W, vb.p_W), va.yaw_rad, vb.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
 }
 
 const frontier::Viewpoint& TourPlanner::topViewpoint(const frontier::Frontier& f, const Vec3& p0) const {
@@ -131,14 +134,7 @@ Eigen::MatrixXd TourPlanner::costMatrix(const map::OccupancyMap& map,
     for (int j = i + 1; j < n; ++j) {
       const uint64_t a = std::min(clusters[i]->uid, clusters[j]->uid), b = std::max(clusters[i]->uid, clusters[j]->uid);
       auto it = pair_cost_.find({a, b});
-      double c;
-      if (it != pair_cost_.end()) {
-        c = it->second;
-      } else {
-        const auto& va = clusters[i]->viewpoints.front();
-        const auto& vb = clusters[j]->viewpoints.front();
-        c = timeLowerBound(pathLength(map, va.p_W, vb.p_W), va.yaw_rad, vb.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
-      }
+      const double c = it != pair_cost_.end() ? it->second : pairCost(map, *clusters[i], *clusters[j]);
       m(i + 1, j + 1) = m(j + 1, i + 1) = c;  // FUEL Eq. (5)
     }
   }

@@ -118,6 +118,8 @@ class TourPlanner {
 
  private:
   const frontier::Viewpoint& topViewpoint(const frontier::Frontier& f, const Vec3& p0) const;
+  // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb between the clusters' top viewpoints.
+  double pairCost(const map::OccupancyMap& map, const frontier::Frontier& a, const frontier::Frontier& b) const;
   std::vector<frontier::Viewpoint> refineLocal(const map::OccupancyMap& map,
                                                const std::vector<const frontier::Frontier*>& ordered,
                                                const TourState& state) const;
