@@ -5,7 +5,7 @@
 #include <cmath>
 #include <queue>
 #include <sstream>
-#include <unordered_map>
+#include <limits>
 
 #include "faep/common/voxel_ray.h"
 
@@ -74,6 +74,75 @@ struct OpenEntry {
   int64_t key;
   bool operator>(const OpenEntry& o) const { return f > o.f || (f == o.f && key > o.key); }
 };
+
+// The search's node table: open addressing (linear probing) on the voxel key, emptied in O(1) by
+// a generation stamp, kept per thread so searches reuse its memory. std::unordered_map spent
+// about a third of each expansion in allocation and prime-modulo hashing.
+class NodeTable {
+ public:
+  struct Node {
+    int64_t key;
+    double g;
+    int64_t parent;
+    uint32_t stamp;
+    bool closed;
+  };
+  void reset() {
+    if (slots_.empty()) resize(1 << 10);
+    if (++stamp_ == 0) {  // the stamp wrapped: clear for real
+      for (Node& n : slots_) n.stamp = 0;
+      stamp_ = 1;
+    }
+    size_ = 0;
+  }
+  // The node with this key, or nullptr.
+  Node* find(int64_t key) {
+    for (size_t i = slot(key);; i = (i + 1) & mask_) {
+      Node& n = slots_[i];
+      if (n.stamp != stamp_) return nullptr;
+      if (n.key == key) return &n;
+    }
+  }
+  // The node with this key, inserted (g = +inf, open) when absent. Pointers stay valid until the
+  // next insertion.
+  Node& findOrInsert(int64_t key) {
+    if (2 * (size_ + 1) > slots_.size()) resize(2 * slots_.size());
+    for (size_t i = slot(key);; i = (i + 1) & mask_) {
+      Node& n = slots_[i];
+      if (n.stamp != stamp_) {
+        n = {key, std::numeric_limits<double>::infinity(), -1, stamp_, false};
+        ++size_;
+        return n;
+      }
+      if (n.key == key) return n;
+    }
+  }
+
+ private:
+  size_t slot(int64_t key) const {
+    return static_cast<size_t>((static_cast<uint64_t>(key) * 0x9E3779B97F4A7C15ull) >> shift_) & mask_;
+  }
+  void resize(size_t capacity) {
+    std::vector<Node> old;
+    old.swap(slots_);
+    const uint32_t old_stamp = stamp_;
+    slots_.assign(capacity, Node{0, 0.0, -1, 0, false});
+    mask_ = capacity - 1;
+    shift_ = 64 - static_cast<int>(std::log2(static_cast<double>(capacity)));
+    stamp_ = 1;
+    size_ = 0;
+    for (const Node& n : old)
+      if (n.stamp == old_stamp && old_stamp != 0) {
+        Node& m = findOrInsert(n.key);
+        m = n;
+        m.stamp = stamp_;
+      }
+  }
+  std::vector<Node> slots_;
+  size_t mask_ = 0, size_ = 0;
+  int shift_ = 64;
+  uint32_t stamp_ = 0;
+};
 }  // namespace
 
 PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& goal_W, const AstarConfig& config) {
@@ -93,11 +162,13 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
     return result;
   }
   const double escape2 = std::pow(config.start_escape_radius_m / res, 2);
+  // Near the start a voxel need only be free (start_escape_radius_m).
   auto passable = [&](const Vec3i& idx) {
     if (isTraversable(map, idx)) return true;
     return map.isInMap(idx) && map.occupancy(idx) == Occupancy::kFree && (idx - start).squaredNorm() <= escape2;
   };
   const Vec3i size = map.sizeVoxels();
+  const int64_t stride_x = static_cast<int64_t>(size.y()) * size.z(), stride_y = size.z();
   auto keyOf = [&](const Vec3i& i) -> int64_t {
     return (static_cast<int64_t>(i.x()) * size.y() + i.y()) * size.z() + i.z();
   };
@@ -109,25 +180,46 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
   };
   auto heuristic = [&](const Vec3i& i) { return config.lambda_heu * (i - goal).cast<double>().norm() * res; };
 
-  struct NodeInfo {
-    double g;
-    int64_t parent;
-    bool closed;
+  // The 26 moves: direction, key offset of one voxel along it, and the move's length.
+  struct Move {
+    Vec3i dir;
+    int64_t unit_offset;
+    double length;
   };
-  std::unordered_map<int64_t, NodeInfo> nodes;
-  nodes.reserve(4096);
+  Move moves[26];
+  int nm = 0;
+  for (int dx = -1; dx <= 1; ++dx)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (dx == 0 && dy == 0 && dz == 0) continue;
+        moves[nm++] = {Vec3i(dx, dy, dz), dx * stride_x + dy * stride_y + dz,
+                       step * res * std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz))};
+      }
+  // A node whose every move and the voxels between stay inside the map and outside the escape
+  // ball checks voxels by key alone (the fast path); the others use passable().
+  const double escape_reach = std::sqrt(escape2) + std::sqrt(3.0) * step + 1.0;
+  auto interior = [&](const Vec3i& c) {
+    return (c.array() >= step).all() && (c.array() < size.array() - step).all() &&
+           (c - start).cast<double>().squaredNorm() > escape_reach * escape_reach;
+  };
+
+  thread_local NodeTable nodes;
+  nodes.reset();
   std::priority_queue<OpenEntry, std::vector<OpenEntry>, std::greater<OpenEntry>> open;
   const int64_t start_key = keyOf(start);
-  nodes[start_key] = {0.0, -1, false};
+  {
+    NodeTable::Node& s = nodes.findOrInsert(start_key);
+    s.g = 0.0;
+  }
   open.push({heuristic(start), 0.0, start_key});
   // Within one step of the goal (or in line of sight at the end) the search connects to it.
   int64_t reached = -1;
   while (!open.empty()) {
     const OpenEntry top = open.top();
     open.pop();
-    NodeInfo& info = nodes[top.key];
-    if (info.closed || top.g > info.g) continue;
-    info.closed = true;
+    NodeTable::Node* info = nodes.find(top.key);
+    if (info->closed || top.g > info->g) continue;
+    info->closed = true;
     const Vec3i cur = fromKey(top.key);
     if ((cur - goal).cwiseAbs().maxCoeff() <= step &&
         (step == 1 || lineOfSight(map, map.indexToWorld(cur), map.indexToWorld(goal)))) {
@@ -138,25 +230,31 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
       result.status = SearchStatus::kBudgetExceeded;
       return result;
     }
-    for (int dx = -1; dx <= 1; ++dx)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dz = -1; dz <= 1; ++dz) {
-          if (dx == 0 && dy == 0 && dz == 0) continue;
-          const Vec3i nb = cur + step * Vec3i(dx, dy, dz);
-          if (!passable(nb)) continue;
-          // On a coarse lattice the move passes the voxels cur + k (dx, dy, dz), k < step: check
-          // those (a full line-of-sight test per neighbour made each expansion ~5x dearer; the
-          // corner-touching voxels it adds lie inside the obstacle inflation anyway).
-          bool clear = true;
-          for (int k = 1; k < step && clear; ++k) clear = passable(cur + k * Vec3i(dx, dy, dz));
-          if (!clear) continue;
-          const double g = top.g + step * res * std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz));
-          const int64_t k = keyOf(nb);
-          auto it = nodes.find(k);
-          if (it != nodes.end() && (it->second.closed || it->second.g <= g)) continue;
-          nodes[k] = {g, top.key, false};
-          open.push({g + heuristic(nb), g, k});
-        }
+    const bool fast = interior(cur);
+    for (const Move& mv : moves) {
+      const int64_t k = top.key + step * mv.unit_offset;
+      if (fast) {
+        // On a coarse lattice the move passes the voxels cur + j (dx, dy, dz), j < step: check
+        // those (a full line-of-sight test per neighbour made each expansion ~5x dearer; the
+        // corner-touching voxels it adds lie inside the obstacle inflation anyway).
+        bool clear = map.isFreeUninflatedLinear(static_cast<size_t>(k));
+        for (int j = 1; j < step && clear; ++j)
+          clear = map.isFreeUninflatedLinear(static_cast<size_t>(top.key + j * mv.unit_offset));
+        if (!clear) continue;
+      } else {
+        const Vec3i nb = cur + step * mv.dir;
+        if (!passable(nb)) continue;
+        bool clear = true;
+        for (int j = 1; j < step && clear; ++j) clear = passable(cur + j * mv.dir);
+        if (!clear) continue;
+      }
+      const double g = top.g + mv.length;
+      NodeTable::Node& n = nodes.findOrInsert(k);
+      if (n.closed || n.g <= g) continue;
+      n.g = g;
+      n.parent = top.key;
+      open.push({g + heuristic(cur + step * mv.dir), g, k});
+    }
   }
   if (reached < 0) {
     result.status = SearchStatus::kNoPath;
@@ -164,7 +262,7 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
   }
   std::vector<Vec3> rev;
   rev.push_back(goal_W);
-  for (int64_t k = reached; k >= 0; k = nodes[k].parent) {
+  for (int64_t k = reached; k >= 0; k = nodes.find(k)->parent) {
     if (k == start_key) break;
     rev.push_back(map.indexToWorld(fromKey(k)));
   }

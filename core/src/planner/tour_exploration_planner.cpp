@@ -119,6 +119,14 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
 
   const tour::TourDecision d = tour_.plan(map, finder_, {req.p_W, req.v_W, req.yaw_rad});
   for (const auto& [k, v] : d.stage_ms) result.stage_ms[k] = v;
+  // The global planning of this call: the five stages summed per call, so the report's
+  // p95 of "global" is the p95 of the sum (a sum of per-stage p95s would overstate it).
+  double global_ms = 0.0;
+  for (const char* k : {"frontier", "viewpoints", "cost_matrix", "tour", "refine"}) {
+    const auto it = result.stage_ms.find(k);
+    if (it != result.stage_ms.end()) global_ms += it->second;
+  }
+  result.stage_ms["global"] = global_ms;
   if (!d.ok) {
     result.status = PlanStatus::kFailed;
     result.message = d.message;

@@ -132,6 +132,13 @@ class OccupancyMap {
   // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
   bool isInflatedOccupied(const Vec3i& idx) const { return isInMap(idx) && inflation_count_[linearIndex(idx)] > 0; }
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
+  // By linear index (the caller has checked the voxel is in the map): known free, and known free
+  // outside the obstacle inflation (what the searches may fly through).
+  bool isFreeLinear(size_t linear) const {
+    const int16_t v = log_odds_[linear];
+    return v != kUnknownLogOdds && v < occ_fx_;
+  }
+  bool isFreeUninflatedLinear(size_t linear) const { return inflation_count_[linear] == 0 && isFreeLinear(linear); }
   // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;
   // Directly sets a voxel (tests, .bt import, snapshots): free = p_min, occupied = p_max.
