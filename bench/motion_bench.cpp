@@ -1,14 +1,19 @@
 // Motion micro-benchmarks: kinodynamic search across a 6 m room with a wall, B-spline optimisation
-// of a 10 m path, yaw planning. Analytic box worlds (no occupancy map needed).
+// of a 10 m path, yaw planning (analytic box worlds), and the tour's pair A* on the office map.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
+#include <random>
+#include <string>
 #include <vector>
 
 #include "faep/heading/yaw_planner.h"
+#include "faep/map/occupancy_map.h"
+#include "faep/motion/astar.h"
 #include "faep/motion/bspline_optimizer.h"
 #include "faep/motion/kinodynamic_astar.h"
 #include "faep/motion/uniform_bspline.h"
+#include "faep/sim/scene.h"
 
 namespace {
 
@@ -134,5 +139,58 @@ void BM_SingleStageYaw(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SingleStageYaw)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+// The tour's pair searches (tour.pair_*: 0.3 m lattice, lambda_heu 10, 1000 expansions) on the
+// built-in office, fully known: 200 fixed random pairs of traversable points per iteration. Found
+// and budget-exceeded searches both count (the counters say how many of each).
+namespace {
+
+void BM_TourPairSearchesOffice(benchmark::State& state) {
+  faep::sim::Scene scene;
+  std::string why;
+  if (!faep::sim::loadScene("office", faep::sim::SceneOptions{}, &scene, &why)) {
+    state.SkipWithError(why.c_str());
+    return;
+  }
+  faep::map::OccupancyMap map(faep::map::MapConfig{}, scene.exploration_box);
+  const faep::Vec3i n = map.sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const faep::Vec3i idx(x, y, z);
+        map.setOccupancy(idx, scene.truth.occupied(map.indexToWorld(idx)) ? faep::map::Occupancy::kOccupied
+                                                                          : faep::map::Occupancy::kFree);
+      }
+  std::mt19937 rng(1);
+  std::uniform_int_distribution<int> ux(0, n.x() - 1), uy(0, n.y() - 1), uz(0, n.z() - 1);
+  std::vector<std::pair<faep::Vec3, faep::Vec3>> pairs;
+  while (pairs.size() < 200) {
+    const faep::Vec3i a(ux(rng), uy(rng), uz(rng)), b(ux(rng), uy(rng), uz(rng));
+    if (!isTraversable(map, a) || !isTraversable(map, b) || !map.isInBox(a) || !map.isInBox(b)) continue;
+    if ((a - b).cast<double>().norm() * map.resolution() > 12.0) continue;  // cluster pairs are local
+    pairs.emplace_back(map.indexToWorld(a), map.indexToWorld(b));
+  }
+  AstarConfig ac;
+  ac.step_voxels = 3;
+  ac.lambda_heu = 10.0;
+  ac.max_expansions = 1000;
+  int found = 0, failed = 0;
+  long expansions = 0;
+  for (auto _ : state) {
+    found = failed = 0;
+    expansions = 0;
+    for (const auto& [a, b] : pairs) {
+      const PathResult r = searchPath(map, a, b, ac);
+      (r.status == SearchStatus::kFound ? found : failed) += 1;
+      expansions += r.expansions;
+    }
+  }
+  state.counters["found"] = found;
+  state.counters["failed"] = failed;
+  state.counters["expansions"] = static_cast<double>(expansions);
+}
+BENCHMARK(BM_TourPairSearchesOffice)->Unit(benchmark::kMillisecond);
 
 }  // namespace

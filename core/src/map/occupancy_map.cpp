@@ -152,10 +152,6 @@ bool OccupancyMap::isInMap(const Vec3& p_W) const { return isInMap(worldToIndex(
 
 bool OccupancyMap::isInBox(const Vec3& p_W) const { return exploration_box_.contains(p_W); }
 
-bool OccupancyMap::isInBox(const Vec3i& idx) const {
-  return (idx.array() >= box_lo_.array()).all() && (idx.array() <= box_hi_.array()).all();
-}
-
 Vec3i OccupancyMap::fromLinear(size_t linear) const {
   const int x = static_cast<int>(linear / stride_x_);
   const size_t rest = linear - static_cast<size_t>(x) * stride_x_;

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <queue>
 #include <sstream>
 #include <limits>
 
@@ -72,7 +71,51 @@ struct OpenEntry {
   double f;
   double g;
   int64_t key;
-  bool operator>(const OpenEntry& o) const { return f > o.f || (f == o.f && key > o.key); }
+  bool before(const OpenEntry& o) const { return f < o.f || (f == o.f && key < o.key); }
+};
+
+// The open list: a 4-ary min-heap on (f, key). (f, key) orders entries totally (two entries with
+// the same key and f are the same entry), so any exact priority queue pops the same sequence; the
+// 4-ary layout halves the depth of std::priority_queue's binary heap, where the searches spent
+// most of their time.
+class OpenList {
+ public:
+  void clear() { h_.clear(); }
+  bool empty() const { return h_.empty(); }
+  const OpenEntry& top() const { return h_.front(); }
+  void push(const OpenEntry& e) {
+    size_t i = h_.size();
+    h_.push_back(e);
+    while (i > 0) {
+      const size_t parent = (i - 1) / 4;
+      if (!e.before(h_[parent])) break;
+      h_[i] = h_[parent];
+      i = parent;
+    }
+    h_[i] = e;
+  }
+  void pop() {
+    const OpenEntry last = h_.back();
+    h_.pop_back();
+    const size_t n = h_.size();
+    if (n == 0) return;
+    size_t i = 0;
+    for (;;) {
+      const size_t first = 4 * i + 1;
+      if (first >= n) break;
+      size_t best = first;
+      const size_t end = std::min(first + 4, n);
+      for (size_t c = first + 1; c < end; ++c)
+        if (h_[c].before(h_[best])) best = c;
+      if (!h_[best].before(last)) break;
+      h_[i] = h_[best];
+      i = best;
+    }
+    h_[i] = last;
+  }
+
+ private:
+  std::vector<OpenEntry> h_;
 };
 
 // The search's node table: open addressing (linear probing) on the voxel key, emptied in O(1) by
@@ -204,8 +247,9 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
   };
 
   thread_local NodeTable nodes;
+  thread_local OpenList open;
   nodes.reset();
-  std::priority_queue<OpenEntry, std::vector<OpenEntry>, std::greater<OpenEntry>> open;
+  open.clear();
   const int64_t start_key = keyOf(start);
   {
     NodeTable::Node& s = nodes.findOrInsert(start_key);

@@ -106,7 +106,9 @@ class OccupancyMap {
   }
   bool isInMap(const Vec3& p_W) const;
   bool isInBox(const Vec3& p_W) const;  // inside the exploration box
-  bool isInBox(const Vec3i& idx) const;
+  bool isInBox(const Vec3i& idx) const {  // inline: the frontier scan calls it per voxel
+    return (idx.array() >= box_lo_.array()).all() && (idx.array() <= box_hi_.array()).all();
+  }
   size_t linearIndex(const Vec3i& idx) const {
     return (static_cast<size_t>(idx.x()) * size_.y() + idx.y()) * size_.z() + idx.z();
   }

@@ -48,7 +48,10 @@ struct TourConfig {
   // heuristic weight (> 1: greedy, FUEL's pair search uses 10000 at 0.4 m with 1 ms); a failed
   // search costs the straight distance plus pair_fail_penalty_m. These lengths only rank clusters.
   int pair_step_voxels = 3;
-  int pair_max_expansions = 1000;  // about FUEL's 1 ms per pair search
+  // 400 expansions take about 0.2 ms (FUEL bounds each search by 1 ms). A pair that needs more is
+  // far apart by path, and the fallback ranks it as far; on the office 1000 expansions gave the
+  // same flights on seeds 1 and 2 at 1.5x the cost_matrix time.
+  int pair_max_expansions = 400;
   double pair_lambda_heu = 10.0;
   double pair_fail_penalty_m = 100.0;
   // Local refinement evaluates hundreds of edges per plan. Edges from the vehicle to the first
