@@ -49,11 +49,11 @@ configure-tsan: deps
 	  -DFAEP_BUILD_BENCH=OFF > $(TSAN_DIR).configure.log 2>&1 || (cat $(TSAN_DIR).configure.log; exit 1)
 
 # The live-mode tests (planner thread beside ingestion, LiveIngest hand-overs), the tour's parallel
-# path searches and the server tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
+# path searches, the simulator's render-ahead worker and the server tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
 # makes it exit non-zero (not part of `make test`).
 test-tsan: configure-tsan
-	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test tour_planner_test parallel_test
-	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest|TourPlanner|ParallelFor"
+	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test tour_planner_test parallel_test depth_renderer_test explore_cli_test
+	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest|TourPlanner|ParallelFor|AheadRenderer|RenderAhead"
 
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
 # seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions).

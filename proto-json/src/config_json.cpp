@@ -222,6 +222,7 @@ void bindSim(B& b, sim::SimConfig& c) {
   b("stuck_timeout_s", c.stuck_timeout_s);
   b("retry_interval_s", c.retry_interval_s);
   b("progress_interval_s", c.progress_interval_s);
+  b("render_ahead", c.render_ahead);
 }
 
 template <class B>
@@ -386,6 +387,7 @@ json reportToJson(const sim::RunReport& r) {
   j["wall_time_s"] = r.wall_time_s;
   j["realtime_factor"] = r.realtime_factor;
   j["frames_integrated"] = r.frames_integrated;
+  j["frames_rendered_ahead"] = r.frames_rendered_ahead;
   j["observable_voxels"] = r.observable_voxels;
   j["box_volume_m3"] = r.box_volume_m3;
   return j;
@@ -417,6 +419,7 @@ sim::RunReport reportFromJson(const json& j) {
   r.wall_time_s = j.value("wall_time_s", 0.0);
   r.realtime_factor = j.value("realtime_factor", 0.0);
   r.frames_integrated = j.value("frames_integrated", 0);
+  r.frames_rendered_ahead = j.value("frames_rendered_ahead", 0);
   r.observable_voxels = j.value("observable_voxels", size_t{0});
   r.box_volume_m3 = j.value("box_volume_m3", 0.0);
   return r;

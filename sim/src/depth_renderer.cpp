@@ -7,6 +7,8 @@
 #include <limits>
 #include <thread>
 
+#include "faep/common/timing.h"
+
 namespace faep::sim {
 
 DepthRenderer::DepthRenderer(const GroundTruth& truth, const DepthRendererConfig& config)
@@ -257,6 +259,70 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
       std::memcpy(out + 2 * i, &px, 2);
     }
   return img;
+}
+
+AheadRenderer::AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled)
+    : renderer_(renderer), stride_(pixel_stride) {
+  if (enabled) worker_ = std::thread([this] { work(); });
+}
+
+AheadRenderer::~AheadRenderer() {
+  if (!worker_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  worker_.join();
+}
+
+void AheadRenderer::request(const Pose& T_W_C) {
+  if (!worker_.joinable()) return;
+  std::unique_lock<std::mutex> lock(mutex_);
+  cv_.wait(lock, [&] { return !job_ || done_; });  // an untaken frame is dropped
+  pose_ = T_W_C;
+  job_ = true;
+  done_ = false;
+  lock.unlock();
+  cv_.notify_all();
+}
+
+sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bool* ahead) {
+  if (worker_.joinable()) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (job_) {
+      cv_.wait(lock, [&] { return done_; });
+      job_ = false;
+      if (pose_.matrix() == T_W_C.matrix()) {
+        if (render_ms) *render_ms = frame_ms_;
+        if (ahead) *ahead = true;
+        return std::move(frame_);
+      }
+    }
+  }
+  Stopwatch sw;
+  sensing::DepthImage img = renderer_.render(T_W_C, stride_);
+  if (render_ms) *render_ms = sw.elapsedMs();
+  if (ahead) *ahead = false;
+  return img;
+}
+
+void AheadRenderer::work() {
+  std::unique_lock<std::mutex> lock(mutex_);
+  for (;;) {
+    cv_.wait(lock, [&] { return stop_ || (job_ && !done_); });
+    if (stop_) return;
+    const Pose pose = pose_;
+    lock.unlock();
+    Stopwatch sw;
+    sensing::DepthImage img = renderer_.render(pose, stride_);
+    const double ms = sw.elapsedMs();
+    lock.lock();
+    frame_ = std::move(img);
+    frame_ms_ = ms;
+    done_ = true;
+    cv_.notify_all();
+  }
 }
 
 }  // namespace faep::sim

@@ -1,6 +1,7 @@
 // The simulated exploration loop and its measures (DESIGN.md, "Measures").
 #include "faep/sim/explorer.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -55,16 +56,22 @@ bool Explorer::init(std::string* why) {
   }
   session_ = std::make_unique<PlanningSession>(PlanningSessionConfig::FromRun(config_, options_, scene_.exploration_box));
   if (!session_->init(why)) return false;
-  observable_idx_.clear();
-  for (const Vec3& p : observableVoxels(scene_)) observable_idx_.push_back(map().worldToIndex(p));
+  observable_linear_.clear();
+  observable_count_ = 0;
+  for (const Vec3& p : observableVoxels(scene_)) {
+    const Vec3i idx = map().worldToIndex(p);
+    ++observable_count_;
+    if (map().isInMap(idx)) observable_linear_.push_back(map().linearIndex(idx));
+  }
+  std::sort(observable_linear_.begin(), observable_linear_.end());
   return true;
 }
 
 double Explorer::coverageRatio() const {
-  if (observable_idx_.empty()) return 0.0;
+  if (observable_count_ == 0) return 0.0;
   size_t known = 0;
-  for (const Vec3i& idx : observable_idx_) known += map().isKnown(idx) ? 1 : 0;
-  return static_cast<double>(known) / observable_idx_.size();
+  for (const size_t lin : observable_linear_) known += map().isKnownLinear(lin) ? 1 : 0;
+  return static_cast<double>(known) / observable_count_;
 }
 
 RunReport Explorer::run(const ProgressCallback& on_progress) {
@@ -73,7 +80,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   report.scene = scene_.name;
   report.planner = options_.planner;
   report.seed = options_.seed;
-  report.observable_voxels = observable_idx_.size();
+  report.observable_voxels = observable_count_;
   report.box_volume_m3 = scene_.exploration_box.volume_m3();
 
   DepthRendererConfig render_config;
@@ -83,6 +90,8 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   const Pose T_B_C = sensing::defaultBodyToCamera();
   const double dt = 1.0 / config_.sim.camera_rate_hz;
   StageTimingLog render_timings;
+  AheadRenderer ahead_renderer(renderer, config_.sensing.pixel_skip, config_.sim.render_ahead);
+  int frames_ahead = 0;
 
   // The vehicle keeps its own copy of the trajectory being flown (as `faep sim-vehicle` does); the
   // planning session (the same class the server wraps) owns the map, planner and replanning policy.
@@ -115,9 +124,17 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     // 3. Sense and map (odometry, then the frame, as a vehicle would send them).
     session_->setState(state);
     const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
-    Stopwatch sw_render;
-    const sensing::DepthImage depth = renderer.render(T_W_C, config_.sensing.pixel_skip);
-    render_timings.add("render", sw_render.elapsedMs());
+    double render_ms = 0.0;
+    bool ahead = false;
+    const sensing::DepthImage depth = ahead_renderer.take(T_W_C, &render_ms, &ahead);
+    render_timings.add("render", render_ms);
+    frames_ahead += ahead ? 1 : 0;
+    // The next frame renders while this one is integrated and the policy runs; it is used when no
+    // new trajectory takes over before then (otherwise it is rendered again from the real pose).
+    if ((step + 1) * dt <= options_.time_limit_s) {
+      const planner::VehicleState next = vehicle.predict((step + 1) * dt);
+      ahead_renderer.request(sensing::cameraPoseFromBody(next.p_W, next.yaw_rad, T_B_C));
+    }
     session_->integrateDepth(depth, T_W_C);
     ++report.frames_integrated;
     if (t >= next_progress_s) {
@@ -141,6 +158,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   sampleProgress(t);
   report.explored_volume_m3 = map().exploredVolumeM3();
   report.coverage_ratio = coverageRatio();
+  report.frames_rendered_ahead = frames_ahead;
   report.replans = session_->replans();
   report.plan_failures = session_->planFailures();
   report.late_plans = session_->latePlans();

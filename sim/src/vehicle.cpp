@@ -18,35 +18,46 @@ void SimulatedVehicle::setPending(std::shared_ptr<const planner::Trajectory> tra
   pending_activation_s_ = activation_s;
 }
 
+planner::VehicleState SimulatedVehicle::stateAt(double t, const planner::Trajectory* active) const {
+  planner::TrajectoryPoint cmd;
+  if (active) {
+    cmd = active->sample(t);
+  } else {
+    cmd.p_W = state_.p_W;
+    cmd.yaw_rad = state_.yaw_rad;
+  }
+  planner::VehicleState next = state_;
+  const double dt = dt_s_;
+  if (sim_.tracking_lag_s > 0 && !first_) {
+    const double k = 1.0 - std::exp(-dt / sim_.tracking_lag_s);
+    next.p_W += k * (cmd.p_W - state_.p_W);
+    next.yaw_rad = wrapAngle(state_.yaw_rad + k * wrapAngle(cmd.yaw_rad - state_.yaw_rad));
+    next.v_W = (next.p_W - state_.p_W) / dt;
+    next.yaw_rate_radps = wrapAngle(next.yaw_rad - state_.yaw_rad) / dt;
+  } else {
+    next.p_W = cmd.p_W;
+    next.v_W = cmd.v_W;
+    next.a_W = cmd.a_W;
+    next.yaw_rad = wrapAngle(cmd.yaw_rad);
+    next.yaw_rate_radps = cmd.yaw_rate_radps;
+  }
+  next.t_s = t;
+  return next;
+}
+
+planner::VehicleState SimulatedVehicle::predict(double t) const {
+  const bool switches = pending_ && t >= pending_activation_s_;
+  return stateAt(t, switches ? pending_.get() : current_.get());
+}
+
 void SimulatedVehicle::advance(double t) {
   if (pending_ && t >= pending_activation_s_) {
     current_ = pending_;
     pending_.reset();
   }
-  planner::TrajectoryPoint cmd;
-  if (current_) {
-    cmd = current_->sample(t);
-  } else {
-    cmd.p_W = state_.p_W;
-    cmd.yaw_rad = state_.yaw_rad;
-  }
   const Vec3 prev_p = state_.p_W;
-  const double prev_yaw = state_.yaw_rad;
   const double dt = dt_s_;
-  if (sim_.tracking_lag_s > 0 && !first_) {
-    const double k = 1.0 - std::exp(-dt / sim_.tracking_lag_s);
-    state_.p_W += k * (cmd.p_W - state_.p_W);
-    state_.yaw_rad = wrapAngle(state_.yaw_rad + k * wrapAngle(cmd.yaw_rad - state_.yaw_rad));
-    state_.v_W = (state_.p_W - prev_p) / dt;
-    state_.yaw_rate_radps = wrapAngle(state_.yaw_rad - prev_yaw) / dt;
-  } else {
-    state_.p_W = cmd.p_W;
-    state_.v_W = cmd.v_W;
-    state_.a_W = cmd.a_W;
-    state_.yaw_rad = wrapAngle(cmd.yaw_rad);
-    state_.yaw_rate_radps = cmd.yaw_rate_radps;
-  }
-  state_.t_s = t;
+  state_ = stateAt(t, current_.get());
 
   RunReport& r = *report_;
   if (!first_) {

@@ -71,6 +71,37 @@ TEST(ExploreCli, MazeClassicCompletesDeterministically) {
   fs::remove_all(b);
 }
 
+// Rendering the next frame ahead (sim.render_ahead, the default) changes only how fast the run
+// goes: with it off, the report (wall-clock fields aside), the flown path and the progress are
+// the same, and no frame is rendered ahead.
+TEST(ExploreCli, RenderAheadDoesNotChangeTheRun) {
+  const fs::path on = tempDir("ahead_on"), off = tempDir("ahead_off"), cfg_dir = tempDir("ahead_cfg");
+  fs::create_directories(cfg_dir);
+  const fs::path config = cfg_dir / "config.json";
+  {
+    std::ofstream c(config);
+    c << R"({"sim": {"render_ahead": false}})";
+  }
+  const std::string common = "explore --scene maze --planner faep --seed 2 --compute-time zero --time-limit-s 40 --out ";
+  ASSERT_EQ(run(common + on.string()).exit_code, 0);
+  ASSERT_EQ(run(common + off.string() + " --config " + config.string()).exit_code, 0);
+  json a = readJson(on / "report.json"), b = readJson(off / "report.json");
+  EXPECT_GT(a["frames_rendered_ahead"].get<int>(), a["frames_integrated"].get<int>() * 9 / 10);
+  EXPECT_EQ(b["frames_rendered_ahead"].get<int>(), 0);
+  for (json* j : {&a, &b}) {
+    for (const char* k : {"wall_time_s", "realtime_factor", "stage_ms", "frames_rendered_ahead"}) j->erase(k);
+  }
+  EXPECT_EQ(a, b);
+  for (const char* f : {"trajectory.csv", "progress.csv"}) {
+    std::ifstream ta(on / f), tb(off / f);
+    std::string sa((std::istreambuf_iterator<char>(ta)), {}), sb((std::istreambuf_iterator<char>(tb)), {});
+    EXPECT_EQ(sa, sb) << f;
+  }
+  fs::remove_all(on);
+  fs::remove_all(off);
+  fs::remove_all(cfg_dir);
+}
+
 // FUEL and FAEP on the maze: complete, safe and within the paper's limits (v 2 m/s, a 2 m/s^2,
 // yaw rate 1 rad/s) with the issue's tolerances (1.05 v, 1.1 a, 1.05 yaw rate).
 TEST(ExploreCli, MazeFuelAndFaepCompleteWithinLimits) {

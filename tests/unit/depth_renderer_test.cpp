@@ -111,6 +111,42 @@ TEST_F(DepthRendererTest, OfficeStartViewHasReturns) {
   EXPECT_NEAR(mm(img, 320, 0), 1732, 1);
 }
 
+// The ahead renderer hands out the worker's frame only for exactly the requested pose; any other
+// pose (or no request) is rendered on the spot. Either way the frame equals render(pose): at 3 m
+// the centre pixel reads 3000 mm, at 2.5 m 2500 mm.
+TEST_F(DepthRendererTest, AheadRendererUsesTheWorkerFrameOnlyForTheRequestedPose) {
+  const GroundTruth truth = wallAt(3.0);
+  DepthRenderer renderer(truth, config_);
+  const Pose at_origin = sensing::cameraPoseFromBody(Vec3::Zero(), 0.0);
+  const Pose forward = sensing::cameraPoseFromBody(Vec3(0.5, 0, 0), 0.0);
+  AheadRenderer ahead(renderer, 2, true);
+  double ms = -1;
+  bool from_worker = true;
+
+  sensing::DepthImage img = ahead.take(at_origin, &ms, &from_worker);  // nothing requested
+  EXPECT_FALSE(from_worker);
+  EXPECT_GE(ms, 0.0);
+  EXPECT_EQ(img.data, renderer.render(at_origin, 2).data);
+  EXPECT_EQ(mm(img, 320, 240), 3000);
+
+  ahead.request(forward);
+  img = ahead.take(forward, &ms, &from_worker);
+  EXPECT_TRUE(from_worker);
+  EXPECT_EQ(img.data, renderer.render(forward, 2).data);
+  EXPECT_EQ(mm(img, 320, 240), 2500);
+
+  ahead.request(forward);  // the vehicle went elsewhere: the worker's frame is not used
+  img = ahead.take(at_origin, &ms, &from_worker);
+  EXPECT_FALSE(from_worker);
+  EXPECT_EQ(mm(img, 320, 240), 3000);
+
+  AheadRenderer inline_only(renderer, 2, false);  // no worker
+  inline_only.request(forward);
+  img = inline_only.take(forward, &ms, &from_worker);
+  EXPECT_FALSE(from_worker);
+  EXPECT_EQ(mm(img, 320, 240), 2500);
+}
+
 }  // namespace
 }  // namespace faep::sim
 

@@ -79,7 +79,9 @@ TEST_F(FrontierFinderTest, ViewpointsLookTowardsTheUnknownSide) {
       EXPECT_LT(vp.p_W.x(), 2.0 - 0.21);                 // known side, clear of the unknown
       EXPECT_LT(std::fabs(vp.yaw_rad), M_PI / 2);          // facing +x, towards the cells
       EXPECT_GT(vp.visible_cells, 15);                     // min_visib_num
-      if (i > 0) EXPECT_LE(vp.visible_cells, f.viewpoints[i - 1].visible_cells);  // best first
+      if (i > 0) {
+        EXPECT_LE(vp.visible_cells, f.viewpoints[i - 1].visible_cells);  // best first
+      }
       EXPECT_NEAR(std::hypot(vp.p_W.x() - f.mean_W.x(), vp.p_W.y() - f.mean_W.y()), 2.0, 0.51);
     }
   }

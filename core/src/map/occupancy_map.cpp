@@ -411,11 +411,15 @@ IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
   const uint8_t* data = depth.data.data();
   const int step = rc.skip;
   const size_t ncols = rc.column_x.size();
+  rc.row_ends.resize(ncols);
   for (size_t row = 0; row < rc.row_y.size(); ++row) {
     const double ry = rc.row_y[row];
     // Direction of the row's rays at unit depth (voxel units), minus the column term.
     const double b0 = R(0, 1) * ry + R(0, 2), b1 = R(1, 1) * ry + R(1, 2), b2 = R(2, 1) * ry + R(2, 2);
     const size_t row_offset = row * step * static_cast<size_t>(rc.width);
+    // Pass 1: the row's ray ends, prefetching their marks (the repeated-end test below reads them
+    // in pixel order; a miss per pixel was the integration's largest cost).
+    size_t n_ends = 0;
     for (size_t col = 0; col < ncols; ++col) {
       const size_t off = row_offset + col * step;
       double d;
@@ -447,24 +451,36 @@ IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
       } else {
         len = d * (1.0 + kHitPush);
       }
-      const double e[3] = {s[0] + len * (r00 * rx + b0), s[1] + len * (r10 * rx + b1), s[2] + len * (r20 * rx + b2)};
-      // Fast path for a repeated end voxel inside the grid: no call, no traversal.
-      if (skip_repeated && e[0] >= 0 && e[1] >= 0 && e[2] >= 0 && e[0] < sx && e[1] < sy && e[2] < sz) {
-        const int64_t end = static_cast<int64_t>(e[0]) * stride_x + static_cast<int64_t>(e[1]) * stride_y +
-                            static_cast<int64_t>(e[2]);
-        if (marks[end] & kMarkRayEnd) {
-          // Inside the grid, so the end is the measured point itself.
-          if (hit) marks[end] |= kMarkHit;
-          if (e[0] < upd_min_[0]) upd_min_[0] = e[0];
-          if (e[1] < upd_min_[1]) upd_min_[1] = e[1];
-          if (e[2] < upd_min_[2]) upd_min_[2] = e[2];
-          if (e[0] > upd_max_[0]) upd_max_[0] = e[0];
-          if (e[1] > upd_max_[1]) upd_max_[1] = e[1];
-          if (e[2] > upd_max_[2]) upd_max_[2] = e[2];
-          continue;
-        }
+      RayCache::End& end = rc.row_ends[n_ends++];
+      end.e[0] = s[0] + len * (r00 * rx + b0);
+      end.e[1] = s[1] + len * (r10 * rx + b1);
+      end.e[2] = s[2] + len * (r20 * rx + b2);
+      end.hit = hit;
+      end.voxel = -1;
+      const double* e = end.e;
+      if (e[0] >= 0 && e[1] >= 0 && e[2] >= 0 && e[0] < sx && e[1] < sy && e[2] < sz) {
+        end.voxel = static_cast<int64_t>(e[0]) * stride_x + static_cast<int64_t>(e[1]) * stride_y +
+                    static_cast<int64_t>(e[2]);
+        __builtin_prefetch(marks + end.voxel);
       }
-      if (traceRay(s, e, hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
+    }
+    // Pass 2: trace the rays in pixel order.
+    for (size_t k = 0; k < n_ends; ++k) {
+      const RayCache::End& end = rc.row_ends[k];
+      const double* e = end.e;
+      // Fast path for a repeated end voxel inside the grid: no call, no traversal.
+      if (skip_repeated && end.voxel >= 0 && (marks[end.voxel] & kMarkRayEnd)) {
+        // Inside the grid, so the end is the measured point itself.
+        if (end.hit) marks[end.voxel] |= kMarkHit;
+        if (e[0] < upd_min_[0]) upd_min_[0] = e[0];
+        if (e[1] < upd_min_[1]) upd_min_[1] = e[1];
+        if (e[2] < upd_min_[2]) upd_min_[2] = e[2];
+        if (e[0] > upd_max_[0]) upd_max_[0] = e[0];
+        if (e[1] > upd_max_[1]) upd_max_[1] = e[1];
+        if (e[2] > upd_max_[2]) upd_max_[2] = e[2];
+        continue;
+      }
+      if (traceRay(s, e, end.hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
     }
   }
   return finishIntegration(result);

@@ -140,6 +140,7 @@ class OccupancyMap {
     const int16_t v = log_odds_[linear];
     return v != kUnknownLogOdds && v < occ_fx_;
   }
+  bool isKnownLinear(size_t linear) const { return log_odds_[linear] != kUnknownLogOdds; }
   bool isFreeUninflatedLinear(size_t linear) const { return inflation_count_[linear] == 0 && isFreeLinear(linear); }
   // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;
@@ -244,6 +245,13 @@ class OccupancyMap {
     double fx = 0, fy = 0, cx = 0, cy = 0;
     std::vector<double> column_x;  // (u - cx) / fx for u = 0, skip, 2 skip, ...
     std::vector<double> row_y;     // (v - cy) / fy for v = 0, skip, 2 skip, ...
+    // One row's ray ends (voxel units), filled before the row is traced (integrateDepth).
+    struct End {
+      double e[3];
+      int64_t voxel;  // linear index of the end voxel, -1 outside the grid
+      bool hit;
+    };
+    std::vector<End> row_ends;
   };
   RayCache ray_cache_;
 };

@@ -1,7 +1,10 @@
 // Simulated depth camera: renders 16UC1 frames (mm, 0 = no return) from the ground truth.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
+#include <mutex>
+#include <thread>
 #include <vector>
 
 #include "faep/sensing/camera.h"
@@ -61,6 +64,39 @@ class DepthRenderer {
   std::vector<Vec3> unit_dirs_C_;
   std::vector<Rect> rects_;
   size_t face_count_ = 0;
+};
+
+// Renders the next frame on a worker thread while the caller integrates the current one and
+// plans: request(pose) starts rendering the frame the caller expects next; take(pose) returns it
+// when the pose is exactly (bitwise) the requested one, and otherwise renders that pose itself.
+// A frame depends only on the pose, so the frames are the same as rendering each one in turn.
+class AheadRenderer {
+ public:
+  // enabled = false: no worker; take() renders in the caller's thread.
+  AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled);
+  ~AheadRenderer();
+  AheadRenderer(const AheadRenderer&) = delete;
+  AheadRenderer& operator=(const AheadRenderer&) = delete;
+
+  void request(const Pose& T_W_C);
+  // *render_ms: how long rendering this frame took (in whichever thread rendered it);
+  // *ahead: whether the frame came from the worker.
+  sensing::DepthImage take(const Pose& T_W_C, double* render_ms, bool* ahead);
+
+ private:
+  void work();
+
+  const DepthRenderer& renderer_;
+  const int stride_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  bool job_ = false;   // a pose was requested and not taken yet
+  bool done_ = false;  // the worker finished the requested frame
+  Pose pose_ = Pose::Identity();
+  sensing::DepthImage frame_;
+  double frame_ms_ = 0.0;
+  std::thread worker_;
 };
 
 }  // namespace faep::sim

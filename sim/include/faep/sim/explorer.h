@@ -33,6 +33,10 @@ struct SimConfig {
   double retry_interval_s = 0.5;
   // Progress samples (explored volume, coverage) every this many seconds of simulated time.
   double progress_interval_s = 1.0;
+  // Render the next frame on a second thread while the current one is integrated and the policy
+  // runs (from the pose the vehicle will have if no new trajectory starts first; a frame depends
+  // only on its pose, so the run is the same either way, only faster).
+  bool render_ahead = true;
 
   bool IsValid(std::string* why) const;
 };
@@ -96,6 +100,8 @@ struct RunReport {
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;
   int frames_integrated = 0;
+  // Frames the simulator rendered ahead on its worker and used (sim.render_ahead).
+  int frames_rendered_ahead = 0;
   size_t observable_voxels = 0;
   double box_volume_m3 = 0.0;
   std::vector<ProgressSample> progress;
@@ -121,7 +127,10 @@ class Explorer {
   RunConfig config_;
   RunOptions options_;
   std::unique_ptr<PlanningSession> session_;
-  std::vector<Vec3i> observable_idx_;  // observable voxels in map indices
+  // Observable voxels: how many, and the linear map indices of those inside the map (sorted, so
+  // the coverage count reads the map in order; a voxel outside the map is never known).
+  size_t observable_count_ = 0;
+  std::vector<size_t> observable_linear_;
 };
 
 const char* toString(ComputeTimeMode m);

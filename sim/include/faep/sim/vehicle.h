@@ -28,8 +28,14 @@ class SimulatedVehicle {
   void finish(double t);
 
   const planner::VehicleState& state() const { return state_; }
+  // The state advance(t) would give if no trajectory were set before it (nothing recorded): the
+  // simulator renders the next frame from it ahead of time.
+  planner::VehicleState predict(double t) const;
 
  private:
+  // The state one step after state_ at time t, tracking `active` (nullptr: hold).
+  planner::VehicleState stateAt(double t, const planner::Trajectory* active) const;
+
   const GroundTruth& truth_;
   SimConfig sim_;
   double dt_s_;

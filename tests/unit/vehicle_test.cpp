@@ -1,0 +1,60 @@
+// Tests of faep::sim::SimulatedVehicle::predict: the state advance() will reach, without side
+// effects, with and without a pending trajectory and with the tracking lag.
+#include <gtest/gtest.h>
+
+#include <memory>
+
+#include "faep/planner/trajectory.h"
+#include "faep/sim/vehicle.h"
+
+namespace faep::sim {
+namespace {
+
+// A straight 3 m rest-to-rest segment along +x over 3 s, starting at t0.
+std::shared_ptr<const planner::Trajectory> straight(double t0) {
+  auto t = std::make_shared<planner::PiecewiseTrajectory>(t0);
+  t->addStraight(Vec3(0, 0, 1), Vec3(3, 0, 1), 0.0, 3.0);
+  return t;
+}
+
+void expectSameState(const planner::VehicleState& a, const planner::VehicleState& b) {
+  EXPECT_EQ(a.p_W, b.p_W);
+  EXPECT_EQ(a.v_W, b.v_W);
+  EXPECT_EQ(a.a_W, b.a_W);
+  EXPECT_EQ(a.yaw_rad, b.yaw_rad);
+  EXPECT_EQ(a.yaw_rate_radps, b.yaw_rate_radps);
+  EXPECT_EQ(a.t_s, b.t_s);
+}
+
+TEST(SimulatedVehicle, PredictIsTheNextAdvanceAndRecordsNothing) {
+  GroundTruth truth(Box3{Vec3(-1, -2, 0), Vec3(5, 2, 2)}, 0.1);
+  for (double lag : {0.0, 0.2}) {
+    SimConfig sim;
+    sim.tracking_lag_s = lag;
+    RunReport report;
+    const double dt = 0.1;
+    SimulatedVehicle vehicle(truth, sim, Vec3(0, 0, 1), 0.0, dt, &report);
+    vehicle.advance(0.0);
+    // Pending from t = 0.3 s: the prediction switches to it exactly when advance() would.
+    vehicle.setPending(straight(0.3), 0.3);
+    for (int k = 1; k <= 15; ++k) {
+      const size_t flown = report.flown.size();
+      const double distance = report.flight_distance_m;
+      const planner::VehicleState predicted = vehicle.predict(k * dt);
+      EXPECT_EQ(report.flown.size(), flown);  // predict() recorded nothing
+      EXPECT_EQ(report.flight_distance_m, distance);
+      vehicle.advance(k * dt);
+      expectSameState(predicted, vehicle.state());
+    }
+    // Halfway through the segment (t = 1.8 s, 1.5 s into it) a cubic rest-to-rest profile is at
+    // 1.5 m, at its peak speed 1.5 * 3 m / 3 s = 1.5 m/s (perfect tracking).
+    if (lag == 0.0) {
+      vehicle.advance(1.8);
+      EXPECT_NEAR(vehicle.state().p_W.x(), 1.5, 1e-9);
+      EXPECT_NEAR(vehicle.state().v_W.x(), 1.5, 1e-9);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace faep::sim
