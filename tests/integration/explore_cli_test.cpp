@@ -82,11 +82,15 @@ TEST(ExploreCli, RenderAheadDoesNotChangeTheRun) {
     std::ofstream c(config);
     c << R"({"sim": {"render_ahead": false}})";
   }
-  const std::string common = "explore --scene maze --planner faep --seed 2 --compute-time zero --time-limit-s 40 --out ";
+  // The classic planner: its searches have no wall-clock budgets (FUEL's and FAEP's optimisers
+  // do, and a slow build can hit them differently in two runs). Its plans start at once, so some
+  // frames are rendered again from the real pose: both paths of the renderer are exercised.
+  const std::string common = "explore --scene maze --planner classic --seed 1 --compute-time zero --time-limit-s 30 --out ";
   ASSERT_EQ(run(common + on.string()).exit_code, 0);
   ASSERT_EQ(run(common + off.string() + " --config " + config.string()).exit_code, 0);
   json a = readJson(on / "report.json"), b = readJson(off / "report.json");
   EXPECT_GT(a["frames_rendered_ahead"].get<int>(), a["frames_integrated"].get<int>() * 9 / 10);
+  EXPECT_LT(a["frames_rendered_ahead"].get<int>(), a["frames_integrated"].get<int>());
   EXPECT_EQ(b["frames_rendered_ahead"].get<int>(), 0);
   for (json* j : {&a, &b}) {
     for (const char* k : {"wall_time_s", "realtime_factor", "stage_ms", "frames_rendered_ahead"}) j->erase(k);
