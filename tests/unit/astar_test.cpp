@@ -103,7 +103,6 @@ std::unique_ptr<OccupancyMap> randomMap(unsigned seed) {
 // free within start_escape_radius_m of the start): the shortest lattice distance from start to
 // every voxel (infinity when unreachable).
 std::vector<double> latticeDistances(const OccupancyMap& map, const Vec3i& start, double escape_radius_m) {
-  const Vec3i n = map.sizeVoxels();
   const double res = map.resolution();
   const double escape2 = std::pow(escape_radius_m / res, 2);
   auto passable = [&](const Vec3i& i) {
@@ -120,8 +119,7 @@ std::vector<double> latticeDistances(const OccupancyMap& map, const Vec3i& start
     const auto [d, lin] = open.top();
     open.pop();
     if (d > dist[lin]) continue;
-    const Vec3i cur(static_cast<int>(lin / (n.y() * n.z())), static_cast<int>(lin / n.z() % n.y()),
-                    static_cast<int>(lin % n.z()));
+    const Vec3i cur = map.fromLinear(lin);
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {

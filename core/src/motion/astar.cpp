@@ -35,7 +35,7 @@ const char* toString(SearchStatus s) {
 }
 
 bool isTraversable(const OccupancyMap& map, const Vec3i& idx) {
-  return map.isInMap(idx) && map.occupancy(idx) == Occupancy::kFree && !map.isInflatedOccupied(idx);
+  return map.isInMap(idx) && map.isFreeUninflatedLinear(map.linearIndex(idx));
 }
 
 bool lineOfSight(const OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) {

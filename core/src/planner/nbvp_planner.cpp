@@ -119,12 +119,6 @@ bool gridPathLengths(const map::OccupancyMap& map, const Vec3& start_W, const st
   std::vector<float> dist(map.voxelCount(), std::numeric_limits<float>::infinity());
   using Entry = std::pair<float, size_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<Entry>> open;
-  const Vec3i size = map.sizeVoxels();
-  auto fromLinear = [&](size_t l) {
-    const int z = static_cast<int>(l % size.z());
-    const size_t xy = l / size.z();
-    return Vec3i(static_cast<int>(xy / size.y()), static_cast<int>(xy % size.y()), z);
-  };
   dist[map.linearIndex(start)] = 0.f;
   open.push({0.f, map.linearIndex(start)});
   while (!open.empty()) {
@@ -142,7 +136,7 @@ bool gridPathLengths(const map::OccupancyMap& map, const Vec3& start_W, const st
       goal_at.erase(it);
       if (left == 0) return false;
     }
-    const Vec3i v = fromLinear(l);
+    const Vec3i v = map.fromLinear(l);
     for (const Step& s : steps) {
       const Vec3i n = v + s.d;
       if (!passable(n)) continue;

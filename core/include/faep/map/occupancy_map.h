@@ -112,6 +112,7 @@ class OccupancyMap {
   size_t linearIndex(const Vec3i& idx) const {
     return (static_cast<size_t>(idx.x()) * size_.y() + idx.y()) * size_.z() + idx.z();
   }
+  Vec3i fromLinear(size_t linear) const;  // the inverse of linearIndex
 
   // Fuses one depth frame taken from camera pose T_W_C.
   IntegrationResult integrateDepth(const sensing::DepthImage& depth, const sensing::PinholeCamera& camera,
@@ -197,7 +198,6 @@ class OccupancyMap {
   // Sets a voxel's fixed-point log-odds, keeping the explored counter and inflation counts in step.
   void setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value);
   void addInflation(const Vec3i& idx, int delta);
-  Vec3i fromLinear(size_t linear) const;
   void updateEsdfChunk(const Vec3i& lo, const Vec3i& hi);
   IntegrationResult finishIntegration(IntegrationResult result);
   double esdfCorner(int x, int y, int z) const;
