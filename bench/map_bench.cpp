@@ -80,6 +80,39 @@ void BM_IntegrateDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_IntegrateDepth)->ArgName("skip")->Arg(2)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// The two halves of BM_IntegrateDepth at skip 2: preparing the frame (pixels to ray ends, repeated
+// ends dropped; the simulator does it on its render worker) and fusing the prepared frame.
+void BM_PrepareDepth(benchmark::State& state) {
+  const PinholeCamera cam = benchCamera();
+  const Pose T_W_C = benchPose();
+  const DepthImage depth = roomFrame(cam, T_W_C);
+  const OccupancyMap map(MapConfig(), benchBox());
+  const IntegrationConfig cfg;
+  faep::map::PreparedDepth prepared;
+  for (auto _ : state) {
+    map.prepareDepth(depth, cam, T_W_C, cfg, &prepared);
+    benchmark::DoNotOptimize(prepared.rays.data());
+  }
+  state.counters["kept_rays"] = static_cast<double>(prepared.ray_count);
+}
+BENCHMARK(BM_PrepareDepth)->Unit(benchmark::kMillisecond);
+
+void BM_IntegratePrepared(benchmark::State& state) {
+  const PinholeCamera cam = benchCamera();
+  const Pose T_W_C = benchPose();
+  const DepthImage depth = roomFrame(cam, T_W_C);
+  OccupancyMap map(MapConfig(), benchBox());
+  faep::map::PreparedDepth prepared;
+  map.prepareDepth(depth, cam, T_W_C, IntegrationConfig(), &prepared);
+  faep::map::IntegrationResult r;
+  for (auto _ : state) {
+    r = map.integratePrepared(prepared);
+    benchmark::DoNotOptimize(r.rays_cast);
+  }
+  state.counters["rays"] = r.rays_cast;
+}
+BENCHMARK(BM_IntegratePrepared)->Unit(benchmark::kMillisecond);
+
 // Every ray traced (skip_repeated_ray_ends = false): the exact, slower mode.
 void BM_IntegrateDepthEveryRay(benchmark::State& state) {
   const PinholeCamera cam = benchCamera();

@@ -1,6 +1,10 @@
 // DepthRenderer: surface faces and a depth buffer (default), or one voxel traversal per pixel.
 #include "faep/sim/depth_renderer.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -11,8 +15,12 @@
 
 namespace faep::sim {
 
+namespace {
+std::atomic<uint64_t> next_renderer_id{1};
+}  // namespace
+
 DepthRenderer::DepthRenderer(const GroundTruth& truth, const DepthRendererConfig& config)
-    : truth_(truth), config_(config) {
+    : truth_(truth), config_(config), id_(next_renderer_id++) {
   const auto& cam = config_.camera;
   unit_dirs_C_.resize(static_cast<size_t>(cam.width_px) * cam.height_px);
   for (int v = 0; v < cam.height_px; ++v)
@@ -124,21 +132,56 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
   const Eigen::Matrix3d R_C_W = R_W_C.transpose();
   const double range = config_.max_range_m;
 
-  // Sampled pixels: world ray directions and their inverses; depth buffer of ranges.
+  // Sampled pixels: world ray directions and their inverses (one array per axis, so the per-pixel
+  // loop below reads only the axes it needs), and the depth buffer of ranges.
   const int cols = (cam.width_px + stride - 1) / stride;
   const int rows = (cam.height_px + stride - 1) / stride;
+  const size_t n_px = static_cast<size_t>(cols) * rows;
   // Per-thread scratch, reused across frames (fresh buffers every frame cost page faults).
-  thread_local std::vector<Vec3> dir_W, inv_W;
-  thread_local std::vector<double> best;
-  dir_W.resize(static_cast<size_t>(cols) * rows);
-  inv_W.resize(dir_W.size());
-  best.assign(dir_W.size(), std::numeric_limits<double>::infinity());
-  for (int r = 0; r < rows; ++r)
-    for (int c = 0; c < cols; ++c) {
-      const size_t k = static_cast<size_t>(r) * cols + c;
-      dir_W[k] = R_W_C * unit_dirs_C_[static_cast<size_t>(r * stride) * cam.width_px + c * stride];
-      for (int a = 0; a < 3; ++a) inv_W[k][a] = dir_W[k][a] != 0.0 ? 1.0 / dir_W[k][a] : std::numeric_limits<double>::infinity();
+  thread_local std::vector<double> dir_buf, inv_buf, best;
+  dir_buf.resize(3 * n_px);
+  inv_buf.resize(3 * n_px);
+  best.assign(n_px, std::numeric_limits<double>::infinity());
+  double* const dir_W[3] = {dir_buf.data(), dir_buf.data() + n_px, dir_buf.data() + 2 * n_px};
+  double* const inv_W[3] = {inv_buf.data(), inv_buf.data() + n_px, inv_buf.data() + 2 * n_px};
+  // The sampled pixels' unit camera rays, contiguous (per thread, for this renderer and stride).
+  thread_local SampledRays sampled;
+  if (sampled.renderer_id != id_ || sampled.stride != stride) {
+    sampled.renderer_id = id_;
+    sampled.stride = stride;
+    sampled.dirs_C.clear();
+    for (int r = 0; r < rows; ++r)
+      for (int c = 0; c < cols; ++c)
+        sampled.dirs_C.push_back(unit_dirs_C_[static_cast<size_t>(r * stride) * cam.width_px + c * stride]);
+  }
+  const Vec3* dirs_C = sampled.dirs_C.data();
+  auto setupRows = [&](int r_begin, int r_end) {
+    const size_t k0 = static_cast<size_t>(r_begin) * cols, k1 = static_cast<size_t>(r_end) * cols;
+    for (size_t k = k0; k < k1; ++k) {
+      const Vec3 d = R_W_C * dirs_C[k];
+      dir_W[0][k] = d[0];
+      dir_W[1][k] = d[1];
+      dir_W[2][k] = d[2];
     }
+    // Separate loops over contiguous arrays, so the divisions can go two at a time.
+    for (int a = 0; a < 3; ++a) {
+      const double* d = dir_W[a];
+      double* inv = inv_W[a];
+      size_t k = k0;
+#if defined(__SSE2__)
+      // Two at a time: 1 / d, and +inf where d is +-0 (the division gives +-inf there, no trap).
+      const __m128d one = _mm_set1_pd(1.0), zero = _mm_setzero_pd();
+      const __m128d inf = _mm_set1_pd(std::numeric_limits<double>::infinity());
+      for (; k + 2 <= k1; k += 2) {
+        const __m128d dv = _mm_loadu_pd(d + k);
+        const __m128d q = _mm_div_pd(one, dv);
+        const __m128d is_zero = _mm_cmpeq_pd(dv, zero);
+        _mm_storeu_pd(inv + k, _mm_or_pd(_mm_and_pd(is_zero, inf), _mm_andnot_pd(is_zero, q)));
+      }
+#endif
+      for (; k < k1; ++k) inv[k] = d[k] != 0.0 ? 1.0 / d[k] : std::numeric_limits<double>::infinity();
+    }
+  };
 
   // Rectangles facing the camera within range, clipped to the range cube around the camera.
   struct Candidate {
@@ -198,8 +241,12 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
     candidates.push_back(c);
   }
 
-  auto renderRows = [&](int r_begin, int r_end) {
+  // Bands of rows: a band's pixel arrays stay in cache while every rectangle is drawn into it.
+  constexpr int kBandRows = 8;
+  auto renderBand = [&](int r_begin, int r_end) {
+    setupRows(r_begin, r_end);
     for (const Candidate& c : candidates) {
+      if (c.r1 < r_begin || c.r0 >= r_end) continue;
       const Rect& rect = *c.rect;
       const int axis = rect.axis, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
       const double dp = rect.plane_m - o[axis];
@@ -228,17 +275,23 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
         const int c0 = std::max(0, static_cast<int>(std::ceil(ul / stride)));
         const int c1 = std::min(cols - 1, static_cast<int>(std::floor(ur / stride)));
         const size_t row = static_cast<size_t>(r) * cols;
+        const double* inv = inv_W[axis];
+        const double* d1 = dir_W[a1];
+        const double* d2 = dir_W[a2];
         for (int col = c0; col <= c1; ++col) {
           const size_t k = row + col;
-          const double t = dp * inv_W[k][axis];
+          const double t = dp * inv[k];
           if (!(t > 0.0) || t >= best[k]) continue;
-          const double h1 = o[a1] + t * dir_W[k][a1];
-          const double h2 = o[a2] + t * dir_W[k][a2];
+          const double h1 = o[a1] + t * d1[k];
+          const double h2 = o[a2] + t * d2[k];
           if (h1 < c.lo1 || h1 > c.hi1 || h2 < c.lo2 || h2 > c.hi2) continue;
           best[k] = t;
         }
       }
     }
+  };
+  auto renderRows = [&](int r_begin, int r_end) {
+    for (int r = r_begin; r < r_end; r += kBandRows) renderBand(r, std::min(r + kBandRows, r_end));
   };
   if (config_.threads <= 1 || rows < 2) {
     renderRows(0, rows);
@@ -254,15 +307,23 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
       const double t = best[static_cast<size_t>(r) * cols + c];
       if (!(t <= range)) continue;
       const size_t i = static_cast<size_t>(r * stride) * cam.width_px + c * stride;
-      const double mm = std::round(t * unit_dirs_C_[i].z() * 1000.0);
-      const uint16_t px = static_cast<uint16_t>(std::min(mm, 65535.0));
+      // std::round for 0 <= x < 2^52 without the library call: x - trunc(x) is exact there.
+      const double x = t * dirs_C[static_cast<size_t>(r) * cols + c].z() * 1000.0;
+      if (x >= 65535.0) {
+        const uint16_t px = 65535;
+        std::memcpy(out + 2 * i, &px, 2);
+        continue;
+      }
+      const int64_t whole = static_cast<int64_t>(x);
+      const double mm = static_cast<double>(whole) + (x - static_cast<double>(whole) >= 0.5 ? 1.0 : 0.0);
+      const uint16_t px = static_cast<uint16_t>(mm);
       std::memcpy(out + 2 * i, &px, 2);
     }
   return img;
 }
 
-AheadRenderer::AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled)
-    : renderer_(renderer), stride_(pixel_stride) {
+AheadRenderer::AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep)
+    : renderer_(renderer), stride_(pixel_stride), prep_(std::move(prep)) {
   if (enabled) worker_ = std::thread([this] { work(); });
 }
 
@@ -287,15 +348,23 @@ void AheadRenderer::request(const Pose& T_W_C) {
   cv_.notify_all();
 }
 
-sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bool* ahead) {
+sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bool* ahead,
+                                       map::PreparedDepth* prepared, double* prep_ms, bool* waited) {
+  if (waited) *waited = false;
   if (worker_.joinable()) {
     std::unique_lock<std::mutex> lock(mutex_);
     if (job_) {
+      if (waited) *waited = !done_;
       cv_.wait(lock, [&] { return done_; });
       job_ = false;
       if (pose_.matrix() == T_W_C.matrix()) {
         if (render_ms) *render_ms = frame_ms_;
         if (ahead) *ahead = true;
+        if (prep_ && prepared) {
+          // The worker is idle until the next request: its buffer can change hands.
+          std::swap(*prepared, prepared_);
+          if (prep_ms) *prep_ms = prep_ms_;
+        }
         return std::move(frame_);
       }
     }
@@ -304,6 +373,11 @@ sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bo
   sensing::DepthImage img = renderer_.render(T_W_C, stride_);
   if (render_ms) *render_ms = sw.elapsedMs();
   if (ahead) *ahead = false;
+  if (prep_ && prepared) {
+    Stopwatch prep_sw;
+    prep_(img, T_W_C, prepared);
+    if (prep_ms) *prep_ms = prep_sw.elapsedMs();
+  }
   return img;
 }
 
@@ -317,9 +391,16 @@ void AheadRenderer::work() {
     Stopwatch sw;
     sensing::DepthImage img = renderer_.render(pose, stride_);
     const double ms = sw.elapsedMs();
+    double prep_ms = 0.0;
+    if (prep_) {
+      Stopwatch prep_sw;
+      prep_(img, pose, &prepared_);
+      prep_ms = prep_sw.elapsedMs();
+    }
     lock.lock();
     frame_ = std::move(img);
     frame_ms_ = ms;
+    prep_ms_ = prep_ms;
     done_ = true;
     cv_.notify_all();
   }

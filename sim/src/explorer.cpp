@@ -2,6 +2,7 @@
 #include "faep/sim/explorer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 
@@ -90,7 +91,18 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   const Pose T_B_C = sensing::defaultBodyToCamera();
   const double dt = 1.0 / config_.sim.camera_rate_hz;
   StageTimingLog render_timings;
-  AheadRenderer ahead_renderer(renderer, config_.sensing.pixel_skip, config_.sim.render_ahead);
+  // The worker also turns the first worker_rows rows of each frame into the rays the map must
+  // trace (the part of the integration that reads no voxel); the main thread prepares the rest,
+  // then traces and fuses. worker_rows follows the load: fewer when the main thread had to wait
+  // for the worker, more when it did not. Only the timing depends on it, never the result.
+  const PlanningSession& session = *session_;
+  std::atomic<int> worker_rows{config_.sim.camera.height_px / config_.sensing.pixel_skip / 2};
+  AheadRenderer ahead_renderer(
+      renderer, config_.sensing.pixel_skip, config_.sim.render_ahead,
+      [&session, &worker_rows](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out) {
+        session.prepareDepth(frame, pose, out, worker_rows.load(std::memory_order_relaxed));
+      });
+  map::PreparedDepth prepared;
   int frames_ahead = 0;
 
   // The vehicle keeps its own copy of the trajectory being flown (as `faep sim-vehicle` does); the
@@ -126,8 +138,17 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
     double render_ms = 0.0;
     bool ahead = false;
-    const sensing::DepthImage depth = ahead_renderer.take(T_W_C, &render_ms, &ahead);
+    double prepare_ms = 0.0;
+    bool waited = false;
+    const sensing::DepthImage depth = ahead_renderer.take(T_W_C, &render_ms, &ahead, &prepared, &prepare_ms, &waited);
     render_timings.add("render", render_ms);
+    render_timings.add("integrate_prepare", prepare_ms);
+    if (ahead) {
+      constexpr int kRowStep = 2;
+      const int rows = std::clamp(worker_rows.load(std::memory_order_relaxed) + (waited ? -kRowStep : kRowStep), 0,
+                                  prepared.rows_total);
+      worker_rows.store(rows, std::memory_order_relaxed);
+    }
     frames_ahead += ahead ? 1 : 0;
     // The next frame renders while this one is integrated and the policy runs; it is used when no
     // new trajectory takes over before then (otherwise it is rendered again from the real pose).
@@ -135,7 +156,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
       const planner::VehicleState next = vehicle.predict((step + 1) * dt);
       ahead_renderer.request(sensing::cameraPoseFromBody(next.p_W, next.yaw_rad, T_B_C));
     }
-    session_->integrateDepth(depth, T_W_C);
+    session_->integratePrepared(depth, &prepared);
     ++report.frames_integrated;
     if (t >= next_progress_s) {
       sampleProgress(t);

@@ -59,6 +59,18 @@ FrameUpdate PlanningSession::integrateDepth(const sensing::DepthImage& depth, co
   return finishUpdate(integ, sw.elapsedMs());
 }
 
+void PlanningSession::prepareDepth(const sensing::DepthImage& depth, const Pose& T_W_C, map::PreparedDepth* out,
+                                   int row_limit) const {
+  map_->prepareDepth(depth, config_.camera, T_W_C, config_.sensing, out, row_limit);
+}
+
+FrameUpdate PlanningSession::integratePrepared(const sensing::DepthImage& depth, map::PreparedDepth* frame) {
+  Stopwatch sw;
+  map_->continueDepth(depth, frame);
+  const map::IntegrationResult integ = map_->integratePrepared(*frame);
+  return finishUpdate(integ, sw.elapsedMs());
+}
+
 FrameUpdate PlanningSession::integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W) {
   Stopwatch sw;
   const map::IntegrationResult integ = map_->integratePoints(points_W, origin_W, config_.sensing);

@@ -334,8 +334,10 @@ TEST_F(ServerTest, SimVehicleMatchesExploreInLockstep) {
     json j = json::parse(in);
     j.erase("wall_time_s");
     j.erase("realtime_factor");
-    // How the simulator rendered (explore renders the next frame ahead; sim-vehicle does not).
+    // How the simulator rendered (explore renders the next frame ahead and prepares part of its
+    // integration there; sim-vehicle does not).
     j.erase("frames_rendered_ahead");
+    j["stage_ms"].erase("integrate_prepare");
     for (auto& [k, v] : j["stage_ms"].items()) v = v["count"];  // timings are wall times
     return j;
   };

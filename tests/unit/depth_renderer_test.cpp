@@ -2,7 +2,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <mutex>
 #include <random>
+#include <thread>
+#include <vector>
 
 #include "faep/sim/depth_renderer.h"
 
@@ -145,6 +148,42 @@ TEST_F(DepthRendererTest, AheadRendererUsesTheWorkerFrameOnlyForTheRequestedPose
   img = inline_only.take(forward, &ms, &from_worker);
   EXPECT_FALSE(from_worker);
   EXPECT_EQ(mm(img, 320, 240), 2500);
+}
+
+// The FramePrep hook runs on the thread that rendered the frame, with that frame and its pose, and
+// its output reaches take()'s caller only with that frame.
+TEST_F(DepthRendererTest, AheadRendererPreparesEachFrameWhereItWasRendered) {
+  const GroundTruth truth = wallAt(3.0);
+  DepthRenderer renderer(truth, config_);
+  const Pose at_origin = sensing::cameraPoseFromBody(Vec3::Zero(), 0.0);
+  const Pose forward = sensing::cameraPoseFromBody(Vec3(0.5, 0, 0), 0.0);
+  std::mutex m;
+  std::vector<std::thread::id> prep_threads;
+  // The "preparation" records the centre pixel's depth (mm) and the pose's x (cm) in ray_count.
+  auto prep = [&](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out) {
+    out->ray_count = static_cast<size_t>(mm(frame, 320, 240)) * 1000 + static_cast<size_t>(std::lround(pose.translation().x() * 100));
+    std::lock_guard<std::mutex> lock(m);
+    prep_threads.push_back(std::this_thread::get_id());
+  };
+  AheadRenderer ahead(renderer, 2, true, prep);
+  map::PreparedDepth prepared;
+  double ms = -1, prep_ms = -1;
+  bool from_worker = false, waited = true;
+
+  ahead.request(forward);
+  ahead.take(forward, &ms, &from_worker, &prepared, &prep_ms, &waited);
+  EXPECT_TRUE(from_worker);
+  EXPECT_EQ(prepared.ray_count, 2500u * 1000 + 50);
+  EXPECT_GE(prep_ms, 0.0);
+  ASSERT_EQ(prep_threads.size(), 1u);
+  EXPECT_NE(prep_threads[0], std::this_thread::get_id());
+
+  ahead.request(forward);  // not the pose taken: rendered and prepared again, here
+  ahead.take(at_origin, &ms, &from_worker, &prepared, &prep_ms, &waited);
+  EXPECT_FALSE(from_worker);
+  EXPECT_EQ(prepared.ray_count, 3000u * 1000 + 0);
+  ASSERT_EQ(prep_threads.size(), 3u);  // the worker's unused one, then this thread's
+  EXPECT_EQ(prep_threads[2], std::this_thread::get_id());
 }
 
 }  // namespace

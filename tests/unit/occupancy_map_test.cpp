@@ -2,6 +2,8 @@
 // explored volume, config checks and the OctoMap round trip. Numbers are checkable by hand.
 #include "faep/map/occupancy_map.h"
 
+#include "faep/map/map_snapshot.h"
+
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
@@ -10,6 +12,7 @@
 #include <fstream>
 #include <limits>
 #include <random>
+#include <set>
 
 namespace faep::map {
 namespace {
@@ -490,6 +493,146 @@ TEST(OccupancyMapOctomap, ReadFailuresSayWhy) {
   std::remove(garbage.c_str());
   EXPECT_FALSE(map.writeBt("/nonexistent/dir/y.bt", &why));
   EXPECT_NE(why.find("/nonexistent/dir/y.bt"), std::string::npos) << why;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Prepared frames (PreparedDepth): one ray per end voxel, every hit kept, split anywhere.
+
+// A 64 x 48 camera (80 x 60 degrees) at (0.3, -0.2, 1.25), yaw 0.7, max range 2.2 m: every ray
+// end lies inside the grid (box (-3,-3,0)-(3,3,2.5) plus a 1 m margin). Depths come in 4 x 4
+// pixel blocks with a little noise (so ends repeat), and some pixels return nothing, lie beyond
+// max range or closer than min range.
+struct PreparedScene {
+  sensing::PinholeCamera cam;
+  Pose pose = sensing::cameraPoseFromBody(Vec3(0.3, -0.2, 1.25), 0.7);
+  IntegrationConfig config;
+  Box3 box;
+  sensing::DepthImage depth;
+  PreparedScene() {
+    cam.width_px = 64;
+    cam.height_px = 48;
+    cam.fx_px = 32.0 / std::tan(40.0 * M_PI / 180.0);
+    cam.fy_px = 24.0 / std::tan(30.0 * M_PI / 180.0);
+    cam.cx_px = 32.0;
+    cam.cy_px = 24.0;
+    config.pixel_skip = 1;
+    config.max_range_m = 2.2;
+    box.min_m = Vec3(-3, -3, 0);
+    box.max_m = Vec3(3, 3, 2.5);
+    depth = sensing::DepthImage::Make(cam.width_px, cam.height_px, sensing::DepthEncoding::k32FC1);
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> block_depth(0.6, 2.1), noise(-0.02, 0.02), u01(0, 1);
+    std::vector<double> blocks(16 * 12);
+    for (double& b : blocks) b = block_depth(rng);
+    for (int v = 0; v < cam.height_px; ++v)
+      for (int u = 0; u < cam.width_px; ++u) {
+        const double r = u01(rng);
+        double d = blocks[(v / 4) * 16 + u / 4] + noise(rng);
+        if (r < 0.15) d = 0.0;        // no return: a free ray of max range
+        else if (r < 0.20) d = 3.0;   // beyond max range: free as well
+        else if (r < 0.25) d = 0.3;   // closer than min range: ignored
+        depth.setDepthM(u, v, static_cast<float>(d));
+      }
+  }
+};
+
+TEST(PreparedDepth, OneRayPerEndVoxelAndEveryHitKept) {
+  const PreparedScene sc;
+  OccupancyMap map(MapConfig(), sc.box);
+  // Expected by hand: the end voxel of every pixel's ray (depth along optical z, pushed 1e-8 of
+  // the ray further for hits; free rays are max range long).
+  std::set<int64_t> ends, hit_ends;
+  const Vec3 min = map.mapBox().min_m;
+  const Vec3i n = map.sizeVoxels();
+  for (int v = 0; v < sc.cam.height_px; ++v)
+    for (int u = 0; u < sc.cam.width_px; ++u) {
+      const double d = sc.depth.depthM(u, v);
+      if (d > 0 && d < sc.config.min_range_m) continue;
+      const Vec3 ray_C((u - sc.cam.cx_px) / sc.cam.fx_px, (v - sc.cam.cy_px) / sc.cam.fy_px, 1.0);
+      const bool hit = d > 0 && d <= sc.config.max_range_m;
+      const double len = hit ? d * (1.0 + 1e-8) : sc.config.max_range_m / ray_C.norm();
+      const Vec3 p = sc.pose.translation() + len * (sc.pose.linear() * ray_C);
+      const Vec3 q = (p - min) / 0.1;
+      const int64_t x = static_cast<int64_t>(std::floor(q.x())), y = static_cast<int64_t>(std::floor(q.y())),
+                    z = static_cast<int64_t>(std::floor(q.z()));
+      ASSERT_TRUE(x >= 0 && y >= 0 && z >= 0 && x < n.x() && y < n.y() && z < n.z());
+      const int64_t key = (x * n.y() + y) * n.z() + z;
+      ends.insert(key);
+      if (hit) hit_ends.insert(key);
+    }
+  ASSERT_GT(ends.size(), 500u);
+  ASSERT_LT(ends.size(), static_cast<size_t>(sc.cam.width_px * sc.cam.height_px) / 2);  // ends do repeat
+
+  const IntegrationResult r = map.integrateDepth(sc.depth, sc.cam, sc.pose, sc.config);
+  ASSERT_TRUE(r.ok) << r.message;
+  EXPECT_EQ(static_cast<size_t>(r.rays_cast), ends.size());
+  // One frame: a voxel that got a hit reads logit(0.65) = 0.619, any other observed one
+  // logit(0.35) = -0.619. Every hit end voxel has the hit, even where the first ray was free.
+  size_t hit_voxels = 0;
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const float lo = map.logOdds(Vec3i(x, y, z));
+        if (std::isnan(lo) || lo < 0) continue;
+        ++hit_voxels;
+        EXPECT_NEAR(lo, logit(0.65), 1e-3);
+        EXPECT_TRUE(hit_ends.count((static_cast<int64_t>(x) * n.y() + y) * n.z() + z)) << x << " " << y << " " << z;
+      }
+  EXPECT_EQ(hit_voxels, hit_ends.size());
+}
+
+TEST(PreparedDepth, SplitAnywhereGivesTheSameMap) {
+  const PreparedScene sc;
+  OccupancyMap whole(MapConfig(), sc.box);
+  std::vector<IntegrationResult> expected;
+  // Three frames from three poses, so later frames meet known voxels.
+  const Pose poses[3] = {sc.pose, sensing::cameraPoseFromBody(Vec3(-0.5, 0.4, 1.0), -2.0),
+                         sensing::cameraPoseFromBody(Vec3(1.0, 1.0, 1.5), 3.0)};
+  for (const Pose& p : poses) expected.push_back(whole.integrateDepth(sc.depth, sc.cam, p, sc.config));
+  for (const int split : {0, 1, 17, 47, 48, 1000}) {
+    OccupancyMap map(MapConfig(), sc.box);
+    PreparedDepth frame;
+    for (int i = 0; i < 3; ++i) {
+      map.prepareDepth(sc.depth, sc.cam, poses[i], sc.config, &frame, split);
+      EXPECT_EQ(frame.rows_done, std::min(split, 48));
+      EXPECT_EQ(frame.complete(), split >= 48);
+      map.continueDepth(sc.depth, &frame);
+      const IntegrationResult r = map.integratePrepared(frame);
+      ASSERT_TRUE(r.ok) << r.message;
+      EXPECT_EQ(r.rays_cast, expected[i].rays_cast) << "split " << split;
+      EXPECT_EQ(r.pixels_no_return, expected[i].pixels_no_return);
+      EXPECT_EQ(r.pixels_out_of_range, expected[i].pixels_out_of_range);
+      EXPECT_EQ(r.updated_box.min_m, expected[i].updated_box.min_m);
+      EXPECT_EQ(r.updated_box.max_m, expected[i].updated_box.max_m);
+    }
+    EXPECT_EQ(serializeMapSnapshot(map), serializeMapSnapshot(whole)) << "split " << split;
+  }
+}
+
+TEST(PreparedDepth, RejectsPartFramesAndOtherGrids) {
+  const PreparedScene sc;
+  OccupancyMap map(MapConfig(), sc.box);
+  PreparedDepth frame;
+  map.prepareDepth(sc.depth, sc.cam, sc.pose, sc.config, &frame, 10);
+  IntegrationResult r = map.integratePrepared(frame);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("partly prepared"), std::string::npos) << r.message;
+
+  Box3 other = sc.box;
+  other.max_m.x() += 1.0;
+  OccupancyMap bigger(MapConfig(), other);
+  map.continueDepth(sc.depth, &frame);
+  r = bigger.integratePrepared(frame);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("another map grid"), std::string::npos) << r.message;
+  EXPECT_EQ(bigger.exploredVolumeM3(), 0.0);
+
+  // Rejected input travels with the frame.
+  const auto small = sensing::DepthImage::Make(4, 3, sensing::DepthEncoding::k16UC1);
+  map.prepareDepth(small, sc.cam, sc.pose, sc.config, &frame);
+  r = map.integratePrepared(frame);
+  EXPECT_FALSE(r.ok);
+  EXPECT_NE(r.message.find("4x3"), std::string::npos) << r.message;
 }
 
 }  // namespace

@@ -362,127 +362,298 @@ IntegrationResult OccupancyMap::finishIntegration(IntegrationResult result) {
 IntegrationResult OccupancyMap::integrateDepth(const sensing::DepthImage& depth,
                                                const sensing::PinholeCamera& camera, const Pose& T_W_C,
                                                const IntegrationConfig& config) {
-  IntegrationResult result;
-  std::string why;
-  if (!config.IsValid(&why) || !camera.IsValid(&why) || !depth.IsValid(&why)) {
-    result.ok = false;
-    result.message = why;
-    return result;
-  }
-  if (depth.width_px != camera.width_px || depth.height_px != camera.height_px) {
-    std::ostringstream os;
-    os << "depth image is " << depth.width_px << "x" << depth.height_px << " but the camera is "
-       << camera.width_px << "x" << camera.height_px;
-    result.ok = false;
-    result.message = os.str();
-    return result;
-  }
+  prepareDepth(depth, camera, T_W_C, config, &prepared_);
+  return integratePrepared(prepared_);
+}
 
-  RayCache& rc = ray_cache_;
-  if (rc.width != camera.width_px || rc.height != camera.height_px || rc.skip != config.pixel_skip ||
-      rc.fx != camera.fx_px || rc.fy != camera.fy_px || rc.cx != camera.cx_px || rc.cy != camera.cy_px) {
-    rc.width = camera.width_px;
-    rc.height = camera.height_px;
-    rc.skip = config.pixel_skip;
-    rc.fx = camera.fx_px;
-    rc.fy = camera.fy_px;
-    rc.cx = camera.cx_px;
-    rc.cy = camera.cy_px;
-    rc.column_x.clear();
-    rc.row_y.clear();
-    for (int u = 0; u < rc.width; u += rc.skip) rc.column_x.push_back((u - rc.cx) / rc.fx);
-    for (int v = 0; v < rc.height; v += rc.skip) rc.row_y.push_back((v - rc.cy) / rc.fy);
-  }
+namespace {
 
-  // Camera frame -> voxel units of the grid.
-  const Eigen::Matrix3d R = T_W_C.linear() * inv_res_;
-  const Vec3 o = (T_W_C.translation() - map_box_.min_m) * inv_res_;
-  const double s[3] = {o.x(), o.y(), o.z()};
-  for (int k = 0; k < 3; ++k) upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
-  const double r00 = R(0, 0), r10 = R(1, 0), r20 = R(2, 0);
-  const double sx = size_.x(), sy = size_.y(), sz = size_.z();
-  const int64_t stride_x = static_cast<int64_t>(stride_x_), stride_y = size_.z();
-  uint8_t* marks = frame_marks_.data();
+// The inputs of one pass of prepareDepth over rows of pixels, by value (kept in registers: nothing
+// the pass stores to can alias them).
+struct PrepareInput {
+  const uint8_t* data;
+  bool is16;
+  int width_px;
+  int step;
+  const double* column_x;
+  size_t ncols;
+  const double* row_y;
+  double s[3];                 // sensor origin (voxel units)
+  double R[3][3];              // camera rotation x 1 / resolution
+  double size[3];              // grid size (voxels)
+  int64_t stride_x, stride_y;  // linear index steps
+  double min_r, max_r;
+  bool free_no_return;
+  bool dedupe;
+  int64_t c0[3], cn[3];        // cube of the dedupe bits (voxels)
+};
 
-  const double min_r = config.min_range_m, max_r = config.max_range_m;
-  const bool free_no_return = config.no_return_as_free;
-  const bool skip_repeated = config.skip_repeated_ray_ends;
-  const bool is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
-  const uint8_t* data = depth.data.data();
-  const int step = rc.skip;
-  const size_t ncols = rc.column_x.size();
-  rc.row_ends.resize(ncols);
-  for (size_t row = 0; row < rc.row_y.size(); ++row) {
-    const double ry = rc.row_y[row];
+// Rows [row_begin, row_end) into `frame` (rays, extra hits, dropped box, counters, dedupe state).
+// False when an end fell inside the grid but outside the cube (then frame is half-updated).
+bool preparePass(const PrepareInput in, size_t row_begin, size_t row_end, PreparedDepth* frame) {
+  PreparedDepth::Ray* const rays = frame->rays.data();
+  size_t n_rays = frame->ray_count;
+  uint64_t* const bits = frame->seen_bits.data();
+  std::vector<uint32_t>& extra_hits = frame->extra_hit_voxels;
+  const double s0 = in.s[0], s1 = in.s[1], s2 = in.s[2];
+  const double r00 = in.R[0][0], r10 = in.R[1][0], r20 = in.R[2][0];
+  const double sx = in.size[0], sy = in.size[1], sz = in.size[2];
+  const int64_t c0x = in.c0[0], c0y = in.c0[1], c0z = in.c0[2];
+  const int64_t cnx = in.cn[0], cny = in.cn[1], cnz = in.cn[2];
+  const double min_r = in.min_r, max_r = in.max_r;
+  int no_return = 0, out_of_range = 0;
+  double lo0 = frame->dropped_lo[0], lo1 = frame->dropped_lo[1], lo2 = frame->dropped_lo[2];
+  double hi0 = frame->dropped_hi[0], hi1 = frame->dropped_hi[1], hi2 = frame->dropped_hi[2];
+  int64_t last_local = frame->last_end;
+  bool last_hit = frame->last_end_hit;  // the hit bit of last_local
+  for (size_t row = row_begin; row < row_end; ++row) {
+    const double ry = in.row_y[row];
     // Direction of the row's rays at unit depth (voxel units), minus the column term.
-    const double b0 = R(0, 1) * ry + R(0, 2), b1 = R(1, 1) * ry + R(1, 2), b2 = R(2, 1) * ry + R(2, 2);
-    const size_t row_offset = row * step * static_cast<size_t>(rc.width);
-    // Pass 1: the row's ray ends, prefetching their marks (the repeated-end test below reads them
-    // in pixel order; a miss per pixel was the integration's largest cost).
-    size_t n_ends = 0;
-    for (size_t col = 0; col < ncols; ++col) {
-      const size_t off = row_offset + col * step;
+    const double b0 = in.R[0][1] * ry + in.R[0][2], b1 = in.R[1][1] * ry + in.R[1][2],
+                 b2 = in.R[2][1] * ry + in.R[2][2];
+    const size_t row_offset = row * in.step * static_cast<size_t>(in.width_px);
+    for (size_t col = 0; col < in.ncols; ++col) {
+      const size_t off = row_offset + col * in.step;
       double d;
-      if (is16) {
+      if (in.is16) {
         uint16_t mm;
-        std::memcpy(&mm, data + 2 * off, 2);
+        std::memcpy(&mm, in.data + 2 * off, 2);
         d = mm * 0.001;
       } else {
         float f;
-        std::memcpy(&f, data + 4 * off, 4);
+        std::memcpy(&f, in.data + 4 * off, 4);
         d = (std::isfinite(f) && f > 0.0f) ? f : 0.0;
       }
-      const double rx = rc.column_x[col];
+      const double rx = in.column_x[col];
       double len;  // multiple of the unit-depth ray
       bool hit = true;
       if (d <= 0.0) {
-        ++result.pixels_no_return;
-        if (!free_no_return) continue;
+        ++no_return;
+        if (!in.free_no_return) continue;
         hit = false;
         len = max_r / std::sqrt(rx * rx + ry * ry + 1.0);  // free ray of Euclidean length max_range
       } else if (d < min_r) {
-        ++result.pixels_out_of_range;
+        ++out_of_range;
         continue;
       } else if (d > max_r) {
-        ++result.pixels_out_of_range;
-        if (!free_no_return) continue;
+        ++out_of_range;
+        if (!in.free_no_return) continue;
         hit = false;
         len = max_r / std::sqrt(rx * rx + ry * ry + 1.0);
       } else {
         len = d * (1.0 + kHitPush);
       }
-      RayCache::End& end = rc.row_ends[n_ends++];
-      end.e[0] = s[0] + len * (r00 * rx + b0);
-      end.e[1] = s[1] + len * (r10 * rx + b1);
-      end.e[2] = s[2] + len * (r20 * rx + b2);
-      end.hit = hit;
-      end.voxel = -1;
-      const double* e = end.e;
-      if (e[0] >= 0 && e[1] >= 0 && e[2] >= 0 && e[0] < sx && e[1] < sy && e[2] < sz) {
-        end.voxel = static_cast<int64_t>(e[0]) * stride_x + static_cast<int64_t>(e[1]) * stride_y +
-                    static_cast<int64_t>(e[2]);
-        __builtin_prefetch(marks + end.voxel);
+      const double e0 = s0 + len * (r00 * rx + b0), e1 = s1 + len * (r10 * rx + b1), e2 = s2 + len * (r20 * rx + b2);
+      if (in.dedupe && e0 >= 0 && e1 >= 0 && e2 >= 0 && e0 < sx && e1 < sy && e2 < sz) {
+        const int64_t ix = static_cast<int64_t>(e0), iy = static_cast<int64_t>(e1), iz = static_cast<int64_t>(e2);
+        const int64_t lx = ix - c0x, ly = iy - c0y, lz = iz - c0z;
+        if (static_cast<uint64_t>(lx) >= static_cast<uint64_t>(cnx) || static_cast<uint64_t>(ly) >= static_cast<uint64_t>(cny) ||
+            static_cast<uint64_t>(lz) >= static_cast<uint64_t>(cnz))
+          return false;
+        const int64_t local = (lx * cny + ly) * cnz + lz;
+        const uint64_t bit = uint64_t{1} << (local & 63);
+        uint64_t* word = bits + 2 * (local >> 6);  // word[0]: seen, word[1]: hit
+        // Neighbouring pixels mostly end in the same voxel: the last end voxel needs no look-up.
+        if (local == last_local || (word[0] & bit)) {
+          // A repeated end: the ray is dropped; its hit and its end still count.
+          if (local != last_local) last_hit = word[1] & bit;
+          last_local = local;
+          if (hit && !last_hit) {
+            word[1] |= bit;
+            last_hit = true;
+            extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
+          }
+          lo0 = std::min(lo0, e0);
+          lo1 = std::min(lo1, e1);
+          lo2 = std::min(lo2, e2);
+          hi0 = std::max(hi0, e0);
+          hi1 = std::max(hi1, e1);
+          hi2 = std::max(hi2, e2);
+          continue;
+        }
+        word[0] |= bit;
+        if (hit) word[1] |= bit;
+        last_local = local;
+        last_hit = hit;
       }
-    }
-    // Pass 2: trace the rays in pixel order.
-    for (size_t k = 0; k < n_ends; ++k) {
-      const RayCache::End& end = rc.row_ends[k];
-      const double* e = end.e;
-      // Fast path for a repeated end voxel inside the grid: no call, no traversal.
-      if (skip_repeated && end.voxel >= 0 && (marks[end.voxel] & kMarkRayEnd)) {
-        // Inside the grid, so the end is the measured point itself.
-        if (end.hit) marks[end.voxel] |= kMarkHit;
-        if (e[0] < upd_min_[0]) upd_min_[0] = e[0];
-        if (e[1] < upd_min_[1]) upd_min_[1] = e[1];
-        if (e[2] < upd_min_[2]) upd_min_[2] = e[2];
-        if (e[0] > upd_max_[0]) upd_max_[0] = e[0];
-        if (e[1] > upd_max_[1]) upd_max_[1] = e[1];
-        if (e[2] > upd_max_[2]) upd_max_[2] = e[2];
-        continue;
-      }
-      if (traceRay(s, e, end.hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
+      PreparedDepth::Ray& ray = rays[n_rays++];
+      ray.e[0] = e0;
+      ray.e[1] = e1;
+      ray.e[2] = e2;
+      ray.hit = hit;
     }
   }
+  frame->ray_count = n_rays;
+  frame->counts.pixels_no_return += no_return;
+  frame->counts.pixels_out_of_range += out_of_range;
+  frame->dropped_lo[0] = lo0;
+  frame->dropped_lo[1] = lo1;
+  frame->dropped_lo[2] = lo2;
+  frame->dropped_hi[0] = hi0;
+  frame->dropped_hi[1] = hi1;
+  frame->dropped_hi[2] = hi2;
+  frame->last_end = last_local;
+  frame->last_end_hit = last_hit;
+  return true;
+}
+
+// Back to "no rows done" with the given dedupe cube (bits cleared).
+void resetPrepared(PreparedDepth* frame) {
+  frame->ray_count = 0;
+  frame->extra_hit_voxels.clear();
+  for (int k = 0; k < 3; ++k) {
+    frame->dropped_lo[k] = kInf;
+    frame->dropped_hi[k] = -kInf;
+  }
+  frame->counts.pixels_no_return = 0;
+  frame->counts.pixels_out_of_range = 0;
+  frame->rows_done = 0;
+  frame->last_end = -1;
+  frame->last_end_hit = false;
+  if (frame->config.skip_repeated_ray_ends) {
+    const size_t cube_words =
+        (static_cast<size_t>(frame->cube_size[0] * frame->cube_size[1] * frame->cube_size[2]) + 63) / 64;
+    if (frame->seen_bits.size() < 2 * cube_words) frame->seen_bits.resize(2 * cube_words);
+    std::fill(frame->seen_bits.begin(), frame->seen_bits.begin() + 2 * cube_words, 0);
+  }
+}
+
+// The pinhole rays of the sampled pixels are separable: (x/z, y/z, 1) = (column_x[u / skip],
+// row_y[v / skip], 1).
+void pixelRays(const sensing::PinholeCamera& camera, int step, std::vector<double>* column_x,
+               std::vector<double>* row_y) {
+  column_x->clear();
+  row_y->clear();
+  for (int u = 0; u < camera.width_px; u += step) column_x->push_back((u - camera.cx_px) / camera.fx_px);
+  for (int v = 0; v < camera.height_px; v += step) row_y->push_back((v - camera.cy_px) / camera.fy_px);
+}
+
+}  // namespace
+
+void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing::PinholeCamera& camera,
+                                const Pose& T_W_C, const IntegrationConfig& config, PreparedDepth* out,
+                                int row_limit) const {
+  out->counts = IntegrationResult();
+  out->grid_min_m = map_box_.min_m;
+  out->grid_size = size_;
+  out->grid_resolution_m = config_.resolution_m;
+  out->skip_repeated_ray_ends = config.skip_repeated_ray_ends;
+  out->camera = camera;
+  out->T_W_C = T_W_C;
+  out->config = config;
+  out->rows_done = out->rows_total = 0;
+  out->ray_count = 0;
+  out->extra_hit_voxels.clear();
+  std::string why;
+  if (!config.IsValid(&why) || !camera.IsValid(&why) || !depth.IsValid(&why)) {
+    out->counts.ok = false;
+    out->counts.message = why;
+    return;
+  }
+  if (depth.width_px != camera.width_px || depth.height_px != camera.height_px) {
+    std::ostringstream os;
+    os << "depth image is " << depth.width_px << "x" << depth.height_px << " but the camera is "
+       << camera.width_px << "x" << camera.height_px;
+    out->counts.ok = false;
+    out->counts.message = os.str();
+    return;
+  }
+  std::vector<double> column_x, row_y;
+  pixelRays(camera, config.pixel_skip, &column_x, &row_y);
+  out->rows_total = static_cast<int>(row_y.size());
+  const size_t pixels = column_x.size() * row_y.size();
+  if (out->rays.size() < pixels) out->rays.resize(pixels);
+
+  // The dedupe cube: every voxel a ray end can reach (the longest ray is max range along the pixel
+  // ray farthest off axis), clipped to the grid; small enough to stay in cache.
+  const Vec3 o = (T_W_C.translation() - map_box_.min_m) * inv_res_;
+  double max_norm = 1.0;
+  for (const double rx : column_x)
+    for (const double ry : {row_y.front(), row_y.back()}) max_norm = std::max(max_norm, std::sqrt(rx * rx + ry * ry + 1.0));
+  const double reach = config.max_range_m * (1.0 + kHitPush) * max_norm * inv_res_ + 2.0;
+  for (int k = 0; k < 3; ++k) {
+    out->origin[k] = o[k];
+    out->cube_min[k] = std::max<int64_t>(0, static_cast<int64_t>(std::floor(std::max(-1e9, o[k] - reach))));
+    const int64_t hi = std::min<int64_t>(size_[k] - 1, static_cast<int64_t>(std::floor(std::min(1e9, o[k] + reach))));
+    out->cube_size[k] = std::max<int64_t>(0, hi - out->cube_min[k] + 1);
+  }
+  resetPrepared(out);
+  prepareRows(depth, out, row_limit < 0 ? out->rows_total : std::min(row_limit, out->rows_total));
+}
+
+void OccupancyMap::continueDepth(const sensing::DepthImage& depth, PreparedDepth* out) const {
+  if (out->complete()) return;
+  prepareRows(depth, out, out->rows_total);
+}
+
+void OccupancyMap::prepareRows(const sensing::DepthImage& depth, PreparedDepth* frame, int row_end) const {
+  if (row_end <= frame->rows_done) return;
+  const sensing::PinholeCamera& camera = frame->camera;
+  const IntegrationConfig& config = frame->config;
+  std::vector<double> column_x, row_y;
+  pixelRays(camera, config.pixel_skip, &column_x, &row_y);
+  PrepareInput in;
+  in.data = depth.data.data();
+  in.is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
+  in.width_px = camera.width_px;
+  in.step = config.pixel_skip;
+  in.column_x = column_x.data();
+  in.ncols = column_x.size();
+  in.row_y = row_y.data();
+  // Camera frame -> voxel units of the grid.
+  const Eigen::Matrix3d R = frame->T_W_C.linear() * inv_res_;
+  for (int i = 0; i < 3; ++i) {
+    in.s[i] = frame->origin[i];
+    in.size[i] = size_[i];
+    in.c0[i] = frame->cube_min[i];
+    in.cn[i] = frame->cube_size[i];
+    for (int j = 0; j < 3; ++j) in.R[i][j] = R(i, j);
+  }
+  in.stride_x = static_cast<int64_t>(stride_x_);
+  in.stride_y = size_.z();
+  in.min_r = config.min_range_m;
+  in.max_r = config.max_range_m;
+  in.free_no_return = config.no_return_as_free;
+  in.dedupe = config.skip_repeated_ray_ends;
+  if (!preparePass(in, static_cast<size_t>(frame->rows_done), static_cast<size_t>(row_end), frame)) {
+    // Cannot happen with prepareDepth's reach; if it did, start again with the whole grid as cube.
+    for (int k = 0; k < 3; ++k) {
+      frame->cube_min[k] = in.c0[k] = 0;
+      frame->cube_size[k] = in.cn[k] = size_[k];
+    }
+    resetPrepared(frame);
+    preparePass(in, 0, static_cast<size_t>(row_end), frame);
+  }
+  frame->rows_done = row_end;
+}
+
+IntegrationResult OccupancyMap::integratePrepared(const PreparedDepth& frame) {
+  IntegrationResult result = frame.counts;
+  if (!result.ok) return result;
+  if (!frame.complete()) {
+    result.ok = false;
+    result.message = "the depth frame is only partly prepared (continueDepth)";
+    return result;
+  }
+  if (frame.grid_size != size_ || frame.grid_min_m != map_box_.min_m ||
+      frame.grid_resolution_m != config_.resolution_m) {
+    result.ok = false;
+    result.message = "the depth frame was prepared for another map grid";
+    return result;
+  }
+  const double* s = frame.origin;
+  for (int k = 0; k < 3; ++k) {
+    upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
+    upd_min_[k] = std::min(upd_min_[k], frame.dropped_lo[k]);
+    upd_max_[k] = std::max(upd_max_[k], frame.dropped_hi[k]);
+  }
+  const bool skip_repeated = frame.skip_repeated_ray_ends;
+  const PreparedDepth::Ray* rays = frame.rays.data();
+  for (size_t k = 0; k < frame.ray_count; ++k)
+    if (traceRay(s, rays[k].e, rays[k].hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
+  // Hits of dropped rays (the OR commutes with the traces: these voxels are marked already).
+  uint8_t* marks = frame_marks_.data();
+  for (const uint32_t v : frame.extra_hit_voxels) marks[v] |= kMarkHit;
   return finishIntegration(result);
 }
 

@@ -85,6 +85,57 @@ struct IntegrationResult {
   std::string message;
 };
 
+// A depth frame turned into the rays a map must trace: the part of integrateDepth that reads no
+// voxel. OccupancyMap::prepareDepth reads only the grid geometry, which is fixed at construction,
+// so one thread may prepare the next frame while another integrates the current one (the
+// simulator's AheadRenderer does, on its worker); integratePrepared then fuses it exactly as
+// integrateDepth would have: same marks, same updated box, same counters.
+//
+// With skip_repeated_ray_ends the frame is deduplicated here: of the rays ending inside the grid,
+// only the first (in pixel order) per end voxel is kept; the others only add their hit at that
+// voxel (extra_hit_voxels, when the first ray was a free one) and grow the updated box. Whether a
+// ray is the first depends on this frame alone (per-frame marks are zero between integrations),
+// so the result does not depend on the map. Rays ending outside the grid are always kept: their
+// clipped end is found, and deduplicated, by the trace.
+//
+// Preparation may stop after some rows and go on later, in another thread, with the same image
+// (prepareDepth's row_limit, then continueDepth): the simulator splits each frame between its
+// render worker and the main thread. The result does not depend on where it stopped.
+struct PreparedDepth {
+  struct Ray {
+    double e[3];  // end point, voxel units (before clipping to the grid)
+    bool hit;     // the end is a measured surface (false: a free ray of max range)
+  };
+  // Rays to trace, in pixel order: the first ray_count entries (the buffer only grows).
+  std::vector<Ray> rays;
+  size_t ray_count = 0;
+  std::vector<uint32_t> extra_hit_voxels;  // end voxels of dropped hit rays whose kept ray is free
+  // Bounding box (voxel units) of the dropped rays' ends; empty when lo > hi.
+  double dropped_lo[3] = {0, 0, 0}, dropped_hi[3] = {-1, -1, -1};
+  double origin[3] = {0, 0, 0};  // sensor origin, voxel units
+  bool skip_repeated_ray_ends = true;
+  // ok / message (input rejected) and the pixels_* counters.
+  IntegrationResult counts;
+  // The grid the frame was prepared for; integratePrepared rejects another.
+  Vec3 grid_min_m = Vec3::Zero();
+  Vec3i grid_size = Vec3i::Zero();
+  double grid_resolution_m = 0.0;
+  // Rows of sampled pixels done so far, of rows_total (pixel rows 0, skip, 2 skip, ...).
+  int rows_done = 0, rows_total = 0;
+  bool complete() const { return !counts.ok || rows_done >= rows_total; }
+
+  // What continueDepth needs to go on (copied by prepareDepth).
+  sensing::PinholeCamera camera;
+  Pose T_W_C = Pose::Identity();
+  IntegrationConfig config;
+  // Dedupe state: "ended a kept ray" and "got a hit" bits (words alternate) of the voxels in a
+  // cube the rays can reach (clipped to the grid), and the last end voxel (cube index, -1: none).
+  std::vector<uint64_t> seen_bits;
+  int64_t cube_min[3] = {0, 0, 0}, cube_size[3] = {0, 0, 0};
+  int64_t last_end = -1;
+  bool last_end_hit = false;
+};
+
 class OccupancyMap {
  public:
   OccupancyMap(const MapConfig& config, const Box3& exploration_box);
@@ -114,9 +165,18 @@ class OccupancyMap {
   }
   Vec3i fromLinear(size_t linear) const;  // the inverse of linearIndex
 
-  // Fuses one depth frame taken from camera pose T_W_C.
+  // Fuses one depth frame taken from camera pose T_W_C (prepareDepth, then integratePrepared).
   IntegrationResult integrateDepth(const sensing::DepthImage& depth, const sensing::PinholeCamera& camera,
                                    const Pose& T_W_C, const IntegrationConfig& config);
+  // The two halves of integrateDepth (see PreparedDepth). prepareDepth reuses out's buffers and may
+  // run on any thread at any time: it reads only the grid geometry. It prepares the first
+  // row_limit rows of sampled pixels (all when negative); continueDepth prepares the rest of the
+  // same image. On rejected input out->counts.ok is false with a message, and integratePrepared
+  // returns that result unchanged; it also refuses an incomplete frame.
+  void prepareDepth(const sensing::DepthImage& depth, const sensing::PinholeCamera& camera, const Pose& T_W_C,
+                    const IntegrationConfig& config, PreparedDepth* out, int row_limit = -1) const;
+  void continueDepth(const sensing::DepthImage& depth, PreparedDepth* out) const;
+  IntegrationResult integratePrepared(const PreparedDepth& frame);
   // Fuses a point cloud (points in world, measured from sensor origin). Points beyond max range are
   // truncated to free rays of max range; points closer than min range are ignored.
   IntegrationResult integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W,
@@ -189,6 +249,8 @@ class OccupancyMap {
   static constexpr uint8_t kMarkRayEnd = 4;
   enum class Trace { kMissedGrid, kCast, kRepeatedEnd };
 
+  // Prepares rows [frame->rows_done, row_end) of the sampled pixels (prepareDepth).
+  void prepareRows(const sensing::DepthImage& depth, PreparedDepth* frame, int row_end) const;
   // Traces one segment in voxel coordinates (clipped to the grid), marking misses along it and a
   // hit at its end when `hit`. Grows the updated box (voxel coordinates).
   Trace traceRay(const double* s_vox, const double* e_vox, bool hit, bool skip_repeated_end);
@@ -238,22 +300,8 @@ class OccupancyMap {
   double upd_min_[3] = {0, 0, 0};
   double upd_max_[3] = {0, 0, 0};
 
-  // Rays at unit depth of the sampled pixels, cached per camera and pixel skip. A pinhole ray is
-  // separable: (x/z, y/z, 1) = (column_x[u / skip], row_y[v / skip], 1).
-  struct RayCache {
-    int width = 0, height = 0, skip = 0;
-    double fx = 0, fy = 0, cx = 0, cy = 0;
-    std::vector<double> column_x;  // (u - cx) / fx for u = 0, skip, 2 skip, ...
-    std::vector<double> row_y;     // (v - cy) / fy for v = 0, skip, 2 skip, ...
-    // One row's ray ends (voxel units), filled before the row is traced (integrateDepth).
-    struct End {
-      double e[3];
-      int64_t voxel;  // linear index of the end voxel, -1 outside the grid
-      bool hit;
-    };
-    std::vector<End> row_ends;
-  };
-  RayCache ray_cache_;
+  // integrateDepth's frame buffer (kept to avoid a large allocation per frame).
+  PreparedDepth prepared_;
 };
 
 // Reads an OctoMap .bt into a dense map (voxels at the map resolution; occupied and free).

@@ -1,12 +1,15 @@
 // Simulated depth camera: renders 16UC1 frames (mm, 0 = no return) from the ground truth.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <thread>
 #include <vector>
 
+#include "faep/map/occupancy_map.h"
 #include "faep/sensing/camera.h"
 #include "faep/sim/scene.h"
 
@@ -64,6 +67,13 @@ class DepthRenderer {
   std::vector<Vec3> unit_dirs_C_;
   std::vector<Rect> rects_;
   size_t face_count_ = 0;
+  // Distinguishes renderers in the per-thread cache of sampled rays (an address could be reused).
+  uint64_t id_ = 0;
+  struct SampledRays {
+    uint64_t renderer_id = 0;
+    int stride = 0;
+    std::vector<Vec3> dirs_C;  // unit_dirs_C_ of the pixels on the stride lattice, row-major
+  };
 };
 
 // Renders the next frame on a worker thread while the caller integrates the current one and
@@ -72,22 +82,32 @@ class DepthRenderer {
 // A frame depends only on the pose, so the frames are the same as rendering each one in turn.
 class AheadRenderer {
  public:
-  // enabled = false: no worker; take() renders in the caller's thread.
-  AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled);
+  // Work done on each frame right after it is rendered, in the thread that rendered it: the
+  // simulator prepares the frame's rays for the map there (OccupancyMap::prepareDepth), so the
+  // worker takes that share of the integration too. It must not touch what the caller changes.
+  using FramePrep = std::function<void(const sensing::DepthImage& frame, const Pose& T_W_C, map::PreparedDepth* out)>;
+
+  // enabled = false: no worker; take() renders (and prepares) in the caller's thread.
+  AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep = {});
   ~AheadRenderer();
   AheadRenderer(const AheadRenderer&) = delete;
   AheadRenderer& operator=(const AheadRenderer&) = delete;
 
   void request(const Pose& T_W_C);
   // *render_ms: how long rendering this frame took (in whichever thread rendered it);
-  // *ahead: whether the frame came from the worker.
-  sensing::DepthImage take(const Pose& T_W_C, double* render_ms, bool* ahead);
+  // *ahead: whether the frame came from the worker. With a FramePrep and `prepared`, *prepared
+  // receives the prepared frame (buffers are swapped, not copied) and *prep_ms its time.
+  // *waited: whether the caller had to wait for the worker to finish the frame.
+  sensing::DepthImage take(const Pose& T_W_C, double* render_ms, bool* ahead,
+                           map::PreparedDepth* prepared = nullptr, double* prep_ms = nullptr,
+                           bool* waited = nullptr);
 
  private:
   void work();
 
   const DepthRenderer& renderer_;
   const int stride_;
+  const FramePrep prep_;
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;
@@ -96,6 +116,8 @@ class AheadRenderer {
   Pose pose_ = Pose::Identity();
   sensing::DepthImage frame_;
   double frame_ms_ = 0.0;
+  map::PreparedDepth prepared_;  // written by the worker only while a job is running
+  double prep_ms_ = 0.0;
   std::thread worker_;
 };
 

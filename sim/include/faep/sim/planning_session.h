@@ -88,6 +88,13 @@ class PlanningSession {
 
   // Fuses a depth frame taken from T_W_C, then updates the frontiers.
   FrameUpdate integrateDepth(const sensing::DepthImage& depth, const Pose& T_W_C);
+  // integrateDepth in two halves (map::PreparedDepth): prepareDepth reads only this session's
+  // configuration and map geometry, so another thread may call it while this one integrates; it
+  // prepares the first row_limit rows of sampled pixels (all when negative). integratePrepared
+  // prepares the rest of `depth` (the same image), then fuses the frame.
+  void prepareDepth(const sensing::DepthImage& depth, const Pose& T_W_C, map::PreparedDepth* out,
+                    int row_limit = -1) const;
+  FrameUpdate integratePrepared(const sensing::DepthImage& depth, map::PreparedDepth* frame);
   // Fuses a point cloud measured from origin_W, then the same updates.
   FrameUpdate integratePoints(const std::vector<Vec3>& points_W, const Vec3& origin_W);
 
