@@ -5,9 +5,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "faep/map/occupancy_map.h"
+#include "faep/sim/depth_renderer.h"
+#include "faep/sim/scene.h"
 
 namespace {
 
@@ -96,6 +100,37 @@ void BM_PrepareDepth(benchmark::State& state) {
   state.counters["kept_rays"] = static_cast<double>(prepared.ray_count);
 }
 BENCHMARK(BM_PrepareDepth)->Unit(benchmark::kMillisecond);
+
+// The same on office frames rendered by the simulator (what `faep explore` prepares): eight poses
+// along the corridor and into rooms, one frame per iteration in turn.
+void BM_PrepareDepthOffice(benchmark::State& state) {
+  faep::sim::Scene scene;
+  std::string why;
+  if (!faep::sim::loadScene("office", faep::sim::SceneOptions{}, &scene, &why)) {
+    state.SkipWithError(why.c_str());
+    return;
+  }
+  const faep::sim::DepthRenderer renderer(scene.truth, faep::sim::DepthRendererConfig{});
+  const PinholeCamera cam = renderer.config().camera;
+  const OccupancyMap map(MapConfig(), scene.exploration_box);
+  const IntegrationConfig cfg;
+  std::vector<std::pair<DepthImage, Pose>> frames;
+  for (int i = 0; i < 8; ++i) {
+    const Vec3 p = scene.start_position_W + Vec3(1.5 * i, (i % 3) - 1.0, 0.0);
+    const Pose T = faep::sensing::cameraPoseFromBody(p, scene.start_yaw_rad + 0.8 * i);
+    frames.emplace_back(renderer.render(T, cfg.pixel_skip), T);
+  }
+  faep::map::PreparedDepth prepared;
+  size_t i = 0, kept = 0;
+  for (auto _ : state) {
+    const auto& [depth, T] = frames[i++ % frames.size()];
+    map.prepareDepth(depth, cam, T, cfg, &prepared);
+    kept += prepared.ray_count;
+    benchmark::DoNotOptimize(prepared.rays.data());
+  }
+  state.counters["kept_rays"] = static_cast<double>(kept) / static_cast<double>(std::max<size_t>(1, i));
+}
+BENCHMARK(BM_PrepareDepthOffice)->Unit(benchmark::kMillisecond);
 
 void BM_IntegratePrepared(benchmark::State& state) {
   const PinholeCamera cam = benchCamera();

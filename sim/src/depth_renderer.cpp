@@ -11,6 +11,10 @@
 #include <limits>
 #include <thread>
 
+#if defined(__linux__)
+#include <pthread.h>
+#endif
+
 #include "faep/common/timing.h"
 
 namespace faep::sim {
@@ -322,8 +326,9 @@ sensing::DepthImage DepthRenderer::renderFaces(const Pose& T_W_C, int stride) co
   return img;
 }
 
-AheadRenderer::AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep)
-    : renderer_(renderer), stride_(pixel_stride), prep_(std::move(prep)) {
+AheadRenderer::AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep,
+                             int max_ahead)
+    : renderer_(renderer), stride_(pixel_stride), prep_(std::move(prep)), max_ahead_(std::max(1, max_ahead)) {
   if (enabled) worker_ = std::thread([this] { work(); });
 }
 
@@ -337,14 +342,33 @@ AheadRenderer::~AheadRenderer() {
   worker_.join();
 }
 
-void AheadRenderer::request(const Pose& T_W_C) {
+std::shared_ptr<AheadRenderer::Job> AheadRenderer::newJob(const Pose& pose) {
+  auto job = std::make_shared<Job>();
+  job->pose = pose;
+  if (!spare_.empty()) {
+    job->prepared = std::move(spare_.back());
+    spare_.pop_back();
+  }
+  return job;
+}
+
+void AheadRenderer::recycle(Job* job) {
+  if (spare_.size() < static_cast<size_t>(max_ahead_) + 1) spare_.push_back(std::move(job->prepared));
+}
+
+void AheadRenderer::request(const std::vector<Pose>& poses) {
   if (!worker_.joinable()) return;
-  std::unique_lock<std::mutex> lock(mutex_);
-  cv_.wait(lock, [&] { return !job_ || done_; });  // an untaken frame is dropped
-  pose_ = T_W_C;
-  job_ = true;
-  done_ = false;
-  lock.unlock();
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const size_t want = std::min(poses.size(), static_cast<size_t>(max_ahead_));
+    size_t keep = 0;
+    while (keep < queue_.size() && keep < want && queue_[keep]->pose.matrix() == poses[keep].matrix()) ++keep;
+    // Dropped jobs: a running one finishes and is discarded by the worker.
+    for (size_t i = keep; i < queue_.size(); ++i)
+      if (!queue_[i]->running) recycle(queue_[i].get());
+    queue_.resize(keep);
+    for (size_t i = keep; i < want; ++i) queue_.push_back(newJob(poses[i]));
+  }
   cv_.notify_all();
 }
 
@@ -353,21 +377,24 @@ sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bo
   if (waited) *waited = false;
   if (worker_.joinable()) {
     std::unique_lock<std::mutex> lock(mutex_);
-    if (job_) {
-      if (waited) *waited = !done_;
-      cv_.wait(lock, [&] { return done_; });
-      job_ = false;
-      if (pose_.matrix() == T_W_C.matrix()) {
-        if (render_ms) *render_ms = frame_ms_;
-        if (ahead) *ahead = true;
-        if (prep_ && prepared) {
-          // The worker is idle until the next request: its buffer can change hands.
-          std::swap(*prepared, prepared_);
-          if (prep_ms) *prep_ms = prep_ms_;
-        }
-        return std::move(frame_);
+    if (!queue_.empty() && queue_.front()->pose.matrix() == T_W_C.matrix()) {
+      const std::shared_ptr<Job> job = queue_.front();
+      if (waited) *waited = !job->done;
+      cv_.wait(lock, [&] { return job->done; });
+      queue_.pop_front();
+      if (render_ms) *render_ms = job->render_ms;
+      if (ahead) *ahead = true;
+      if (prep_ && prepared) {
+        std::swap(*prepared, job->prepared);
+        if (prep_ms) *prep_ms = job->prep_ms;
       }
+      recycle(job.get());
+      return std::move(job->frame);
     }
+    // Not the frame expected: the list is stale.
+    for (const auto& job : queue_)
+      if (!job->running) recycle(job.get());
+    queue_.clear();
   }
   Stopwatch sw;
   sensing::DepthImage img = renderer_.render(T_W_C, stride_);
@@ -375,33 +402,50 @@ sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bo
   if (ahead) *ahead = false;
   if (prep_ && prepared) {
     Stopwatch prep_sw;
-    prep_(img, T_W_C, prepared);
+    prep_(img, T_W_C, prepared, true);
     if (prep_ms) *prep_ms = prep_sw.elapsedMs();
   }
   return img;
 }
 
 void AheadRenderer::work() {
+#if defined(__linux__)
+  pthread_setname_np(pthread_self(), "faep-render");  // tells the threads apart in perf and top
+#endif
   std::unique_lock<std::mutex> lock(mutex_);
   for (;;) {
-    cv_.wait(lock, [&] { return stop_ || (job_ && !done_); });
+    std::shared_ptr<Job> job;
+    bool next = false;
+    cv_.wait(lock, [&] {
+      if (stop_) return true;
+      for (size_t i = 0; i < queue_.size(); ++i)
+        if (!queue_[i]->done && !queue_[i]->running) {
+          job = queue_[i];
+          next = i == 0;
+          return true;
+        }
+      return false;
+    });
     if (stop_) return;
-    const Pose pose = pose_;
+    job->running = true;
     lock.unlock();
     Stopwatch sw;
-    sensing::DepthImage img = renderer_.render(pose, stride_);
+    sensing::DepthImage img = renderer_.render(job->pose, stride_);
     const double ms = sw.elapsedMs();
     double prep_ms = 0.0;
     if (prep_) {
       Stopwatch prep_sw;
-      prep_(img, pose, &prepared_);
+      prep_(img, job->pose, &job->prepared, next);
       prep_ms = prep_sw.elapsedMs();
     }
     lock.lock();
-    frame_ = std::move(img);
-    frame_ms_ = ms;
-    prep_ms_ = prep_ms;
-    done_ = true;
+    job->frame = std::move(img);
+    job->render_ms = ms;
+    job->prep_ms = prep_ms;
+    job->running = false;
+    job->done = true;
+    // A job dropped while it ran is no longer queued: keep only its buffers.
+    if (std::find(queue_.begin(), queue_.end(), job) == queue_.end()) recycle(job.get());
     cv_.notify_all();
   }
 }

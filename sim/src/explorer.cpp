@@ -91,23 +91,36 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   const Pose T_B_C = sensing::defaultBodyToCamera();
   const double dt = 1.0 / config_.sim.camera_rate_hz;
   StageTimingLog render_timings;
-  // The worker also turns the first worker_rows rows of each frame into the rays the map must
-  // trace (the part of the integration that reads no voxel); the main thread prepares the rest,
-  // then traces and fuses. worker_rows follows the load: fewer when the main thread had to wait
-  // for the worker, more when it did not. Only the timing depends on it, never the result.
+  // The vehicle keeps its own copy of the trajectory being flown (as `faep sim-vehicle` does); the
+  // planning session (the same class the server wraps) owns the map, planner and replanning policy.
+  SimulatedVehicle vehicle(scene_.truth, config_.sim, scene_.start_position_W, scene_.start_yaw_rad, dt, &report);
+  // The worker renders up to kFramesAhead frames ahead (poses predicted from the trajectory being
+  // flown), so it keeps working while the main thread plans. It also turns each frame into the
+  // rays the map must trace (the part of the integration that reads no voxel): all of it for a
+  // frame rendered ahead of the next, the first worker_rows rows of the next one; the main thread
+  // prepares the rest, then traces and fuses. worker_rows follows the load: fewer when the main
+  // thread had to wait for the worker, more when it did not. Only the timing depends on it.
+  constexpr int kFramesAhead = 4;
   const PlanningSession& session = *session_;
   std::atomic<int> worker_rows{config_.sim.camera.height_px / config_.sensing.pixel_skip / 2};
   AheadRenderer ahead_renderer(
       renderer, config_.sensing.pixel_skip, config_.sim.render_ahead,
-      [&session, &worker_rows](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out) {
-        session.prepareDepth(frame, pose, out, worker_rows.load(std::memory_order_relaxed));
-      });
+      [&session, &worker_rows](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out, bool next) {
+        session.prepareDepth(frame, pose, out, next ? worker_rows.load(std::memory_order_relaxed) : -1);
+      },
+      kFramesAhead);
+  // Camera poses of the next frames as the vehicle would fly them with no new trajectory.
+  auto requestAhead = [&](int step) {
+    std::vector<double> times;
+    for (int k = 1; k <= kFramesAhead && (step + k) * dt <= options_.time_limit_s; ++k) times.push_back((step + k) * dt);
+    std::vector<Pose> poses;
+    for (const planner::VehicleState& s : vehicle.predict(times))
+      poses.push_back(sensing::cameraPoseFromBody(s.p_W, s.yaw_rad, T_B_C));
+    ahead_renderer.request(poses);
+  };
   map::PreparedDepth prepared;
   int frames_ahead = 0;
 
-  // The vehicle keeps its own copy of the trajectory being flown (as `faep sim-vehicle` does); the
-  // planning session (the same class the server wraps) owns the map, planner and replanning policy.
-  SimulatedVehicle vehicle(scene_.truth, config_.sim, scene_.start_position_W, scene_.start_yaw_rad, dt, &report);
   double next_progress_s = 0.0;
   report.termination = "time_limit";
 
@@ -143,19 +156,17 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     const sensing::DepthImage depth = ahead_renderer.take(T_W_C, &render_ms, &ahead, &prepared, &prepare_ms, &waited);
     render_timings.add("render", render_ms);
     render_timings.add("integrate_prepare", prepare_ms);
-    if (ahead) {
+    // A frame the worker prepared only in part: give it more rows unless the caller had to wait.
+    if (ahead && (waited || !prepared.complete())) {
       constexpr int kRowStep = 2;
       const int rows = std::clamp(worker_rows.load(std::memory_order_relaxed) + (waited ? -kRowStep : kRowStep), 0,
                                   prepared.rows_total);
       worker_rows.store(rows, std::memory_order_relaxed);
     }
     frames_ahead += ahead ? 1 : 0;
-    // The next frame renders while this one is integrated and the policy runs; it is used when no
-    // new trajectory takes over before then (otherwise it is rendered again from the real pose).
-    if ((step + 1) * dt <= options_.time_limit_s) {
-      const planner::VehicleState next = vehicle.predict((step + 1) * dt);
-      ahead_renderer.request(sensing::cameraPoseFromBody(next.p_W, next.yaw_rad, T_B_C));
-    }
+    // The next frames render while this one is integrated and the policy runs; they are used when
+    // no new trajectory takes over before then (otherwise they are rendered again).
+    requestAhead(step);
     session_->integratePrepared(depth, &prepared);
     ++report.frames_integrated;
     if (t >= next_progress_s) {
@@ -167,6 +178,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
     const StepResult r = session_->step(t);
     if (r.planned && r.plan.status == planner::PlanStatus::kOk && !r.dropped_late) {
       vehicle.setPending(r.plan.trajectory, r.activation_s);
+      requestAhead(step);  // the frames after the switch change
     }
     if (!r.termination.empty()) {
       report.termination = r.termination;

@@ -18,22 +18,23 @@ void SimulatedVehicle::setPending(std::shared_ptr<const planner::Trajectory> tra
   pending_activation_s_ = activation_s;
 }
 
-planner::VehicleState SimulatedVehicle::stateAt(double t, const planner::Trajectory* active) const {
+planner::VehicleState SimulatedVehicle::stateAt(const planner::VehicleState& prev, bool first, double t,
+                                                const planner::Trajectory* active) const {
   planner::TrajectoryPoint cmd;
   if (active) {
     cmd = active->sample(t);
   } else {
-    cmd.p_W = state_.p_W;
-    cmd.yaw_rad = state_.yaw_rad;
+    cmd.p_W = prev.p_W;
+    cmd.yaw_rad = prev.yaw_rad;
   }
-  planner::VehicleState next = state_;
+  planner::VehicleState next = prev;
   const double dt = dt_s_;
-  if (sim_.tracking_lag_s > 0 && !first_) {
+  if (sim_.tracking_lag_s > 0 && !first) {
     const double k = 1.0 - std::exp(-dt / sim_.tracking_lag_s);
-    next.p_W += k * (cmd.p_W - state_.p_W);
-    next.yaw_rad = wrapAngle(state_.yaw_rad + k * wrapAngle(cmd.yaw_rad - state_.yaw_rad));
-    next.v_W = (next.p_W - state_.p_W) / dt;
-    next.yaw_rate_radps = wrapAngle(next.yaw_rad - state_.yaw_rad) / dt;
+    next.p_W += k * (cmd.p_W - prev.p_W);
+    next.yaw_rad = wrapAngle(prev.yaw_rad + k * wrapAngle(cmd.yaw_rad - prev.yaw_rad));
+    next.v_W = (next.p_W - prev.p_W) / dt;
+    next.yaw_rate_radps = wrapAngle(next.yaw_rad - prev.yaw_rad) / dt;
   } else {
     next.p_W = cmd.p_W;
     next.v_W = cmd.v_W;
@@ -47,7 +48,21 @@ planner::VehicleState SimulatedVehicle::stateAt(double t, const planner::Traject
 
 planner::VehicleState SimulatedVehicle::predict(double t) const {
   const bool switches = pending_ && t >= pending_activation_s_;
-  return stateAt(t, switches ? pending_.get() : current_.get());
+  return stateAt(state_, first_, t, switches ? pending_.get() : current_.get());
+}
+
+std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<double>& times) const {
+  std::vector<planner::VehicleState> out;
+  planner::VehicleState state = state_;
+  bool first = first_;
+  bool switched = false;
+  for (const double t : times) {
+    switched = switched || (pending_ && t >= pending_activation_s_);
+    state = stateAt(state, first, t, switched ? pending_.get() : current_.get());
+    first = false;
+    out.push_back(state);
+  }
+  return out;
 }
 
 void SimulatedVehicle::advance(double t) {
@@ -57,7 +72,7 @@ void SimulatedVehicle::advance(double t) {
   }
   const Vec3 prev_p = state_.p_W;
   const double dt = dt_s_;
-  state_ = stateAt(t, current_.get());
+  state_ = stateAt(state_, first_, t, current_.get());
 
   RunReport& r = *report_;
   if (!first_) {

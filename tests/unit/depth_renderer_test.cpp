@@ -160,7 +160,7 @@ TEST_F(DepthRendererTest, AheadRendererPreparesEachFrameWhereItWasRendered) {
   std::mutex m;
   std::vector<std::thread::id> prep_threads;
   // The "preparation" records the centre pixel's depth (mm) and the pose's x (cm) in ray_count.
-  auto prep = [&](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out) {
+  auto prep = [&](const sensing::DepthImage& frame, const Pose& pose, map::PreparedDepth* out, bool) {
     out->ray_count = static_cast<size_t>(mm(frame, 320, 240)) * 1000 + static_cast<size_t>(std::lround(pose.translation().x() * 100));
     std::lock_guard<std::mutex> lock(m);
     prep_threads.push_back(std::this_thread::get_id());
@@ -182,8 +182,27 @@ TEST_F(DepthRendererTest, AheadRendererPreparesEachFrameWhereItWasRendered) {
   ahead.take(at_origin, &ms, &from_worker, &prepared, &prep_ms, &waited);
   EXPECT_FALSE(from_worker);
   EXPECT_EQ(prepared.ray_count, 3000u * 1000 + 0);
-  ASSERT_EQ(prep_threads.size(), 3u);  // the worker's unused one, then this thread's
-  EXPECT_EQ(prep_threads[2], std::this_thread::get_id());
+  {
+    std::lock_guard<std::mutex> lock(m);
+    ASSERT_GE(prep_threads.size(), 2u);  // the worker may or may not have started the dropped one
+    EXPECT_EQ(prep_threads.back(), std::this_thread::get_id());
+  }
+
+  // Several frames ahead: taken in order; a new list keeps the frames it shares with the old one.
+  const Pose p1 = sensing::cameraPoseFromBody(Vec3(0.1, 0, 0), 0.0);
+  const Pose p2 = sensing::cameraPoseFromBody(Vec3(0.2, 0, 0), 0.0);
+  const Pose p3 = sensing::cameraPoseFromBody(Vec3(0.3, 0, 0), 0.0);
+  AheadRenderer deep(renderer, 2, true, prep, 3);
+  deep.request(std::vector<Pose>{p1, p2, p3});
+  deep.request(std::vector<Pose>{p1, p2, forward});  // the third changed
+  for (const auto& [pose, depth_mm] : std::vector<std::pair<Pose, int>>{{p1, 2900}, {p2, 2800}, {forward, 2500}}) {
+    const sensing::DepthImage img = deep.take(pose, &ms, &from_worker, &prepared, &prep_ms, &waited);
+    EXPECT_TRUE(from_worker);
+    EXPECT_EQ(mm(img, 320, 240), depth_mm);
+    EXPECT_EQ(prepared.ray_count, static_cast<size_t>(depth_mm) * 1000 + static_cast<size_t>(std::lround(pose.translation().x() * 100)));
+  }
+  deep.take(p3, &ms, &from_worker, &prepared, &prep_ms, &waited);  // nothing requested any more
+  EXPECT_FALSE(from_worker);
 }
 
 }  // namespace

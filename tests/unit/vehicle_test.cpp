@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <memory>
+#include <vector>
 
 #include "faep/planner/trajectory.h"
 #include "faep/sim/vehicle.h"
@@ -52,6 +53,32 @@ TEST(SimulatedVehicle, PredictIsTheNextAdvanceAndRecordsNothing) {
       vehicle.advance(1.8);
       EXPECT_NEAR(vehicle.state().p_W.x(), 1.5, 1e-9);
       EXPECT_NEAR(vehicle.state().v_W.x(), 1.5, 1e-9);
+    }
+  }
+}
+
+// predict(times) over several steps is the sequence of advance() calls, across the switch to a
+// pending trajectory and with the lag (whose state carries from step to step).
+TEST(SimulatedVehicle, PredictSeveralStepsIsTheAdvanceSequence) {
+  GroundTruth truth(Box3{Vec3(-1, -2, 0), Vec3(5, 2, 2)}, 0.1);
+  for (double lag : {0.0, 0.2}) {
+    SimConfig sim;
+    sim.tracking_lag_s = lag;
+    RunReport report;
+    const double dt = 0.1;
+    SimulatedVehicle vehicle(truth, sim, Vec3(0, 0, 1), 0.0, dt, &report);
+    vehicle.setPending(straight(0.0), 0.0);
+    vehicle.advance(0.0);
+    vehicle.advance(0.1);
+    vehicle.setPending(straight(0.45), 0.45);  // switches between the 4th and 5th predicted step
+    std::vector<double> times;
+    for (int k = 2; k <= 9; ++k) times.push_back(k * dt);
+    const std::vector<planner::VehicleState> predicted = vehicle.predict(times);
+    ASSERT_EQ(predicted.size(), times.size());
+    EXPECT_TRUE(report.flown.size() == 2u);  // nothing recorded by predict()
+    for (size_t i = 0; i < times.size(); ++i) {
+      vehicle.advance(times[i]);
+      expectSameState(predicted[i], vehicle.state());
     }
   }
 }

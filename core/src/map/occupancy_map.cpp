@@ -406,12 +406,21 @@ bool preparePass(const PrepareInput in, size_t row_begin, size_t row_end, Prepar
   double hi0 = frame->dropped_hi[0], hi1 = frame->dropped_hi[1], hi2 = frame->dropped_hi[2];
   int64_t last_local = frame->last_end;
   bool last_hit = frame->last_end_hit;  // the hit bit of last_local
+  // Per row: first the ray ends (a simple loop), then the dedupe over them.
+  struct End {
+    double e[3];
+    bool hit;
+  };
+  thread_local std::vector<End> row_ends;
+  row_ends.resize(in.ncols);
+  End* ends = row_ends.data();
   for (size_t row = row_begin; row < row_end; ++row) {
     const double ry = in.row_y[row];
     // Direction of the row's rays at unit depth (voxel units), minus the column term.
     const double b0 = in.R[0][1] * ry + in.R[0][2], b1 = in.R[1][1] * ry + in.R[1][2],
                  b2 = in.R[2][1] * ry + in.R[2][2];
     const size_t row_offset = row * in.step * static_cast<size_t>(in.width_px);
+    size_t n_ends = 0;
     for (size_t col = 0; col < in.ncols; ++col) {
       const size_t off = row_offset + col * in.step;
       double d;
@@ -443,38 +452,61 @@ bool preparePass(const PrepareInput in, size_t row_begin, size_t row_end, Prepar
       } else {
         len = d * (1.0 + kHitPush);
       }
-      const double e0 = s0 + len * (r00 * rx + b0), e1 = s1 + len * (r10 * rx + b1), e2 = s2 + len * (r20 * rx + b2);
+      End& end = ends[n_ends++];
+      end.e[0] = s0 + len * (r00 * rx + b0);
+      end.e[1] = s1 + len * (r10 * rx + b1);
+      end.e[2] = s2 + len * (r20 * rx + b2);
+      end.hit = hit;
+    }
+    for (size_t k = 0; k < n_ends; ++k) {
+      const End& end = ends[k];
+      const double e0 = end.e[0], e1 = end.e[1], e2 = end.e[2];
+      const bool hit = end.hit;
       if (in.dedupe && e0 >= 0 && e1 >= 0 && e2 >= 0 && e0 < sx && e1 < sy && e2 < sz) {
         const int64_t ix = static_cast<int64_t>(e0), iy = static_cast<int64_t>(e1), iz = static_cast<int64_t>(e2);
-        const int64_t lx = ix - c0x, ly = iy - c0y, lz = iz - c0z;
-        if (static_cast<uint64_t>(lx) >= static_cast<uint64_t>(cnx) || static_cast<uint64_t>(ly) >= static_cast<uint64_t>(cny) ||
-            static_cast<uint64_t>(lz) >= static_cast<uint64_t>(cnz))
+        const uint64_t lx = static_cast<uint64_t>(ix - c0x), ly = static_cast<uint64_t>(iy - c0y),
+                       lz = static_cast<uint64_t>(iz - c0z);
+        if ((lx >= static_cast<uint64_t>(cnx)) | (ly >= static_cast<uint64_t>(cny)) | (lz >= static_cast<uint64_t>(cnz)))
           return false;
-        const int64_t local = (lx * cny + ly) * cnz + lz;
-        const uint64_t bit = uint64_t{1} << (local & 63);
-        uint64_t* word = bits + 2 * (local >> 6);  // word[0]: seen, word[1]: hit
+        const int64_t local = static_cast<int64_t>((lx * cny + ly) * cnz + lz);
         // Neighbouring pixels mostly end in the same voxel: the last end voxel needs no look-up.
-        if (local == last_local || (word[0] & bit)) {
-          // A repeated end: the ray is dropped; its hit and its end still count.
-          if (local != last_local) last_hit = word[1] & bit;
+        if (local == last_local) {
+          if (hit && !last_hit) {
+            bits[2 * (local >> 6) + 1] |= uint64_t{1} << (local & 63);
+            last_hit = true;
+            extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
+          }
+        } else {
+          const uint64_t bit = uint64_t{1} << (local & 63);
+          uint64_t* word = bits + 2 * (local >> 6);  // word[0]: seen, word[1]: hit
           last_local = local;
+          if (!(word[0] & bit)) {
+            // The first ray to this voxel: kept.
+            word[0] |= bit;
+            if (hit) word[1] |= bit;
+            last_hit = hit;
+            PreparedDepth::Ray& ray = rays[n_rays++];
+            ray.e[0] = e0;
+            ray.e[1] = e1;
+            ray.e[2] = e2;
+            ray.hit = hit;
+            continue;
+          }
+          last_hit = word[1] & bit;
           if (hit && !last_hit) {
             word[1] |= bit;
             last_hit = true;
             extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
           }
-          lo0 = std::min(lo0, e0);
-          lo1 = std::min(lo1, e1);
-          lo2 = std::min(lo2, e2);
-          hi0 = std::max(hi0, e0);
-          hi1 = std::max(hi1, e1);
-          hi2 = std::max(hi2, e2);
-          continue;
         }
-        word[0] |= bit;
-        if (hit) word[1] |= bit;
-        last_local = local;
-        last_hit = hit;
+        // A repeated end: the ray is dropped; its hit (above) and its end still count.
+        lo0 = std::min(lo0, e0);
+        lo1 = std::min(lo1, e1);
+        lo2 = std::min(lo2, e2);
+        hi0 = std::max(hi0, e0);
+        hi1 = std::max(hi1, e1);
+        hi2 = std::max(hi2, e2);
+        continue;
       }
       PreparedDepth::Ray& ray = rays[n_rays++];
       ray.e[0] = e0;

@@ -3,6 +3,8 @@
 
 #include <atomic>
 #include <condition_variable>
+#include <deque>
+#include <memory>
 #include <cstdint>
 #include <functional>
 #include <mutex>
@@ -76,24 +78,34 @@ class DepthRenderer {
   };
 };
 
-// Renders the next frame on a worker thread while the caller integrates the current one and
-// plans: request(pose) starts rendering the frame the caller expects next; take(pose) returns it
-// when the pose is exactly (bitwise) the requested one, and otherwise renders that pose itself.
-// A frame depends only on the pose, so the frames are the same as rendering each one in turn.
+// Renders the next frames on a worker thread while the caller integrates the current one and
+// plans: request(poses) lists the frames the caller expects next, in order; take(pose) returns
+// the first when its pose is exactly (bitwise) the requested one, and otherwise drops the list
+// and renders that pose itself. A frame depends only on its pose, so the frames are the same as
+// rendering each one in turn. Rendering several frames ahead lets the worker use the time the
+// caller spends planning.
 class AheadRenderer {
  public:
   // Work done on each frame right after it is rendered, in the thread that rendered it: the
   // simulator prepares the frame's rays for the map there (OccupancyMap::prepareDepth), so the
-  // worker takes that share of the integration too. It must not touch what the caller changes.
-  using FramePrep = std::function<void(const sensing::DepthImage& frame, const Pose& T_W_C, map::PreparedDepth* out)>;
+  // worker takes that share of the integration too. `next`: the frame is the first the caller
+  // will take (false: the caller is further behind, busy with something else). It must not touch
+  // what the caller changes.
+  using FramePrep =
+      std::function<void(const sensing::DepthImage& frame, const Pose& T_W_C, map::PreparedDepth* out, bool next)>;
 
-  // enabled = false: no worker; take() renders (and prepares) in the caller's thread.
-  AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep = {});
+  // enabled = false: no worker; take() renders (and prepares) in the caller's thread. At most
+  // max_ahead frames are rendered ahead.
+  AheadRenderer(const DepthRenderer& renderer, int pixel_stride, bool enabled, FramePrep prep = {},
+                int max_ahead = 1);
   ~AheadRenderer();
   AheadRenderer(const AheadRenderer&) = delete;
   AheadRenderer& operator=(const AheadRenderer&) = delete;
 
-  void request(const Pose& T_W_C);
+  // The poses of the frames the caller will take next, in order (the first max_ahead are used).
+  // Frames already requested for the same leading poses are kept; the others are dropped.
+  void request(const std::vector<Pose>& poses);
+  void request(const Pose& T_W_C) { request(std::vector<Pose>{T_W_C}); }
   // *render_ms: how long rendering this frame took (in whichever thread rendered it);
   // *ahead: whether the frame came from the worker. With a FramePrep and `prepared`, *prepared
   // receives the prepared frame (buffers are swapped, not copied) and *prep_ms its time.
@@ -103,21 +115,26 @@ class AheadRenderer {
                            bool* waited = nullptr);
 
  private:
+  struct Job {
+    Pose pose = Pose::Identity();
+    bool running = false, done = false;
+    sensing::DepthImage frame;
+    map::PreparedDepth prepared;
+    double render_ms = 0.0, prep_ms = 0.0;
+  };
   void work();
+  std::shared_ptr<Job> newJob(const Pose& pose);  // mutex_ held
+  void recycle(Job* job);                         // mutex_ held: keeps its buffers for newJob
 
   const DepthRenderer& renderer_;
   const int stride_;
   const FramePrep prep_;
+  const int max_ahead_;
   std::mutex mutex_;
   std::condition_variable cv_;
   bool stop_ = false;
-  bool job_ = false;   // a pose was requested and not taken yet
-  bool done_ = false;  // the worker finished the requested frame
-  Pose pose_ = Pose::Identity();
-  sensing::DepthImage frame_;
-  double frame_ms_ = 0.0;
-  map::PreparedDepth prepared_;  // written by the worker only while a job is running
-  double prep_ms_ = 0.0;
+  std::deque<std::shared_ptr<Job>> queue_;  // the requested frames, in the caller's order
+  std::vector<map::PreparedDepth> spare_;   // buffers of finished jobs
   std::thread worker_;
 };
 

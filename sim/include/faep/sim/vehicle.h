@@ -4,6 +4,7 @@
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include "faep/planner/planner.h"
 #include "faep/planner/trajectory.h"
@@ -31,10 +32,15 @@ class SimulatedVehicle {
   // The state advance(t) would give if no trajectory were set before it (nothing recorded): the
   // simulator renders the next frame from it ahead of time.
   planner::VehicleState predict(double t) const;
+  // The states of advance(t_1), advance(t_2), ... called in turn with no trajectory set between
+  // them (nothing recorded).
+  std::vector<planner::VehicleState> predict(const std::vector<double>& times) const;
 
  private:
-  // The state one step after state_ at time t, tracking `active` (nullptr: hold).
-  planner::VehicleState stateAt(double t, const planner::Trajectory* active) const;
+  // The state one step after `prev` at time t, tracking `active` (nullptr: hold); `first`: prev is
+  // the start state (no lag yet).
+  planner::VehicleState stateAt(const planner::VehicleState& prev, bool first, double t,
+                                const planner::Trajectory* active) const;
 
   const GroundTruth& truth_;
   SimConfig sim_;
