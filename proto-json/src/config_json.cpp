@@ -134,6 +134,11 @@ void bindOptimizer(B& b, motion::BsplineOptimizerConfig& c) {
   b("hard_start", c.hard_start);
   b("hard_end", c.hard_end);
   b("end_at_rest", c.end_at_rest);
+  b("min_time", c.min_time);
+  b("ld_time", c.ld_time);
+  b("w_time_lb", c.w_time_lb);
+  b("min_knot_span_s", c.min_knot_span_s);
+  b("max_knot_span_s", c.max_knot_span_s);
   b("max_evaluations", c.max_evaluations);
   b("lbfgs_memory", c.lbfgs_memory);
   b("max_time_s", c.max_time_s);

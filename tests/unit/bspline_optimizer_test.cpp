@@ -109,6 +109,7 @@ TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
   const Vec3 goal(0, 3, 1);
   BsplineOptimizerConfig soft;
   soft.end_at_rest = false;
+  soft.min_time = false;
   const OptimizerResult r0 = BsplineOptimizer(soft).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
   ASSERT_EQ(r0.status, OptimizerStatus::kSuccess) << r0.message;
   const double v_soft = r0.spline.derivative().evaluate(r0.spline.durationS()).norm();
@@ -116,6 +117,7 @@ TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
 
   BsplineOptimizerConfig rest;
   rest.end_at_rest = true;
+  rest.min_time = false;  // the time term trades end accuracy for time (see MinimumTime below)
   const OptimizerResult r = BsplineOptimizer(rest).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
   ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
   const double T = r.spline.durationS();
@@ -256,4 +258,66 @@ TEST(Optimizer, PipelineKinodynamicPathToOptimisedTrajectory) {
   }
   EXPECT_NEAR(traj.sample(traj.endTimeS()).yaw_rad, M_PI / 2, 0.02);
   EXPECT_LT(traj.sample(5.0).v_W.norm(), 1e-9);
+}
+
+// The time terms and their derivative by the knot span: 23 control points at dt = 0.3 s last
+// T = (N - 3) dt = 20 x 0.3 = 6 s, so ld_time T = 6 and, with T_lb = 7 s, w_time_lb (T - T_lb)^2 =
+// 10 x 1 = 10 more; by hand d/d dt = 1 x 20 + 2 x 10 x (-1) x 20 = -380. The whole cost's
+// dt-derivative matches finite differences.
+TEST(Optimizer, MinimumTimeTermsByHandAndByFiniteDifferences) {
+  const BoxWorld env = wallWorld();
+  BoundaryState start;
+  start.p_W = Vec3(0, -3, 1);
+  start.v_W = Vec3(0, 1, 0);
+  const UniformBspline init = straightAlongY(2.6);  // 23 control points, dt 0.3
+  const Eigen::MatrixXd q = init.controlPoints();
+  ASSERT_EQ(q.cols(), 23);
+  BsplineOptimizerConfig with, without;
+  with.hard_start = without.hard_start = false;
+  without.min_time = false;
+  const BsplineOptimizer a(with), b(without);
+  const Vec3 end_p(2.6, 3, 1), end_v(0, 1, 0);
+  double g_with = 0, g_without = 0;
+  const double f_with = a.cost(env, q, 0.3, start, end_p, end_v, nullptr, 7.0, &g_with);
+  const double f_without = b.cost(env, q, 0.3, start, end_p, end_v, nullptr, 7.0, &g_without);
+  EXPECT_NEAR(f_with - f_without, 6.0 + 10.0, 1e-9);
+  EXPECT_NEAR(g_with - g_without, 20.0 - 400.0, 1e-9);
+  // Too fast (feasibility active) and with soft start and end: every dt-dependent term counts.
+  Eigen::MatrixXd fast = q;
+  for (int i = 0; i < fast.cols(); ++i) fast(1, i) *= 1.5;
+  for (const double dt : {0.12, 0.2, 0.3}) {
+    double g = 0;
+    a.cost(env, fast, dt, start, end_p, end_v, nullptr, 6.0, &g);
+    const double h = 1e-6;
+    const double fd = (a.cost(env, fast, dt + h, start, end_p, end_v, nullptr, 6.0) -
+                       a.cost(env, fast, dt - h, start, end_p, end_v, nullptr, 6.0)) / (2 * h);
+    EXPECT_NEAR(g, fd, 1e-4 * std::max(1.0, std::fabs(fd))) << "dt " << dt;
+  }
+}
+
+// A 6 m straight run started at 1 m/s, initial allocation 6 s (1 m/s): with the minimum-time term
+// the optimiser shortens it towards the limits (2 m/s, 2 m/s^2: at least 6 / 2 = 3 s), stays within
+// them on the hull, and a time lower bound of 5 s holds.
+TEST(Optimizer, MinimumTimeIsFasterWithinTheLimits) {
+  const BoxWorld env = wallWorld();
+  BoundaryState start;
+  start.p_W = Vec3(0, -3, 1);
+  start.v_W = Vec3(0, 1, 0);
+  const Vec3 goal(0, 3, 1);
+  BsplineOptimizerConfig fixed;
+  fixed.min_time = false;
+  const OptimizerResult slow = BsplineOptimizer(fixed).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
+  const OptimizerResult fast = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
+  ASSERT_TRUE(slow.ok()) << slow.message;
+  ASSERT_TRUE(fast.ok()) << fast.message;
+  EXPECT_NEAR(slow.spline.durationS(), 6.0, 1e-9);
+  EXPECT_LT(fast.spline.durationS(), 0.75 * slow.spline.durationS());
+  EXPECT_GT(fast.spline.durationS(), 3.0);
+  EXPECT_LE(fast.max_speed_mps, 2.0 * 1.001);
+  EXPECT_LE(fast.max_acc_mps2, 2.0 * 1.001);
+  EXPECT_LT((fast.spline.derivative().evaluate(0) - start.v_W).norm(), 1e-9);  // the start velocity is kept
+  const OptimizerResult bounded =
+      BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, straightAlongY(0), start, goal, Vec3::Zero(), 5.0);
+  ASSERT_TRUE(bounded.ok()) << bounded.message;
+  EXPECT_GE(bounded.spline.durationS(), 5.0 - 1e-9);
 }

@@ -24,6 +24,10 @@ bool BsplineOptimizerConfig::IsValid(std::string* why) const {
   else if (max_rounds < 1) os << "bspline_opt.max_rounds = " << max_rounds << " must be >= 1";
   else if (!(check_dt_s > 0)) os << "bspline_opt.check_dt_s = " << check_dt_s << " must be > 0";
   else if (!(vel_tolerance >= 1 && acc_tolerance >= 1)) os << "bspline_opt tolerances must be >= 1";
+  else if (!(ld_time >= 0 && w_time_lb >= 0)) os << "bspline_opt.ld_time and w_time_lb must be >= 0";
+  else if (!(min_knot_span_s > 0 && max_knot_span_s > min_knot_span_s))
+    os << "bspline_opt knot span bounds must satisfy 0 < min_knot_span_s (" << min_knot_span_s
+       << ") < max_knot_span_s (" << max_knot_span_s << ")";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;
@@ -65,11 +69,13 @@ double adjustTimeToLimits(UniformBspline* spline, double max_vel_mps, double max
 
 double BsplineOptimizer::cost(const CollisionEnv& env, const Eigen::MatrixXd& q, double dt,
                               const BoundaryState& start, const Vec3& end_p, const Vec3& end_v,
-                              Eigen::MatrixXd* grad) const {
+                              Eigen::MatrixXd* grad, double time_lb_s, double* grad_dt) const {
   const BsplineOptimizerConfig& c = config_;
   const int N = static_cast<int>(q.cols());
   Eigen::MatrixXd g = Eigen::MatrixXd::Zero(3, N);
-  double f_s = 0, f_d = 0, f_f = 0, f_0 = 0, f_e = 0;
+  double f_s = 0, f_d = 0, f_f = 0, f_0 = 0, f_e = 0, f_t = 0;
+  // Derivatives by dt at fixed control points, per term.
+  double d_f = 0, d_0 = 0, d_e = 0, d_t = 0;
   Eigen::MatrixXd g_s = Eigen::MatrixXd::Zero(3, N), g_d = g_s, g_f = g_s, g_0 = g_s, g_e = g_s;
 
   // Smoothness: squared third differences (the jerk control points times dt^3).
@@ -103,6 +109,7 @@ double BsplineOptimizer::cost(const CollisionEnv& env, const Eigen::MatrixXd& q,
       const Vec3 dV = 4 * s * V / dt;
       g_f.col(i + 1) += dV;
       g_f.col(i) -= dV;
+      d_f -= 4 * s * V.squaredNorm() / dt;  // |V|^2 ~ 1 / dt^2
     }
   }
   for (int i = 0; i + 2 < N; ++i) {
@@ -114,6 +121,7 @@ double BsplineOptimizer::cost(const CollisionEnv& env, const Eigen::MatrixXd& q,
       g_f.col(i + 2) += dA;
       g_f.col(i + 1) -= 2 * dA;
       g_f.col(i) += dA;
+      d_f -= 8 * s * A.squaredNorm() / dt;  // |A|^2 ~ 1 / dt^4
     }
   }
   // Soft start: p(0), v(0), a(0) of the first three control points.
@@ -125,6 +133,8 @@ double BsplineOptimizer::cost(const CollisionEnv& env, const Eigen::MatrixXd& q,
     g_0.col(0) += 2 * ep / 6 - 2 * ev / (2 * dt) + 2 * ea / (dt * dt);
     g_0.col(1) += 2 * ep * 4 / 6 - 4 * ea / (dt * dt);
     g_0.col(2) += 2 * ep / 6 + 2 * ev / (2 * dt) + 2 * ea / (dt * dt);
+    // v(0) ~ 1 / dt, a(0) ~ 1 / dt^2.
+    d_0 = -2 * ev.dot(ev + start.v_W) / dt - 4 * ea.dot(ea + start.a_W) / dt;
   }
   // Soft end: p(T), v(T).
   if (!c.hard_end) {
@@ -134,9 +144,21 @@ double BsplineOptimizer::cost(const CollisionEnv& env, const Eigen::MatrixXd& q,
     g_e.col(N - 3) += 2 * ep / 6 - 2 * ev / (2 * dt);
     g_e.col(N - 2) += 2 * ep * 4 / 6;
     g_e.col(N - 1) += 2 * ep / 6 + 2 * ev / (2 * dt);
+    d_e = -2 * ev.dot(ev + end_v) / dt;
+  }
+  // Minimum time: ld_time T, and w_time_lb (T - T_lb)^2 below the lower bound (weights included).
+  if (c.min_time) {
+    const double T = (N - 3) * dt;
+    f_t = c.ld_time * T;
+    d_t = c.ld_time * (N - 3);
+    if (T < time_lb_s) {
+      f_t += c.w_time_lb * (T - time_lb_s) * (T - time_lb_s);
+      d_t += 2 * c.w_time_lb * (T - time_lb_s) * (N - 3);
+    }
   }
   if (grad) *grad = c.ld_smooth * g_s + c.ld_dist * g_d + c.ld_feasi * g_f + c.ld_start * g_0 + c.ld_end * g_e;
-  return c.ld_smooth * f_s + c.ld_dist * f_d + c.ld_feasi * f_f + c.ld_start * f_0 + c.ld_end * f_e;
+  if (grad_dt) *grad_dt = c.ld_feasi * d_f + c.ld_start * d_0 + c.ld_end * d_e + d_t;
+  return c.ld_smooth * f_s + c.ld_dist * f_d + c.ld_feasi * f_f + c.ld_start * f_0 + c.ld_end * f_e + f_t;
 }
 
 namespace {
@@ -148,6 +170,11 @@ struct ObjectiveData {
   int lo = 0, hi = 0;
   bool tie_end = false;  // end_at_rest: columns hi, hi + 1 copy column hi - 1
   double dt = 0;
+  // min_time: x's last entry is the knot span; with a hard start the first three control points
+  // follow it (cubicStartControlPoints).
+  bool free_dt = false;
+  bool hard_start = false;
+  double time_lb_s = 0;
   BoundaryState start;
   Vec3 end_p, end_v;
   int evaluations = 0;
@@ -163,14 +190,28 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
   for (int i = d->lo; i < d->hi; ++i)
     for (int k = 0; k < 3; ++k) d->q(k, i) = x[3 * (i - d->lo) + k];
   if (d->tie_end) d->q.col(d->hi) = d->q.col(d->hi + 1) = d->q.col(d->hi - 1);
+  const size_t n_points = 3 * static_cast<size_t>(d->hi - d->lo);
+  if (d->free_dt) {
+    d->dt = x[n_points];
+    if (d->hard_start)
+      d->q.leftCols(3) = UniformBspline::cubicStartControlPoints(d->start.p_W, d->start.v_W, d->start.a_W, d->dt);
+  }
   Eigen::MatrixXd g;
-  double f = 0;
+  double f = 0, g_dt = 0;
   try {
-    f = d->self->cost(*d->env, d->q, d->dt, d->start, d->end_p, d->end_v, &g);
+    f = d->self->cost(*d->env, d->q, d->dt, d->start, d->end_p, d->end_v, &g, d->time_lb_s,
+                      d->free_dt ? &g_dt : nullptr);
   } catch (const NonFinite&) {
     f = std::numeric_limits<double>::quiet_NaN();
   }
-  if (!std::isfinite(f) || !g.allFinite()) {
+  if (d->free_dt && d->hard_start && g.cols() == d->q.cols()) {
+    // The pinned start points move with dt: q0 = p - dt v + dt^2 a / 3, q1 = p - dt^2 a / 6,
+    // q2 = p + dt v + dt^2 a / 3.
+    const Vec3& v = d->start.v_W;
+    const Vec3& a = d->start.a_W;
+    g_dt += g.col(0).dot(-v + 2 * d->dt * a / 3) + g.col(1).dot(-d->dt * a / 3) + g.col(2).dot(v + 2 * d->dt * a / 3);
+  }
+  if (!std::isfinite(f) || !g.allFinite() || !std::isfinite(g_dt)) {
     d->non_finite = true;
     d->opt->force_stop();
     if (!grad.empty()) std::fill(grad.begin(), grad.end(), 0.0);
@@ -181,9 +222,11 @@ double objective(const std::vector<double>& x, std::vector<double>& grad, void* 
     d->best_x = x;
   }
   if (d->tie_end) g.col(d->hi - 1) += g.col(d->hi) + g.col(d->hi + 1);
-  if (!grad.empty())
+  if (!grad.empty()) {
     for (int i = d->lo; i < d->hi; ++i)
       for (int k = 0; k < 3; ++k) grad[3 * (i - d->lo) + k] = g(k, i);
+    if (d->free_dt) grad[n_points] = g_dt;
+  }
   return f;
 }
 
@@ -226,7 +269,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   if (tie_end) q.col(N - 2) = q.col(N - 1) = q.col(N - 3);
 
   try {
-    res.cost_initial = cost(env, q, dt, start, end_p, end_v, nullptr);
+    res.cost_initial = cost(env, q, dt, start, end_p, end_v, nullptr, time_lb_s);
   } catch (const NonFinite&) {
     res.status = OptimizerStatus::kOptimizerError;
     res.message = "environment returned a non-finite distance";
@@ -238,9 +281,17 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   }
 
   std::string nlopt_note;
-  for (int round = 0; round < c.max_rounds; ++round) {
+  // Rounds 0 .. max_rounds - 1 optimise and then scale to the limits. With a hard start the
+  // scaling re-pins the start points, which moves the second acceleration control point: one more
+  // round then optimises at the final span without scaling (the final check judges it).
+  for (int round = 0; round <= c.max_rounds; ++round) {
+    if (round == c.max_rounds && !c.hard_start) break;
     res.rounds = round + 1;
-    const int n = 3 * (hi - lo);
+    const int n_points = 3 * (hi - lo);
+    // The knot span is optimised in the first round only: later rounds keep the span the scaling
+    // set (otherwise each round would trade the limits against time again).
+    const bool free_dt = c.min_time && round == 0;
+    const int n = n_points + (free_dt ? 1 : 0);
     nlopt::opt opt(nlopt::LD_LBFGS, static_cast<unsigned>(n));
     ObjectiveData data;
     data.self = this;
@@ -250,6 +301,9 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     data.hi = hi;
     data.tie_end = tie_end;
     data.dt = dt;
+    data.free_dt = free_dt;
+    data.hard_start = c.hard_start;
+    data.time_lb_s = time_lb_s;
     data.start = start;
     data.end_p = end_p;
     data.end_v = end_v;
@@ -262,6 +316,16 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     std::vector<double> x(n);
     for (int i = lo; i < hi; ++i)
       for (int k = 0; k < 3; ++k) x[3 * (i - lo) + k] = q(k, i);
+    if (free_dt) {
+      // Only the knot span is bounded.
+      std::vector<double> lb(n, -HUGE_VAL), ub(n, HUGE_VAL);
+      lb[n_points] = c.min_knot_span_s;
+      ub[n_points] = c.max_knot_span_s;
+      dt = std::clamp(dt, c.min_knot_span_s, c.max_knot_span_s);
+      x[n_points] = dt;
+      opt.set_lower_bounds(lb);
+      opt.set_upper_bounds(ub);
+    }
     double f = 0;
     try {
       const nlopt::result r = opt.optimize(x, f);
@@ -298,10 +362,16 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     for (int i = lo; i < hi; ++i)
       for (int k = 0; k < 3; ++k) q(k, i) = x[3 * (i - lo) + k];
     if (tie_end) q.col(N - 2) = q.col(N - 1) = q.col(N - 3);
+    if (free_dt) {
+      res.time_scale *= x[n_points] / dt;
+      dt = x[n_points];
+      if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
+    }
 
+    if (round == c.max_rounds) break;
     // Time scaling to the limits and the lower bound; with a hard start, re-pin the start control
     // points at the new knot span (scaling alone would divide the start velocity by k) and optimise
-    // again; the last round only scales.
+    // again.
     double vb = 0, ab = 0;
     derivativeBounds(q, dt, &vb, &ab);
     const double T = (N - 3) * dt;
@@ -311,7 +381,36 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     res.time_scale *= k;
     if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
   }
-  res.cost_final = cost(env, q, dt, start, end_p, end_v, nullptr);
+  // With a hard start, re-pinning after the last scaling moves the second and third control points
+  // and may leave the hull above the limits: scale and re-pin again until it is within them (the
+  // pinned points' own bound tends to the start acceleration as dt grows, so this ends).
+  // The first acceleration control point is the start acceleration itself, which no scaling
+  // changes: the limits it is held to are at least the start's own speed and acceleration. A pass
+  // is kept only while it lowers the excess (a fast start turning back does not converge; the
+  // final check then judges).
+  if (c.hard_start) {
+    const double v_lim = std::max(c.max_vel_mps, start.v_W.norm());
+    const double a_lim = std::max(c.max_acc_mps2, start.a_W.norm());
+    double vb = 0, ab = 0;
+    derivativeBounds(q, dt, &vb, &ab);
+    double excess = std::max({1.0, vb / v_lim, std::sqrt(ab / a_lim)});
+    for (int pass = 0; pass < 20 && excess > 1.0 + 1e-9; ++pass) {
+      const double k = std::min(excess, c.max_knot_span_s / dt);
+      if (k <= 1.0 + 1e-9) break;
+      const Eigen::MatrixXd start_points =
+          UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt * k);
+      Eigen::MatrixXd trial = q;
+      trial.leftCols(3) = start_points;
+      derivativeBounds(trial, dt * k, &vb, &ab);
+      const double trial_excess = std::max({1.0, vb / v_lim, std::sqrt(ab / a_lim)});
+      if (trial_excess >= excess) break;
+      q = trial;
+      dt *= k;
+      res.time_scale *= k;
+      excess = trial_excess;
+    }
+  }
+  res.cost_final = cost(env, q, dt, start, end_p, end_v, nullptr, time_lb_s);
   res.spline = UniformBspline(q, 3, dt);
 
   // Final check on samples.

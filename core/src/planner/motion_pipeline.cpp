@@ -148,12 +148,20 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   out.stage_ms["trajectory.search"] = sw_part.elapsedMs();
   sw_part.restart();
   // 4. B-spline optimisation (clearance, smoothness, feasibility) with the heading's T_min.
-  const motion::BsplineOptimizer optimizer(config.optimizer);
-  const motion::OptimizerResult opt =
-      optimizer.optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(),
-                         decision.two_stage && !heading_config.two_stage_bounds_time
-                             ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
-                             : decision.t_min_s);
+  const double time_lb_s = decision.two_stage && !heading_config.two_stage_bounds_time
+                               ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
+                               : decision.t_min_s;
+  motion::OptimizerResult opt = motion::BsplineOptimizer(config.optimizer)
+                                    .optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(), time_lb_s);
+  if (opt.status == motion::OptimizerStatus::kCollision && config.optimizer.min_time) {
+    // The minimum-time term straightens and speeds the path; when that cuts a corner, optimise
+    // again with the initial time allocation (the clearance term then has the time it needs).
+    motion::BsplineOptimizerConfig fixed_time = config.optimizer;
+    fixed_time.min_time = false;
+    opt = motion::BsplineOptimizer(fixed_time).optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(),
+                                                         time_lb_s);
+    out.used_fixed_time = true;
+  }
   out.stage_ms["trajectory.optimize"] = sw_part.elapsedMs();
   out.stage_ms["trajectory"] = sw.elapsedMs();
   if (!opt.ok()) {

@@ -31,10 +31,20 @@ struct BsplineOptimizerConfig {
   // End at rest: with a soft end and a zero end velocity, the last three control points are tied
   // together (q[N-2] = q[N-1] = q[N-3], only q[N-3] is free), so the spline ends with exactly zero
   // velocity and acceleration and the end position stays soft. FUEL's soft end leaves a residual
-  // end velocity (0.3-0.4 m/s seen), which the vehicle must kill in one control step when no next
-  // plan arrives before the end. Off by default (FUEL; FUEL and FAEP replan before the end, and on
-  // the office the tied end made FAEP 4 % slower over 3 seeds); NBVP and AEPlanner turn it on.
-  bool end_at_rest = false;
+  // end velocity, which the vehicle must kill in one control step when no next plan arrives
+  // before the end: with the minimum-time term pulling the end faster, flown accelerations of
+  // 5-14 m/s^2 were seen on the office. On by default.
+  bool end_at_rest = true;
+  // Minimum time (FUEL's min_time, ld_time): the knot span is optimised with the control points,
+  // with cost ld_time T (T = (N - 3) dt, the duration) and, below the time lower bound T_lb,
+  // w_time_lb (T - T_lb)^2; the feasibility terms hold T back. The span stays in
+  // [min_knot_span_s, max_knot_span_s]. The span is free in the first round only (see
+  // max_rounds). Off: the span of the initial spline is kept (and only scaled up to the limits).
+  bool min_time = true;
+  double ld_time = 1.0;
+  double w_time_lb = 10.0;
+  double min_knot_span_s = 0.01;
+  double max_knot_span_s = 5.0;
   // NLopt budget: evaluations decide (deterministic); the time limit is only a safety net.
   int max_evaluations = 2000;
   double max_time_s = 0.1;
@@ -103,9 +113,11 @@ class BsplineOptimizer {
                            const Vec3& end_p, const Vec3& end_v, double time_lb_s = 0.0) const;
 
   // The total cost of control points q (3 x N) at knot span dt and its gradient (3 x N, the entries
-  // of fixed control points are still filled). Exposed for tests.
+  // of fixed control points are still filled); with min_time also the time terms (lower bound
+  // time_lb_s) and, in *grad_dt, the derivative by dt at fixed q. Exposed for tests.
   double cost(const CollisionEnv& env, const Eigen::MatrixXd& q, double dt, const BoundaryState& start,
-              const Vec3& end_p, const Vec3& end_v, Eigen::MatrixXd* grad) const;
+              const Vec3& end_p, const Vec3& end_v, Eigen::MatrixXd* grad, double time_lb_s = 0.0,
+              double* grad_dt = nullptr) const;
 
  private:
   BsplineOptimizerConfig config_;
