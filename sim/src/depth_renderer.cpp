@@ -421,7 +421,9 @@ void AheadRenderer::work() {
       for (size_t i = 0; i < queue_.size(); ++i)
         if (!queue_[i]->done && !queue_[i]->running) {
           job = queue_[i];
-          next = i == 0;
+          // The caller takes the front frame next; the one behind it counts as next too while the
+          // front one waits, done, for the caller. Frames further back: the caller is busy elsewhere.
+          next = i <= 1;
           return true;
         }
       return false;
