@@ -356,6 +356,13 @@ void AheadRenderer::recycle(Job* job) {
   if (spare_.size() < static_cast<size_t>(max_ahead_) + 1) spare_.push_back(std::move(job->prepared));
 }
 
+void AheadRenderer::dropFrom(size_t keep) {
+  // A running job finishes and is discarded by the worker.
+  for (size_t i = keep; i < queue_.size(); ++i)
+    if (!queue_[i]->running) recycle(queue_[i].get());
+  queue_.resize(keep);
+}
+
 void AheadRenderer::request(const std::vector<Pose>& poses) {
   if (!worker_.joinable()) return;
   {
@@ -363,10 +370,7 @@ void AheadRenderer::request(const std::vector<Pose>& poses) {
     const size_t want = std::min(poses.size(), static_cast<size_t>(max_ahead_));
     size_t keep = 0;
     while (keep < queue_.size() && keep < want && queue_[keep]->pose.matrix() == poses[keep].matrix()) ++keep;
-    // Dropped jobs: a running one finishes and is discarded by the worker.
-    for (size_t i = keep; i < queue_.size(); ++i)
-      if (!queue_[i]->running) recycle(queue_[i].get());
-    queue_.resize(keep);
+    dropFrom(keep);
     for (size_t i = keep; i < want; ++i) queue_.push_back(newJob(poses[i]));
   }
   cv_.notify_all();
@@ -391,10 +395,7 @@ sensing::DepthImage AheadRenderer::take(const Pose& T_W_C, double* render_ms, bo
       recycle(job.get());
       return std::move(job->frame);
     }
-    // Not the frame expected: the list is stale.
-    for (const auto& job : queue_)
-      if (!job->running) recycle(job.get());
-    queue_.clear();
+    dropFrom(0);  // not the frame expected: the list is stale
   }
   Stopwatch sw;
   sensing::DepthImage img = renderer_.render(T_W_C, stride_);

@@ -46,10 +46,7 @@ planner::VehicleState SimulatedVehicle::stateAt(const planner::VehicleState& pre
   return next;
 }
 
-planner::VehicleState SimulatedVehicle::predict(double t) const {
-  const bool switches = pending_ && t >= pending_activation_s_;
-  return stateAt(state_, first_, t, switches ? pending_.get() : current_.get());
-}
+planner::VehicleState SimulatedVehicle::predict(double t) const { return predict(std::vector<double>{t}).front(); }
 
 std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<double>& times) const {
   std::vector<planner::VehicleState> out;

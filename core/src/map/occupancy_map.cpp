@@ -469,37 +469,27 @@ bool preparePass(const PrepareInput in, size_t row_begin, size_t row_end, Prepar
         if ((lx >= static_cast<uint64_t>(cnx)) | (ly >= static_cast<uint64_t>(cny)) | (lz >= static_cast<uint64_t>(cnz)))
           return false;
         const int64_t local = static_cast<int64_t>((lx * cny + ly) * cnz + lz);
+        const uint64_t bit = uint64_t{1} << (local & 63);
+        uint64_t* word = bits + 2 * (local >> 6);  // word[0]: seen, word[1]: hit
         // Neighbouring pixels mostly end in the same voxel: the last end voxel needs no look-up.
-        if (local == last_local) {
-          if (hit && !last_hit) {
-            bits[2 * (local >> 6) + 1] |= uint64_t{1} << (local & 63);
-            last_hit = true;
-            extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
-          }
-        } else {
-          const uint64_t bit = uint64_t{1} << (local & 63);
-          uint64_t* word = bits + 2 * (local >> 6);  // word[0]: seen, word[1]: hit
+        if (local != last_local) {
           last_local = local;
           if (!(word[0] & bit)) {
             // The first ray to this voxel: kept.
             word[0] |= bit;
             if (hit) word[1] |= bit;
             last_hit = hit;
-            PreparedDepth::Ray& ray = rays[n_rays++];
-            ray.e[0] = e0;
-            ray.e[1] = e1;
-            ray.e[2] = e2;
-            ray.hit = hit;
+            rays[n_rays++] = PreparedDepth::Ray{{e0, e1, e2}, hit};
             continue;
           }
           last_hit = word[1] & bit;
-          if (hit && !last_hit) {
-            word[1] |= bit;
-            last_hit = true;
-            extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
-          }
         }
-        // A repeated end: the ray is dropped; its hit (above) and its end still count.
+        // A repeated end: the ray is dropped; its hit and its end still count.
+        if (hit && !last_hit) {
+          word[1] |= bit;
+          last_hit = true;
+          extra_hits.push_back(static_cast<uint32_t>(ix * in.stride_x + iy * in.stride_y + iz));
+        }
         lo0 = std::min(lo0, e0);
         lo1 = std::min(lo1, e1);
         lo2 = std::min(lo2, e2);
@@ -508,11 +498,7 @@ bool preparePass(const PrepareInput in, size_t row_begin, size_t row_end, Prepar
         hi2 = std::max(hi2, e2);
         continue;
       }
-      PreparedDepth::Ray& ray = rays[n_rays++];
-      ray.e[0] = e0;
-      ray.e[1] = e1;
-      ray.e[2] = e2;
-      ray.hit = hit;
+      rays[n_rays++] = PreparedDepth::Ray{{e0, e1, e2}, hit};
     }
   }
   frame->ray_count = n_rays;
@@ -550,16 +536,6 @@ void resetPrepared(PreparedDepth* frame) {
   }
 }
 
-// The pinhole rays of the sampled pixels are separable: (x/z, y/z, 1) = (column_x[u / skip],
-// row_y[v / skip], 1).
-void pixelRays(const sensing::PinholeCamera& camera, int step, std::vector<double>* column_x,
-               std::vector<double>* row_y) {
-  column_x->clear();
-  row_y->clear();
-  for (int u = 0; u < camera.width_px; u += step) column_x->push_back((u - camera.cx_px) / camera.fx_px);
-  for (int v = 0; v < camera.height_px; v += step) row_y->push_back((v - camera.cy_px) / camera.fy_px);
-}
-
 }  // namespace
 
 void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing::PinholeCamera& camera,
@@ -569,7 +545,6 @@ void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing:
   out->grid_min_m = map_box_.min_m;
   out->grid_size = size_;
   out->grid_resolution_m = config_.resolution_m;
-  out->skip_repeated_ray_ends = config.skip_repeated_ray_ends;
   out->camera = camera;
   out->T_W_C = T_W_C;
   out->config = config;
@@ -590,8 +565,12 @@ void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing:
     out->counts.message = os.str();
     return;
   }
-  std::vector<double> column_x, row_y;
-  pixelRays(camera, config.pixel_skip, &column_x, &row_y);
+  std::vector<double>& column_x = out->column_x;
+  std::vector<double>& row_y = out->row_y;
+  column_x.clear();
+  row_y.clear();
+  for (int u = 0; u < camera.width_px; u += config.pixel_skip) column_x.push_back((u - camera.cx_px) / camera.fx_px);
+  for (int v = 0; v < camera.height_px; v += config.pixel_skip) row_y.push_back((v - camera.cy_px) / camera.fy_px);
   out->rows_total = static_cast<int>(row_y.size());
   const size_t pixels = column_x.size() * row_y.size();
   if (out->rays.size() < pixels) out->rays.resize(pixels);
@@ -622,16 +601,14 @@ void OccupancyMap::prepareRows(const sensing::DepthImage& depth, PreparedDepth* 
   if (row_end <= frame->rows_done) return;
   const sensing::PinholeCamera& camera = frame->camera;
   const IntegrationConfig& config = frame->config;
-  std::vector<double> column_x, row_y;
-  pixelRays(camera, config.pixel_skip, &column_x, &row_y);
   PrepareInput in;
   in.data = depth.data.data();
   in.is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
   in.width_px = camera.width_px;
   in.step = config.pixel_skip;
-  in.column_x = column_x.data();
-  in.ncols = column_x.size();
-  in.row_y = row_y.data();
+  in.column_x = frame->column_x.data();
+  in.ncols = frame->column_x.size();
+  in.row_y = frame->row_y.data();
   // Camera frame -> voxel units of the grid.
   const Eigen::Matrix3d R = frame->T_W_C.linear() * inv_res_;
   for (int i = 0; i < 3; ++i) {
@@ -679,7 +656,7 @@ IntegrationResult OccupancyMap::integratePrepared(const PreparedDepth& frame) {
     upd_min_[k] = std::min(upd_min_[k], frame.dropped_lo[k]);
     upd_max_[k] = std::max(upd_max_[k], frame.dropped_hi[k]);
   }
-  const bool skip_repeated = frame.skip_repeated_ray_ends;
+  const bool skip_repeated = frame.config.skip_repeated_ray_ends;
   const PreparedDepth::Ray* rays = frame.rays.data();
   for (size_t k = 0; k < frame.ray_count; ++k)
     if (traceRay(s, rays[k].e, rays[k].hit, skip_repeated) == Trace::kCast) ++result.rays_cast;

@@ -55,14 +55,21 @@ void derivativeBounds(const Eigen::MatrixXd& q, double dt, double* vmax, double*
     *amax = std::max(*amax, (q.col(i + 2) - 2 * q.col(i + 1) + q.col(i)).norm() / (dt * dt));
 }
 
+// The factor k >= 1 by which the knot span must grow for the hull of control points q to stay
+// within v_lim / a_lim (velocities scale by 1 / k, accelerations by 1 / k^2) and the duration to
+// reach time_lb_s.
+double limitsScale(const Eigen::MatrixXd& q, double dt, double v_lim, double a_lim, double time_lb_s = 0.0) {
+  double vb = 0, ab = 0;
+  derivativeBounds(q, dt, &vb, &ab);
+  return std::max({1.0, vb / v_lim, std::sqrt(ab / a_lim), time_lb_s / ((q.cols() - 3) * dt)});
+}
+
 struct NonFinite : std::exception {};
 
 }  // namespace
 
 double adjustTimeToLimits(UniformBspline* spline, double max_vel_mps, double max_acc_mps2) {
-  double v = 0, a = 0;
-  derivativeBounds(spline->controlPoints(), spline->knotSpanS(), &v, &a);
-  const double k = std::max({1.0, v / max_vel_mps, std::sqrt(a / max_acc_mps2)});
+  const double k = limitsScale(spline->controlPoints(), spline->knotSpanS(), max_vel_mps, max_acc_mps2);
   spline->setKnotSpan(spline->knotSpanS() * k);
   return k;
 }
@@ -258,14 +265,16 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   }
   // Start from a guess within the limits (the feasibility penalty is quartic in the excess and an
   // initial guess far beyond the limits makes L-BFGS's line search fail).
+  // With a hard start the first three control points reproduce the start state at knot span `span`.
+  auto pinStart = [&](Eigen::MatrixXd* points, double span) {
+    if (c.hard_start) points->leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, span);
+  };
   {
-    double vb = 0, ab = 0;
-    derivativeBounds(q, dt, &vb, &ab);
-    const double k0 = std::max({1.0, vb / c.max_vel_mps, std::sqrt(ab / c.max_acc_mps2), time_lb_s / ((N - 3) * dt)});
+    const double k0 = limitsScale(q, dt, c.max_vel_mps, c.max_acc_mps2, time_lb_s);
     dt *= k0;
     res.time_scale = k0;
   }
-  if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
+  pinStart(&q, dt);
   if (tie_end) q.col(N - 2) = q.col(N - 1) = q.col(N - 3);
 
   try {
@@ -365,21 +374,18 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     if (free_dt) {
       res.time_scale *= x[n_points] / dt;
       dt = x[n_points];
-      if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
+      pinStart(&q, dt);
     }
 
     if (round == c.max_rounds) break;
     // Time scaling to the limits and the lower bound; with a hard start, re-pin the start control
     // points at the new knot span (scaling alone would divide the start velocity by k) and optimise
     // again.
-    double vb = 0, ab = 0;
-    derivativeBounds(q, dt, &vb, &ab);
-    const double T = (N - 3) * dt;
-    const double k = std::max({1.0, vb / c.max_vel_mps, std::sqrt(ab / c.max_acc_mps2), time_lb_s / T});
+    const double k = limitsScale(q, dt, c.max_vel_mps, c.max_acc_mps2, time_lb_s);
     if (k <= 1.0 + 1e-9) break;
     dt *= k;
     res.time_scale *= k;
-    if (c.hard_start) q.leftCols(3) = UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt);
+    pinStart(&q, dt);
   }
   // With a hard start, re-pinning after the last scaling moves the second and third control points
   // and may leave the hull above the limits: scale and re-pin again until it is within them (the
@@ -391,18 +397,13 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   if (c.hard_start) {
     const double v_lim = std::max(c.max_vel_mps, start.v_W.norm());
     const double a_lim = std::max(c.max_acc_mps2, start.a_W.norm());
-    double vb = 0, ab = 0;
-    derivativeBounds(q, dt, &vb, &ab);
-    double excess = std::max({1.0, vb / v_lim, std::sqrt(ab / a_lim)});
+    double excess = limitsScale(q, dt, v_lim, a_lim);
     for (int pass = 0; pass < 20 && excess > 1.0 + 1e-9; ++pass) {
       const double k = std::min(excess, c.max_knot_span_s / dt);
       if (k <= 1.0 + 1e-9) break;
-      const Eigen::MatrixXd start_points =
-          UniformBspline::cubicStartControlPoints(start.p_W, start.v_W, start.a_W, dt * k);
       Eigen::MatrixXd trial = q;
-      trial.leftCols(3) = start_points;
-      derivativeBounds(trial, dt * k, &vb, &ab);
-      const double trial_excess = std::max({1.0, vb / v_lim, std::sqrt(ab / a_lim)});
+      pinStart(&trial, dt * k);
+      const double trial_excess = limitsScale(trial, dt * k, v_lim, a_lim);
       if (trial_excess >= excess) break;
       q = trial;
       dt *= k;

@@ -151,16 +151,15 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   const double time_lb_s = decision.two_stage && !heading_config.two_stage_bounds_time
                                ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
                                : decision.t_min_s;
-  motion::OptimizerResult opt = motion::BsplineOptimizer(config.optimizer)
-                                    .optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(), time_lb_s);
+  const motion::BoundaryState start{req.p_W, req.v_W, req.a_W};
+  motion::OptimizerResult opt =
+      motion::BsplineOptimizer(config.optimizer).optimize(env, initial, start, goal, Vec3::Zero(), time_lb_s);
   if (opt.status == motion::OptimizerStatus::kCollision && config.optimizer.min_time) {
     // The minimum-time term straightens and speeds the path; when that cuts a corner, optimise
     // again with the initial time allocation (the clearance term then has the time it needs).
     motion::BsplineOptimizerConfig fixed_time = config.optimizer;
     fixed_time.min_time = false;
-    opt = motion::BsplineOptimizer(fixed_time).optimize(env, initial, {req.p_W, req.v_W, req.a_W}, goal, Vec3::Zero(),
-                                                         time_lb_s);
-    out.used_fixed_time = true;
+    opt = motion::BsplineOptimizer(fixed_time).optimize(env, initial, start, goal, Vec3::Zero(), time_lb_s);
   }
   out.stage_ms["trajectory.optimize"] = sw_part.elapsedMs();
   out.stage_ms["trajectory"] = sw.elapsedMs();

@@ -113,7 +113,6 @@ struct PreparedDepth {
   // Bounding box (voxel units) of the dropped rays' ends; empty when lo > hi.
   double dropped_lo[3] = {0, 0, 0}, dropped_hi[3] = {-1, -1, -1};
   double origin[3] = {0, 0, 0};  // sensor origin, voxel units
-  bool skip_repeated_ray_ends = true;
   // ok / message (input rejected) and the pixels_* counters.
   IntegrationResult counts;
   // The grid the frame was prepared for; integratePrepared rejects another.
@@ -124,10 +123,12 @@ struct PreparedDepth {
   int rows_done = 0, rows_total = 0;
   bool complete() const { return !counts.ok || rows_done >= rows_total; }
 
-  // What continueDepth needs to go on (copied by prepareDepth).
+  // What continueDepth needs to go on (set by prepareDepth). A pinhole ray is separable:
+  // (x/z, y/z, 1) = (column_x[u / skip], row_y[v / skip], 1).
   sensing::PinholeCamera camera;
   Pose T_W_C = Pose::Identity();
   IntegrationConfig config;
+  std::vector<double> column_x, row_y;
   // Dedupe state: "ended a kept ray" and "got a hit" bits (words alternate) of the voxels in a
   // cube the rays can reach (clipped to the grid), and the last end voxel (cube index, -1: none).
   std::vector<uint64_t> seen_bits;

@@ -62,8 +62,6 @@ struct MotionOutcome {
   std::shared_ptr<motion::BsplineTrajectory> trajectory;
   StageTimes stage_ms;  // trajectory, heading
   bool used_direct_solution = false;
-  // The minimum-time optimisation collided and the fixed-time one was used.
-  bool used_fixed_time = false;
   bool two_stage_used = false;
   double t_min_s = 0.0;
 };

@@ -125,6 +125,7 @@ class AheadRenderer {
   void work();
   std::shared_ptr<Job> newJob(const Pose& pose);  // mutex_ held
   void recycle(Job* job);                         // mutex_ held: keeps its buffers for newJob
+  void dropFrom(size_t keep);                     // mutex_ held: drops the jobs from index keep on
 
   const DepthRenderer& renderer_;
   const int stride_;
