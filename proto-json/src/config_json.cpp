@@ -54,6 +54,8 @@ void bindFrontier(B& b, frontier::FrontierConfig& c) {
   b("candidate_dphi_deg", c.candidate_dphi_deg);
   b("min_candidate_clearance_m", c.min_candidate_clearance_m);
   b("min_visib_num", c.min_visib_num);
+  b("fallback_min_visib_num", c.fallback_min_visib_num);
+  b("weak_min_unknown_m3", c.weak_min_unknown_m3);
   b("min_view_finish_fraction", c.min_view_finish_fraction);
 }
 

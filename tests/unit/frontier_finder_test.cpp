@@ -154,6 +154,135 @@ TEST(FrontierFinder, SmallClustersAreDropped) {
   EXPECT_EQ(finder2.frontiers().size() + finder2.dormant().size(), 1u);
 }
 
+// Sets every voxel of the exploration box whose centre lies in [lo, hi) to occ.
+void fillBox(OccupancyMap* map, Vec3 lo, Vec3 hi, Occupancy occ) {
+  const Vec3i n = map->sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        const Vec3 p = map->indexToWorld(idx);
+        if (map->isInBox(idx) && (p.array() >= lo.array()).all() && (p.array() < hi.array()).all())
+          map->setOccupancy(idx, occ);
+      }
+}
+
+TEST(FrontierFinder, PartsOfACutClusterOutsideTheSearchBoxAreFoundAgain) {
+  MapConfig mc;
+  OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));
+  fillBox(&map, Vec3(0, 0, 0), Vec3(2, 4, 2), Occupancy::kFree);
+  FrontierConfig config;
+  config.search_margin_xy_m = 0.0;
+  config.search_margin_z_m = 0.0;
+  faep::sensing::FovModel fov;
+  FrontierFinder finder(config, fov);
+  finder.update(map, map.explorationBox());
+  // One plane x = 1.95: 40 cells in y times 16 in z (0.45 ... 1.95) = 640, at most 1.95 m from its
+  // mean in y: not split.
+  ASSERT_EQ(finder.frontiers().size() + finder.dormant().size(), 1u);
+  // A post in front of the plane at y in [1.9, 2.1) cuts it: those two rows lose their unknown
+  // neighbour, and the plane falls into two parts of 19 rows, 19 * 16 = 304 cells each. The update
+  // box holds only the two cut rows, so neither part touches the search box.
+  fillBox(&map, Vec3(2.0, 1.9, 0), Vec3(2.1, 2.1, 2), Occupancy::kOccupied);
+  const auto update = finder.update(map, makeBox(Vec3(1.92, 1.92, 0), Vec3(2.08, 2.08, 2)));
+  EXPECT_EQ(update.removed_uids.size(), 1u);
+  size_t clusters = 0;
+  for (const auto* list : {&finder.frontiers(), &finder.dormant()})
+    for (const auto& f : *list) {
+      ++clusters;
+      EXPECT_EQ(f.cells.size(), 304u);
+    }
+  EXPECT_EQ(clusters, 2u);
+}
+
+TEST(FrontierFinder, ClusterWithoutViewpointsIsSampledAgainWhenItsSurroundingsAreMapped) {
+  MapConfig mc;
+  OccupancyMap map(mc, makeBox(Vec3(0, 0, 0), Vec3(4, 4, 2)));
+  // A wall x in [1.7, 1.8) with free space x in [1.8, 2.0) behind it: the plane x = 1.95 (640
+  // cells) is frontier, and its candidates (x < 1.7 or x > 2.0) are all in unknown space.
+  fillBox(&map, Vec3(1.7, 0, 0), Vec3(1.8, 4, 2), Occupancy::kOccupied);
+  fillBox(&map, Vec3(1.8, 0, 0), Vec3(2.0, 4, 2), Occupancy::kFree);
+  faep::sensing::FovModel fov;
+  FrontierFinder finder(FrontierConfig{}, fov);
+  finder.update(map, map.explorationBox());
+  ASSERT_EQ(finder.frontiers().size(), 0u);
+  ASSERT_EQ(finder.dormant().size(), 1u);
+  const uint64_t old_uid = finder.dormant().front().uid;
+  EXPECT_EQ(finder.dormant().front().cells.size(), 640u);
+  // The space in front gets mapped and the wall turns out to be free: the plane's cells do not
+  // change (x = 1.85 still has no unknown neighbour), but its candidates are now in free space.
+  fillBox(&map, Vec3(0, 0, 0), Vec3(1.8, 4, 2), Occupancy::kFree);
+  const auto update = finder.update(map, makeBox(Vec3(0, 0, 0), Vec3(1.8, 4, 2)));
+  ASSERT_EQ(finder.frontiers().size(), 1u);
+  EXPECT_EQ(finder.dormant().size(), 0u);
+  const auto& f = finder.frontiers().front();
+  EXPECT_EQ(f.cells.size(), 640u);
+  EXPECT_FALSE(f.viewpoints.empty());
+  EXPECT_NE(f.uid, old_uid);
+  EXPECT_EQ(update.removed_uids, std::vector<uint64_t>{old_uid});
+  EXPECT_EQ(update.added_uids, std::vector<uint64_t>{f.uid});
+}
+
+// A corridor y < 3, a wall y in [3.0, 3.2) with a door x in [3.6, 4.4), and behind it a known strip
+// x in [2, 6), y in [3.2, 3.6) of a room that is otherwise unknown up to the box's end at y = 5.2.
+class DoorwayTest : public ::testing::Test {
+ protected:
+  DoorwayTest() : map_(MapConfig{}, makeBox(Vec3(0, 0, 0), Vec3(8, 5.2, 2))) {
+    fillBox(&map_, Vec3(0, 0, 0), Vec3(8, 3.0, 2), Occupancy::kFree);
+    fillBox(&map_, Vec3(0, 3.0, 0), Vec3(8, 3.2, 2), Occupancy::kOccupied);
+    fillBox(&map_, Vec3(3.6, 3.0, 0), Vec3(4.4, 3.2, 2), Occupancy::kFree);
+    fillBox(&map_, Vec3(2, 3.2, 0), Vec3(6, 3.6, 2), Occupancy::kFree);
+  }
+  const faep::frontier::Frontier* only(const FrontierFinder& finder) const {
+    const size_t n = finder.frontiers().size() + finder.dormant().size();
+    if (n != 1) return nullptr;
+    return finder.frontiers().empty() ? &finder.dormant().front() : &finder.frontiers().front();
+  }
+  OccupancyMap map_;
+  faep::sensing::FovModel fov_;
+};
+
+TEST_F(DoorwayTest, ClusterBehindTheWallHasWeakViewpointsWhenARoomIsBehindIt) {
+  // The strip's frontier cells: its far row (40) and its two ends (3 each) per layer, 16 layers:
+  // 46 * 16 = 736. From the corridor only the few seen through the door are in sight.
+  FrontierConfig strict;
+  strict.fallback_min_visib_num = strict.min_visib_num;  // no weak viewpoints
+  FrontierFinder without(strict, fov_);
+  without.update(map_, map_.explorationBox());
+  const auto* f0 = only(without);
+  ASSERT_NE(f0, nullptr);
+  EXPECT_EQ(f0->cells.size(), 736u);
+  EXPECT_TRUE(f0->viewpoints.empty());
+  EXPECT_EQ(without.frontiers().size(), 0u);
+
+  FrontierFinder with(FrontierConfig{}, fov_);
+  with.update(map_, map_.explorationBox());
+  ASSERT_EQ(with.frontiers().size(), 1u);
+  const auto& f = with.frontiers().front();
+  ASSERT_FALSE(f.viewpoints.empty());
+  for (const auto& vp : f.viewpoints) {
+    EXPECT_LT(vp.p_W.y(), 3.0);  // in the corridor
+    EXPECT_GT(vp.visible_cells, 5);
+    EXPECT_LE(vp.visible_cells, 15);
+  }
+}
+
+TEST_F(DoorwayTest, WeakViewpointsNeedTheUnknownVolumeBehind) {
+  // The unknown space the strip borders: the room's 80 x 20 columns less the strip's 40 x 4, times
+  // 16 layers above the 0.4 m floor band: 1440 * 16 = 23040 voxels = 23.04 m^3.
+  FrontierConfig enough;
+  enough.weak_min_unknown_m3 = 23.0;
+  FrontierFinder a(enough, fov_);
+  a.update(map_, map_.explorationBox());
+  EXPECT_EQ(a.frontiers().size(), 1u);
+  FrontierConfig too_much;
+  too_much.weak_min_unknown_m3 = 23.1;
+  FrontierFinder b(too_much, fov_);
+  b.update(map_, map_.explorationBox());
+  EXPECT_EQ(b.frontiers().size(), 0u);
+  EXPECT_EQ(b.dormant().size(), 1u);
+}
+
 TEST(FrontierConfig, InvalidFieldIsNamed) {
   FrontierConfig c;
   c.min_view_finish_fraction = 1.5;

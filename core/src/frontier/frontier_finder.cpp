@@ -29,6 +29,9 @@ bool FrontierConfig::IsValid(std::string* why) const {
   else if (!(candidate_dphi_deg >= 1 && candidate_dphi_deg <= 180)) os << "frontier.candidate_dphi_deg = " << candidate_dphi_deg << " must be in [1, 180]";
   else if (min_candidate_clearance_m < 0) os << "frontier.min_candidate_clearance_m = " << min_candidate_clearance_m << " must be >= 0";
   else if (min_visib_num < 0) os << "frontier.min_visib_num = " << min_visib_num << " must be >= 0";
+  else if (fallback_min_visib_num < 0 || fallback_min_visib_num > min_visib_num)
+    os << "frontier.fallback_min_visib_num = " << fallback_min_visib_num << " must be in [0, min_visib_num = " << min_visib_num << "]";
+  else if (!(weak_min_unknown_m3 >= 0)) os << "frontier.weak_min_unknown_m3 = " << weak_min_unknown_m3 << " must be >= 0";
   else if (!(min_view_finish_fraction > 0 && min_view_finish_fraction <= 1))
     os << "frontier.min_view_finish_fraction = " << min_view_finish_fraction << " must be in (0, 1]";
   if (os.str().empty()) return true;
@@ -138,14 +141,19 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   if (updated_box_W.empty()) return result;
   Stopwatch sw;
 
-  // 1. Remove clusters touched by the update whose cells are no longer all frontier.
+  // 1. Remove clusters touched by the update whose cells are no longer all frontier. Their cells
+  // seed the search below as well as the box: a cluster the update cut in two can keep a part that
+  // lies outside the search box and no longer touches it, and that part is still frontier.
+  std::vector<Vec3i> reseed;
   auto prune = [&](std::vector<Frontier>& list) {
     std::vector<Frontier> kept;
     kept.reserve(list.size());
     for (Frontier& f : list) {
       if (overlaps(f.box_W, updated_box_W) && changed(map, f)) {
         clearFlags(map, f);
+        reseed.insert(reseed.end(), f.cells.begin(), f.cells.end());
         result.removed_uids.push_back(f.uid);
+        set_aside_.erase(f.uid);
       } else {
         kept.push_back(std::move(f));
       }
@@ -170,50 +178,57 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   std::vector<Frontier> new_clusters;
   std::vector<size_t> visited_small;  // cells of dropped clusters, unflagged after the pass
   std::vector<Vec3i> queue;
+  auto grow = [&](const Vec3i& seed) {
+    if (flag_[map.linearIndex(seed)] != 0 || !isFrontierCell(map, seed)) return;
+    Frontier f;
+    queue.clear();
+    queue.push_back(seed);
+    flag_[map.linearIndex(seed)] = 2;
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const Vec3i cur = queue[head];
+      f.cells.push_back(cur);
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            if (dx == 0 && dy == 0 && dz == 0) continue;
+            const Vec3i nb = cur + Vec3i(dx, dy, dz);
+            if (!map.isInMap(nb)) continue;
+            uint8_t& fl = flag_[map.linearIndex(nb)];
+            if (fl != 0 || !isFrontierCell(map, nb)) continue;
+            fl = 2;
+            queue.push_back(nb);
+          }
+    }
+    if (static_cast<int>(f.cells.size()) > config_.cluster_min_voxels) {
+      for (const Vec3i& c : f.cells) flag_[map.linearIndex(c)] = 1;
+      computeInfo(map, &f);
+      splitRecursive(map, std::move(f), &new_clusters);
+    } else {
+      for (const Vec3i& c : f.cells) visited_small.push_back(map.linearIndex(c));
+    }
+  };
   for (int x = lo.x(); x <= hi.x(); ++x) {
     for (int y = lo.y(); y <= hi.y(); ++y) {
       for (int z = lo.z(); z <= hi.z(); ++z) {
         const Vec3i seed(x, y, z);
         if (!map.isInMap(seed)) continue;
         ++result.cells_scanned;
-        if (flag_[map.linearIndex(seed)] != 0 || !isFrontierCell(map, seed)) continue;
-        Frontier f;
-        queue.clear();
-        queue.push_back(seed);
-        flag_[map.linearIndex(seed)] = 2;
-        for (size_t head = 0; head < queue.size(); ++head) {
-          const Vec3i cur = queue[head];
-          f.cells.push_back(cur);
-          for (int dx = -1; dx <= 1; ++dx)
-            for (int dy = -1; dy <= 1; ++dy)
-              for (int dz = -1; dz <= 1; ++dz) {
-                if (dx == 0 && dy == 0 && dz == 0) continue;
-                const Vec3i nb = cur + Vec3i(dx, dy, dz);
-                if (!map.isInMap(nb)) continue;
-                uint8_t& fl = flag_[map.linearIndex(nb)];
-                if (fl != 0 || !isFrontierCell(map, nb)) continue;
-                fl = 2;
-                queue.push_back(nb);
-              }
-        }
-        if (static_cast<int>(f.cells.size()) > config_.cluster_min_voxels) {
-          for (const Vec3i& c : f.cells) flag_[map.linearIndex(c)] = 1;
-          computeInfo(map, &f);
-          splitRecursive(map, std::move(f), &new_clusters);
-        } else {
-          for (const Vec3i& c : f.cells) visited_small.push_back(map.linearIndex(c));
-        }
+        grow(seed);
       }
     }
   }
+  for (const Vec3i& c : reseed) grow(c);
   for (size_t i : visited_small) flag_[i] = 0;
   result.detect_ms = sw.elapsedMs();
   sw.restart();
 
   // 3. Viewpoints for the new clusters; those without any go dormant.
+  const uint64_t first_new_uid = next_uid_;
+  std::vector<Viewpoint> weak;
   for (Frontier& f : new_clusters) {
     f.uid = next_uid_++;
-    f.viewpoints = sampleViewpoints(map, f);
+    f.viewpoints = sampleViewpoints(map, f, &weak);
+    if (f.viewpoints.empty() && !weak.empty() && bordersUnknownVolume(map, f)) f.viewpoints.swap(weak);
     if (f.viewpoints.empty()) {
       dormant_.push_back(std::move(f));
     } else {
@@ -221,8 +236,63 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
       frontiers_.push_back(std::move(f));
     }
   }
+
+  // 4. A cluster that had no viewpoint when it was found keeps its cells while the
+  // space around it gets mapped, and would never come back. Where the update reached its
+  // candidates' ring (and the lines of sight from there), sample again. Clusters set aside by
+  // deactivate() stay.
+  const double reach = config_.candidate_rmax_m + config_.min_candidate_clearance_m;
+  std::vector<Frontier> still_dormant;
+  still_dormant.reserve(dormant_.size());
+  for (Frontier& f : dormant_) {
+    Box3 ring = f.box_W;
+    ring.min_m.array() -= reach;
+    ring.max_m.array() += reach;
+    if (f.uid >= first_new_uid || set_aside_.count(f.uid) != 0 || !overlaps(ring, updated_box_W)) {
+      still_dormant.push_back(std::move(f));
+      continue;
+    }
+    std::vector<Viewpoint> vps = sampleViewpoints(map, f, &weak);
+    if (vps.empty() && !weak.empty() && bordersUnknownVolume(map, f)) vps.swap(weak);
+    if (vps.empty()) {
+      still_dormant.push_back(std::move(f));
+      continue;
+    }
+    // Back as a new cluster: caches keyed on the uid must not keep its old (empty) viewpoints.
+    result.removed_uids.push_back(f.uid);
+    f.uid = next_uid_++;
+    f.viewpoints = std::move(vps);
+    result.added_uids.push_back(f.uid);
+    frontiers_.push_back(std::move(f));
+  }
+  dormant_.swap(still_dormant);
   result.viewpoints_ms = sw.elapsedMs();
   return result;
+}
+
+bool FrontierFinder::bordersUnknownVolume(const OccupancyMap& map, const Frontier& f) const {
+  const double voxel_m3 = std::pow(map.resolution(), 3);
+  const size_t need = static_cast<size_t>(std::ceil(config_.weak_min_unknown_m3 / voxel_m3));
+  if (need == 0) return true;
+  const double floor_z = map.explorationBox().min_m.z() + config_.ignore_below_m;
+  auto open = [&](const Vec3i& idx) {
+    return map.isInBox(idx) && map.occupancy(idx) == Occupancy::kUnknown && map.indexToWorld(idx).z() >= floor_z;
+  };
+  // Breadth-first over 6-connected unknown voxels from the cluster's unknown neighbours, stopped as
+  // soon as the region is large enough.
+  std::set<size_t> seen;
+  std::vector<Vec3i> queue;
+  for (const Vec3i& c : f.cells)
+    for (const Vec3i& d : kNeighbours6) {
+      const Vec3i nb = c + d;
+      if (open(nb) && seen.insert(map.linearIndex(nb)).second) queue.push_back(nb);
+    }
+  for (size_t head = 0; head < queue.size() && seen.size() < need; ++head)
+    for (const Vec3i& d : kNeighbours6) {
+      const Vec3i nb = queue[head] + d;
+      if (open(nb) && seen.insert(map.linearIndex(nb)).second) queue.push_back(nb);
+    }
+  return seen.size() >= need;
 }
 
 const Frontier* FrontierFinder::find(uint64_t uid) const {
@@ -236,6 +306,7 @@ const Frontier* FrontierFinder::find(uint64_t uid) const {
 bool FrontierFinder::deactivate(uint64_t uid) {
   for (auto it = frontiers_.begin(); it != frontiers_.end(); ++it) {
     if (it->uid != uid) continue;
+    set_aside_.insert(uid);
     dormant_.push_back(std::move(*it));
     frontiers_.erase(it);
     return true;
@@ -288,8 +359,9 @@ int FrontierFinder::countVisible(const OccupancyMap& map, const Vec3& p_W, doubl
   return visible;
 }
 
-std::vector<Viewpoint> FrontierFinder::sampleViewpoints(const OccupancyMap& map, const Frontier& f) const {
-  std::vector<Viewpoint> out;
+std::vector<Viewpoint> FrontierFinder::sampleViewpoints(const OccupancyMap& map, const Frontier& f,
+                                                        std::vector<Viewpoint>* weak_out) const {
+  std::vector<Viewpoint> out, weak;
   const double res = map.resolution();
   const int clear_xy = static_cast<int>(std::ceil(config_.min_candidate_clearance_m / res));
   auto nearUnknown = [&](const Vec3i& c) {
@@ -324,10 +396,15 @@ std::vector<Viewpoint> FrontierFinder::sampleViewpoints(const OccupancyMap& map,
       const double yaw = std::atan2(s, c);
       const int visible = countVisible(map, p, yaw, f.filtered_W);
       if (visible > config_.min_visib_num) out.push_back({p, yaw, visible});
+      else if (visible > config_.fallback_min_visib_num) weak.push_back({p, yaw, visible});
     }
   }
-  std::stable_sort(out.begin(), out.end(),
-                   [](const Viewpoint& a, const Viewpoint& b) { return a.visible_cells > b.visible_cells; });
+  auto best_first = [](const Viewpoint& a, const Viewpoint& b) { return a.visible_cells > b.visible_cells; };
+  std::stable_sort(out.begin(), out.end(), best_first);
+  if (weak_out != nullptr) {
+    std::stable_sort(weak.begin(), weak.end(), best_first);
+    weak_out->swap(weak);
+  }
   return out;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,13 @@ struct FrontierConfig {
   double min_candidate_clearance_m = 0.21;
   // A viewpoint is kept when it sees strictly more down-sampled cells than this.
   int min_visib_num = 15;
+  // A cluster seen through a doorway from the far side of a wall: from its ring only a few cells
+  // are in sight, none of its candidates passes min_visib_num and it would never be visited, while
+  // flying there and looking through the doorway is how the room behind gets mapped. Such a
+  // cluster keeps the candidates that see strictly more than fallback_min_visib_num cells when the
+  // unknown space it borders is at least weak_min_unknown_m3 (a room, not the inside of a cabinet).
+  int fallback_min_visib_num = 5;
+  double weak_min_unknown_m3 = 2.0;
   // A cluster counts as covered once this fraction of its cells stopped being frontier.
   double min_view_finish_fraction = 0.2;
 
@@ -74,7 +82,8 @@ class FrontierFinder {
   // Incremental update after the map changed inside updated_box_W.
   FrontierUpdate update(const map::OccupancyMap& map, const Box3& updated_box_W);
 
-  // Clusters with at least one viewpoint (these drive exploration) and dormant ones (none).
+  // Clusters with at least one viewpoint (these drive exploration) and dormant ones: set aside by
+  // deactivate(), or without a viewpoint (sampled again when an update reaches their surroundings).
   const std::vector<Frontier>& frontiers() const { return frontiers_; }
   const std::vector<Frontier>& dormant() const { return dormant_; }
   const Frontier* find(uint64_t uid) const;
@@ -101,7 +110,10 @@ class FrontierFinder {
   // line of sight through known, non-inflated voxels.
   int countVisible(const map::OccupancyMap& map, const Vec3& p_W, double yaw_rad, const std::vector<Vec3>& cells_W) const;
   // Samples, scores and sorts viewpoints of a cluster (FUEL's cylinder sampling).
-  std::vector<Viewpoint> sampleViewpoints(const map::OccupancyMap& map, const Frontier& f) const;
+  // Candidates that see more than fallback_min_visib_num cells but not more than min_visib_num go
+  // to *weak (best first) when weak is given.
+  std::vector<Viewpoint> sampleViewpoints(const map::OccupancyMap& map, const Frontier& f,
+                                          std::vector<Viewpoint>* weak = nullptr) const;
 
   const FrontierConfig& config() const { return config_; }
 
@@ -119,6 +131,10 @@ class FrontierFinder {
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;
   std::map<uint64_t, int> unreachable_;  // uid -> failed plans in a row
+  std::set<uint64_t> set_aside_;         // dormant by deactivate(), not for want of viewpoints
+  // Whether the unknown voxels next to the cluster's cells (above the ignored floor band, inside the
+  // box, 6-connected) make up at least weak_min_unknown_m3.
+  bool bordersUnknownVolume(const map::OccupancyMap& map, const Frontier& f) const;
 };
 
 }  // namespace faep::frontier
