@@ -156,7 +156,9 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   if (m.status != MotionStatus::kOk) {
     result.status = m.status == MotionStatus::kNoGuidePath ? PlanStatus::kNoPath : PlanStatus::kFailed;
     result.message = m.message;
-    if (m.status == MotionStatus::kNoGuidePath && finder_.noteUnreachable(d.target_uid, config_.unreachable_attempts))
+    // Any failed trajectory counts: a viewpoint whose every trajectory collides (a tight spot the
+    // optimiser cannot keep clear) would otherwise be picked again until the run ends as stuck.
+    if (finder_.noteUnreachable(d.target_uid, config_.unreachable_attempts))
       result.message += "; cluster set aside as unreachable";
     return result;
   }

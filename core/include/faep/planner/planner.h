@@ -119,8 +119,9 @@ struct PlannerConfig {
   // A target whose path is longer than this is approached in pieces: the trajectory ends
   // after this distance and the planner replans from there (m).
   double max_segment_length_m = 8.0;
-  // A cluster that no path reaches in this many plans in a row is set aside (dormant) until its
-  // cells change (classic, FUEL, FAEP); otherwise one walled-off frontier ends a run as "stuck".
+  // A cluster that no path (FUEL, FAEP: no feasible trajectory) reaches in this many plans in a
+  // row is set aside (dormant) until its cells change (classic, FUEL, FAEP); otherwise one
+  // walled-off frontier ends a run as "stuck".
   int unreachable_attempts = 3;
 
   bool IsValid(std::string* why) const;
