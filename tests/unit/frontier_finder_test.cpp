@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 using faep::Box3;
 using faep::Vec3;
@@ -132,6 +133,55 @@ TEST_F(FrontierFinderTest, UnreachableClusterIsSetAsideAfterRepeatedFailures) {
   EXPECT_EQ(finder.frontiers().size(), 1u);
   EXPECT_EQ(finder.dormant().size(), 1u);
   EXPECT_EQ(finder.dormant().front().uid, uid);
+}
+
+// An obstacle seen after a cluster was made, next to one of its viewpoints, leaves the cluster's
+// cells frontier but makes that viewpoint a goal no search can reach (A*: goal_blocked). A planner
+// that picked it would set the whole cluster aside as unreachable (the crash-restore maze run
+// ended as no_frontier at 72.5 % coverage so). The cluster is renewed instead: a new uid and
+// viewpoints sampled again, all of them traversable; the untouched cluster keeps its uid.
+TEST_F(FrontierFinderTest, ViewpointRuledOutByALaterObstacleRenewsItsCluster) {
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  finder.update(*map_, map_->explorationBox());
+  ASSERT_EQ(finder.frontiers().size(), 2u);
+  const faep::frontier::Frontier* upper = nullptr;
+  const faep::frontier::Frontier* lower = nullptr;
+  for (const auto& f : finder.frontiers()) (f.mean_W.y() > 4 ? upper : lower) = &f;
+  ASSERT_TRUE(upper != nullptr && lower != nullptr);
+  const uint64_t upper_uid = upper->uid, lower_uid = lower->uid;
+  const size_t upper_cells = upper->cells.size();
+  // The upper cluster's viewpoint farthest from the lower one's: an obstacle voxel 0.1 m beside it
+  // (inside the 0.2 m inflation), far from every cell and from the lower cluster's viewpoints.
+  Vec3 vp = upper->viewpoints.front().p_W;
+  for (const auto& v : upper->viewpoints)
+    if (v.p_W.y() > vp.y()) vp = v.p_W;
+  const Vec3i obstacle = map_->worldToIndex(vp + Vec3(0, 0.1, 0));
+  map_->setOccupancy(obstacle, Occupancy::kOccupied);
+  ASSERT_TRUE(map_->isInflatedOccupied(map_->worldToIndex(vp)));
+  for (const auto& v : lower->viewpoints) ASSERT_GT((v.p_W - vp).norm(), 1.0);
+  const Vec3 c = map_->indexToWorld(obstacle);
+  const auto update = finder.update(*map_, makeBox(c - Vec3::Constant(0.05), c + Vec3::Constant(0.05)));
+
+  EXPECT_EQ(finder.find(upper_uid), nullptr);
+  ASSERT_EQ(update.removed_uids.size(), 1u);
+  EXPECT_EQ(update.removed_uids.front(), upper_uid);
+  ASSERT_NE(finder.find(lower_uid), nullptr);
+  ASSERT_EQ(finder.frontiers().size(), 2u);
+  for (const auto& f : finder.frontiers()) {
+    ASSERT_FALSE(f.viewpoints.empty());
+    for (const auto& v : f.viewpoints) {
+      const Vec3i idx = map_->worldToIndex(v.p_W);
+      EXPECT_EQ(map_->occupancy(idx), Occupancy::kFree);
+      EXPECT_FALSE(map_->isInflatedOccupied(idx)) << v.p_W.transpose();
+    }
+    if (f.uid != lower_uid) {
+      EXPECT_EQ(update.added_uids, std::vector<uint64_t>{f.uid});
+      EXPECT_EQ(f.cells.size(), upper_cells);  // the same cells, still flagged as a cluster's
+    }
+  }
+  // A later search over everything finds no second copy of the renewed cluster's cells.
+  finder.update(*map_, map_->explorationBox());
+  EXPECT_EQ(finder.frontiers().size() + finder.dormant().size(), 2u);
 }
 
 TEST(FrontierFinder, SmallClustersAreDropped) {

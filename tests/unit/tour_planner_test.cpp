@@ -103,7 +103,9 @@ TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
   ASSERT_GE(finder_->frontiers().size(), 2u);
   std::vector<const faep::frontier::Frontier*> clusters;
   for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
-  const TourState state{Vec3(3.1, 2, 1), Vec3::Zero(), 0.0};  // between the wall and the frontier
+  // The vehicle behind the wall. The viewpoints are in front of it (the finder renews clusters
+  // whose viewpoints the wall made inflated-occupied, and from behind it no frontier cell is seen).
+  const TourState state{Vec3(1.5, 2, 1), Vec3::Zero(), 0.0};
   Eigen::MatrixXd ref;
   for (int threads : {1, 2, 5}) {
     TourConfig cfg;
@@ -113,11 +115,11 @@ TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
     const Eigen::MatrixXd m = tour.costMatrix(*map_, clusters, state);
     if (threads == 1) {
       ref = m;
-      // The viewpoint behind the wall is reached around its end at y = 6: far longer than straight.
+      // A viewpoint in front of the wall is reached around its end at y = 6: far longer than straight.
       bool detour = false;
       for (size_t k = 0; k < clusters.size(); ++k) {
         const auto& vp = clusters[k]->viewpoints.front();
-        if (vp.p_W.x() < 2.2 && vp.p_W.y() < 6.0 && m(0, k + 1) > (vp.p_W - state.p_W).norm() / 2.0 + 1.0) detour = true;
+        if (vp.p_W.x() > 2.4 && vp.p_W.y() < 6.0 && m(0, k + 1) > (vp.p_W - state.p_W).norm() / 2.0 + 1.0) detour = true;
       }
       EXPECT_TRUE(detour);
       continue;

@@ -160,12 +160,9 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   const Vec3 margin(config_.search_margin_xy_m, config_.search_margin_xy_m, config_.search_margin_z_m);
   search.min_m = (search.min_m - margin).cwiseMax(map.explorationBox().min_m);
   search.max_m = (search.max_m + margin).cwiseMin(map.explorationBox().max_m);
-  if (search.empty()) {
-    result.detect_ms = sw.elapsedMs();
-    return result;
-  }
+  // An update outside the exploration box searches nothing, but may still rule out viewpoints (3.).
   const Vec3i lo = map.worldToIndex(search.min_m);
-  const Vec3i hi = map.worldToIndex(search.max_m);
+  const Vec3i hi = search.empty() ? Vec3i(lo - Vec3i::Ones()) : map.worldToIndex(search.max_m);
 
   std::vector<Frontier> new_clusters;
   std::vector<size_t> visited_small;  // cells of dropped clusters, unflagged after the pass
@@ -210,7 +207,46 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   result.detect_ms = sw.elapsedMs();
   sw.restart();
 
-  // 3. Viewpoints for the new clusters; those without any go dormant.
+  // 3. Viewpoints the map has ruled out since they were sampled. A viewpoint is sampled in known
+  // free space clear of the obstacle inflation, but a cluster keeps its viewpoints for as long as
+  // its own cells stay frontier, and an obstacle seen later on or next to a viewpoint makes it a
+  // goal no search can reach. The planners fly to one viewpoint per cluster (the first one far
+  // enough from the vehicle, not necessarily the best) and set a cluster aside as unreachable
+  // after a few failed searches, so one stale viewpoint could drop a cluster that the others
+  // reach; the last cluster dropped so ends the exploration as no_frontier with much of the map
+  // unknown. Such a cluster is renewed: viewpoints sampled again on the current map, a new uid
+  // (caches key on the uid, and the unreachable count was about the old viewpoints), dormant when
+  // none is left. Only voxels inside the updated box changed, so only viewpoints within the
+  // inflation radius of it need a look. (Unknown-clearance is not checked again: a known voxel
+  // never becomes unknown.)
+  Box3 vp_box = updated_box_W;
+  const Vec3 vp_margin = Vec3::Constant((map.inflationRadiusVoxels() + 1) * map.resolution());
+  vp_box.min_m -= vp_margin;
+  vp_box.max_m += vp_margin;
+  auto ruledOut = [&](const Viewpoint& vp) {
+    if (!vp_box.contains(vp.p_W)) return false;
+    const Vec3i idx = map.worldToIndex(vp.p_W);
+    return map.occupancy(idx) != Occupancy::kFree || map.isInflatedOccupied(idx);
+  };
+  std::vector<Frontier> renewed;
+  {
+    std::vector<Frontier> kept;
+    kept.reserve(frontiers_.size());
+    for (Frontier& f : frontiers_) {
+      if (std::any_of(f.viewpoints.begin(), f.viewpoints.end(), ruledOut)) renewed.push_back(std::move(f));
+      else kept.push_back(std::move(f));
+    }
+    frontiers_.swap(kept);
+  }
+  for (Frontier& f : renewed) {
+    result.removed_uids.push_back(f.uid);
+    unreachable_.erase(f.uid);
+  }
+  // The renewed clusters go through the same step as the new ones (their cells stay flagged).
+  new_clusters.insert(new_clusters.begin(), std::make_move_iterator(renewed.begin()),
+                      std::make_move_iterator(renewed.end()));
+
+  // 4. Viewpoints for the new (and renewed) clusters; those without any go dormant.
   for (Frontier& f : new_clusters) {
     f.uid = next_uid_++;
     f.viewpoints = sampleViewpoints(map, f);

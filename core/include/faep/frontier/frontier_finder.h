@@ -60,18 +60,21 @@ struct Frontier {
 };
 
 struct FrontierUpdate {
-  std::vector<uint64_t> removed_uids;
-  std::vector<uint64_t> added_uids;  // active (with viewpoints) clusters added
+  std::vector<uint64_t> removed_uids;  // removed and renewed clusters (old uids)
+  std::vector<uint64_t> added_uids;    // active (with viewpoints) clusters added
   int cells_scanned = 0;
   double detect_ms = 0.0;      // removal, search and clustering
-  double viewpoints_ms = 0.0;  // viewpoint sampling and coverage of the new clusters
+  double viewpoints_ms = 0.0;  // viewpoint sampling and coverage of the new and renewed clusters
 };
 
 class FrontierFinder {
  public:
   FrontierFinder(const FrontierConfig& config, const sensing::FovModel& fov);
 
-  // Incremental update after the map changed inside updated_box_W.
+  // Incremental update after the map changed inside updated_box_W: clusters whose cells changed are
+  // removed and the cells found again; a cluster one of whose viewpoints the change made occupied
+  // or inflated-occupied is renewed (new uid, viewpoints sampled again), so every active cluster's
+  // viewpoints stay places the vehicle may fly to.
   FrontierUpdate update(const map::OccupancyMap& map, const Box3& updated_box_W);
 
   // Clusters with at least one viewpoint (these drive exploration) and dormant ones (none).

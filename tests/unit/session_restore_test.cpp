@@ -1,0 +1,110 @@
+// A crash-safe server session restored mid-exploration (tests/integration/crash_restore_test.cpp
+// without the server, the sockets and the timing): the maze is flown through a PlanningSession as
+// `faep sim-vehicle --compute-time zero` drives a lockstep session; after frame S a snapshot is
+// taken (the policy and the map, as the server writes them); after frame K >= S the session is
+// lost, a fresh one is restored from the snapshot and takes the frames from K + 1 on (frames
+// S + 1 .. K are lost, as those sent between the last snapshot and a SIGKILL), while the vehicle
+// flies on with the trajectory it had. The exploration must still finish.
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "faep/map/map_snapshot.h"
+#include "faep/sim/depth_renderer.h"
+#include "faep/sim/planning_session.h"
+#include "faep/sim/vehicle.h"
+
+namespace faep::sim {
+namespace {
+
+struct Outcome {
+  std::string termination = "time_limit";
+  double coverage = 0.0;
+  int frames = 0;
+};
+
+// snapshot_after < 0: no crash.
+Outcome flyMaze(int snapshot_after, int lost_after) {
+  const RunConfig config;
+  SceneOptions so;
+  so.resolution_m = config.map.resolution_m;
+  so.seed = 1;
+  Scene scene;
+  std::string why;
+  EXPECT_TRUE(loadScene("maze", so, &scene, &why)) << why;
+  RunOptions ro;
+  ro.planner = "classic";
+  ro.compute_time = ComputeTimeMode::kZero;
+  const PlanningSessionConfig pc = PlanningSessionConfig::FromRun(config, ro, scene.exploration_box);
+  auto session = std::make_unique<PlanningSession>(pc);
+  EXPECT_TRUE(session->init(&why)) << why;
+  // The vehicle's own map gets every frame (coverage is measured on it, as sim-vehicle does).
+  map::OccupancyMap mirror(config.map, scene.exploration_box);
+
+  DepthRendererConfig rc;
+  rc.camera = config.sim.camera;
+  rc.max_range_m = config.sensing.max_range_m;
+  DepthRenderer renderer(scene.truth, rc);
+  const Pose T_B_C = sensing::defaultBodyToCamera();
+  const double dt = 1.0 / config.sim.camera_rate_hz;
+  RunReport report;
+  SimulatedVehicle vehicle(scene.truth, config.sim, scene.start_position_W, scene.start_yaw_rad, dt, &report);
+  PolicySnapshot snapshot_policy;
+  std::string snapshot_map;
+  Outcome out;
+  for (int step = 0;; ++step) {
+    const double t = step * dt;
+    if (t > 300.0) break;
+    vehicle.advance(t);
+    const planner::VehicleState& state = vehicle.state();
+    const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
+    const sensing::DepthImage depth = renderer.render(T_W_C, config.sensing.pixel_skip);
+    if (snapshot_after >= 0 && out.frames == lost_after) {
+      auto restored = std::make_unique<PlanningSession>(pc);
+      EXPECT_TRUE(restored->init(&why)) << why;
+      EXPECT_TRUE(restored->restore(snapshot_policy, snapshot_map, &why)) << why;
+      session = std::move(restored);
+    }
+    session->setState(state);
+    EXPECT_TRUE(session->integrateDepth(depth, T_W_C).ok);
+    mirror.integrateDepth(depth, config.sim.camera, T_W_C, config.sensing);
+    ++out.frames;
+    const StepResult r = session->step(t);
+    if (out.frames == snapshot_after) {
+      snapshot_policy = session->policySnapshot();
+      snapshot_map = map::serializeMapSnapshot(session->map());
+    }
+    if (r.planned && r.plan.status == planner::PlanStatus::kOk) vehicle.setPending(r.plan.trajectory, r.activation_s);
+    if (!r.termination.empty()) {
+      out.termination = r.termination;
+      break;
+    }
+  }
+  const std::vector<Vec3> observable = observableVoxels(scene);
+  size_t known = 0;
+  for (const Vec3& p : observable) known += mirror.isKnown(mirror.worldToIndex(p)) ? 1 : 0;
+  out.coverage = static_cast<double>(known) / observable.size();
+  return out;
+}
+
+// The two kill points below are those of two CrashRestore failures (server snapshot after frame
+// 703, vehicle at frame 710; 734 and 735): there the classic planner ended as no_frontier at
+// coverage 0.725421 and 0.725452; this loop gave the same two numbers before the fix. Its last
+// cluster kept a viewpoint that an obstacle seen after the cluster was made had put inside the
+// inflation; that viewpoint was the planner's pick (the first one farther than 0.75 m), A* found
+// it blocked three plans in a row and the cluster, reachable through its other viewpoints, was
+// set aside.
+TEST(SessionRestore, MazeExplorationRestoredMidFlightFinishes) {
+  const std::pair<int, int> crashes[] = {{703, 710}, {734, 735}};
+  for (const auto& [snapshot_after, lost_after] : crashes) {
+    const Outcome o = flyMaze(snapshot_after, lost_after);
+    EXPECT_EQ(o.termination, "no_frontier") << snapshot_after << " -> " << lost_after;
+    EXPECT_GE(o.coverage, 0.95) << "snapshot after frame " << snapshot_after << ", restored after frame "
+                                << lost_after << ": ended after " << o.frames << " frames";
+  }
+}
+
+}  // namespace
+}  // namespace faep::sim
