@@ -186,6 +186,14 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     if (peak <= heading_config.yaw_rate_max_radps) break;
     yaw = planHeading(yaw.yaw.durationS() * peak / heading_config.yaw_rate_max_radps * 1.05);
   }
+  // Still over after the re-plans (the soft terms pull back each time): stretch the last plan in
+  // time, which divides every rate by the same factor and keeps its start and end yaw.
+  if (yaw.ok()) {
+    const double peak = peakRate(yaw.yaw);
+    if (peak > heading_config.yaw_rate_max_radps)
+      yaw.yaw = motion::UniformBspline(yaw.yaw.controlPoints(), yaw.yaw.degree(),
+                                       yaw.yaw.knotSpanS() * peak / heading_config.yaw_rate_max_radps);
+  }
   out.stage_ms["heading"] = sw.elapsedMs();
   if (!yaw.ok()) {
     out.status = MotionStatus::kHeadingFailed;

@@ -1,0 +1,65 @@
+// The motion stage end to end on an open map: every trajectory it returns keeps the yaw rate
+// within the limit, whatever the turn and the hop length.
+#include "faep/planner/motion_pipeline.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "faep/motion/environment.h"
+
+namespace {
+
+using faep::Box3;
+using faep::Vec3;
+using faep::Vec3i;
+using faep::map::MapConfig;
+using faep::map::Occupancy;
+using faep::map::OccupancyMap;
+namespace planner = faep::planner;
+
+// Largest |yaw rate| bound of a yaw spline: its derivative's control points (convex hull).
+double hullRate(const faep::motion::UniformBspline& yaw) {
+  const Eigen::MatrixXd& q = yaw.controlPoints();
+  double peak = 0.0;
+  for (int i = 0; i + 1 < q.cols(); ++i) peak = std::max(peak, std::fabs(q(0, i + 1) - q(0, i)) / yaw.knotSpanS());
+  return peak;
+}
+
+TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
+  Box3 box;
+  box.min_m = Vec3(0, 0, 0);
+  box.max_m = Vec3(10, 10, 3);
+  OccupancyMap map(MapConfig{}, box);
+  const Vec3i n = map.sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z)
+        if (map.isInBox(Vec3i(x, y, z))) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
+  map.updateEsdfAll();
+  const faep::motion::MapEnv env(map);
+  planner::MotionConfig config;
+  faep::motion::AstarConfig astar;
+  faep::heading::HeadingConfig heading;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int planned = 0;
+  for (int i = 0; i < 40; ++i) {
+    planner::MotionRequest req;
+    req.p_W = Vec3(5, 5, 1.2);
+    const double hop = 0.5 + 3.0 * u(rng), dir = 2 * M_PI * u(rng);
+    req.goal_W = req.p_W + hop * Vec3(std::cos(dir), std::sin(dir), 0.0);
+    req.v_W = 1.5 * u(rng) * Vec3(std::cos(dir + 1.0), std::sin(dir + 1.0), 0.0);
+    req.yaw_rad = M_PI * (2 * u(rng) - 1);
+    req.yaw_rate_radps = 0.8 * (2 * u(rng) - 1);
+    req.goal_yaw_rad = req.yaw_rad + (2.0 + 1.1 * u(rng)) * (u(rng) < 0.5 ? -1 : 1);
+    const planner::MotionOutcome out = planner::planMotion(map, env, req, config, astar, heading);
+    if (out.status != planner::MotionStatus::kOk) continue;
+    ++planned;
+    EXPECT_LE(hullRate(out.trajectory->yaw()), heading.yaw_rate_max_radps + 1e-9) << "request " << i;
+  }
+  EXPECT_GE(planned, 30);
+}
+
+}  // namespace
