@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <vector>
 
 using faep::Box3;
@@ -24,15 +25,23 @@ Box3 makeBox(Vec3 lo, Vec3 hi) {
   return b;
 }
 
-// Marks every voxel of the box with centre x < x_free_m free; the rest stays unknown.
-void fillFreeBelowX(OccupancyMap* map, double x_free_m) {
+// Sets every voxel of the exploration box whose centre lies in [lo, hi) to occ.
+void fillBox(OccupancyMap* map, Vec3 lo, Vec3 hi, Occupancy occ) {
   const Vec3i n = map->sizeVoxels();
   for (int x = 0; x < n.x(); ++x)
     for (int y = 0; y < n.y(); ++y)
       for (int z = 0; z < n.z(); ++z) {
         const Vec3i idx(x, y, z);
-        if (map->isInBox(idx) && map->indexToWorld(idx).x() < x_free_m) map->setOccupancy(idx, Occupancy::kFree);
+        const Vec3 p = map->indexToWorld(idx);
+        if (map->isInBox(idx) && (p.array() >= lo.array()).all() && (p.array() < hi.array()).all())
+          map->setOccupancy(idx, occ);
       }
+}
+
+// Marks every voxel of the box with centre x < x_free_m free; the rest stays unknown.
+void fillFreeBelowX(OccupancyMap* map, double x_free_m) {
+  const double inf = std::numeric_limits<double>::infinity();
+  fillBox(map, Vec3(-inf, -inf, -inf), Vec3(x_free_m, inf, inf), Occupancy::kFree);
 }
 
 class FrontierFinderTest : public ::testing::Test {
@@ -98,14 +107,7 @@ TEST_F(FrontierFinderTest, IncrementalUpdateReplacesOnlyTouchedClusters) {
   for (const auto& f : finder.frontiers())
     if (f.mean_W.y() > 4) upper_uid = f.uid;
   ASSERT_NE(upper_uid, 0u);
-  const Vec3i n = map_->sizeVoxels();
-  for (int x = 0; x < n.x(); ++x)
-    for (int y = 0; y < n.y(); ++y)
-      for (int z = 0; z < n.z(); ++z) {
-        const Vec3i idx(x, y, z);
-        const Vec3 p = map_->indexToWorld(idx);
-        if (map_->isInBox(idx) && p.x() > 2.0 && p.x() < 2.1 && p.y() < 3.9) map_->setOccupancy(idx, Occupancy::kFree);
-      }
+  fillBox(map_.get(), Vec3(2.0, 0, 0), Vec3(2.1, 3.9, 2), Occupancy::kFree);
   const auto update = finder.update(*map_, makeBox(Vec3(1.9, 0, 0), Vec3(2.1, 3.9, 2)));
   EXPECT_EQ(update.removed_uids.size(), 1u);
   ASSERT_NE(finder.find(upper_uid), nullptr);
@@ -202,19 +204,6 @@ TEST(FrontierFinder, SmallClustersAreDropped) {
   FrontierFinder finder2(loose, fov);
   finder2.update(map, map.explorationBox());
   EXPECT_EQ(finder2.frontiers().size() + finder2.dormant().size(), 1u);
-}
-
-// Sets every voxel of the exploration box whose centre lies in [lo, hi) to occ.
-void fillBox(OccupancyMap* map, Vec3 lo, Vec3 hi, Occupancy occ) {
-  const Vec3i n = map->sizeVoxels();
-  for (int x = 0; x < n.x(); ++x)
-    for (int y = 0; y < n.y(); ++y)
-      for (int z = 0; z < n.z(); ++z) {
-        const Vec3i idx(x, y, z);
-        const Vec3 p = map->indexToWorld(idx);
-        if (map->isInBox(idx) && (p.array() >= lo.array()).all() && (p.array() < hi.array()).all())
-          map->setOccupancy(idx, occ);
-      }
 }
 
 TEST(FrontierFinder, PartsOfACutClusterOutsideTheSearchBoxAreFoundAgain) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "faep/common/timing.h"
@@ -153,7 +154,6 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
         clearFlags(map, f);
         reseed.insert(reseed.end(), f.cells.begin(), f.cells.end());
         result.removed_uids.push_back(f.uid);
-        set_aside_.erase(f.uid);
       } else {
         kept.push_back(std::move(f));
       }
@@ -260,11 +260,9 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
 
   // 4. Viewpoints for the new (and renewed) clusters; those without any go dormant.
   const uint64_t first_new_uid = next_uid_;
-  std::vector<Viewpoint> weak;
   for (Frontier& f : new_clusters) {
     f.uid = next_uid_++;
-    f.viewpoints = sampleViewpoints(map, f, &weak);
-    if (f.viewpoints.empty() && !weak.empty() && bordersUnknownVolume(map, f)) f.viewpoints.swap(weak);
+    f.viewpoints = chooseViewpoints(map, f);
     if (f.viewpoints.empty()) {
       dormant_.push_back(std::move(f));
     } else {
@@ -276,7 +274,7 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   // 5. A cluster that had no viewpoint when it was found keeps its cells while the
   // space around it gets mapped, and would never come back. Where the update reached its
   // candidates' ring (and the lines of sight from there), sample again. Clusters set aside by
-  // deactivate() stay.
+  // deactivate() (the dormant ones that have viewpoints) stay.
   const double reach = config_.candidate_rmax_m + config_.min_candidate_clearance_m;
   std::vector<Frontier> still_dormant;
   still_dormant.reserve(dormant_.size());
@@ -284,12 +282,11 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
     Box3 ring = f.box_W;
     ring.min_m.array() -= reach;
     ring.max_m.array() += reach;
-    if (f.uid >= first_new_uid || set_aside_.count(f.uid) != 0 || !overlaps(ring, updated_box_W)) {
+    if (f.uid >= first_new_uid || !f.viewpoints.empty() || !overlaps(ring, updated_box_W)) {
       still_dormant.push_back(std::move(f));
       continue;
     }
-    std::vector<Viewpoint> vps = sampleViewpoints(map, f, &weak);
-    if (vps.empty() && !weak.empty() && bordersUnknownVolume(map, f)) vps.swap(weak);
+    std::vector<Viewpoint> vps = chooseViewpoints(map, f);
     if (vps.empty()) {
       still_dormant.push_back(std::move(f));
       continue;
@@ -304,6 +301,13 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   dormant_.swap(still_dormant);
   result.viewpoints_ms = sw.elapsedMs();
   return result;
+}
+
+std::vector<Viewpoint> FrontierFinder::chooseViewpoints(const OccupancyMap& map, const Frontier& f) const {
+  std::vector<Viewpoint> weak;
+  std::vector<Viewpoint> vps = sampleViewpoints(map, f, &weak);
+  if (vps.empty() && !weak.empty() && bordersUnknownVolume(map, f)) vps.swap(weak);
+  return vps;
 }
 
 bool FrontierFinder::bordersUnknownVolume(const OccupancyMap& map, const Frontier& f) const {
@@ -342,7 +346,6 @@ const Frontier* FrontierFinder::find(uint64_t uid) const {
 bool FrontierFinder::deactivate(uint64_t uid) {
   for (auto it = frontiers_.begin(); it != frontiers_.end(); ++it) {
     if (it->uid != uid) continue;
-    set_aside_.insert(uid);
     dormant_.push_back(std::move(*it));
     frontiers_.erase(it);
     return true;

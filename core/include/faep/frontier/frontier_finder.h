@@ -4,7 +4,6 @@
 
 #include <cstdint>
 #include <map>
-#include <set>
 #include <string>
 #include <vector>
 
@@ -86,7 +85,8 @@ class FrontierFinder {
   FrontierUpdate update(const map::OccupancyMap& map, const Box3& updated_box_W);
 
   // Clusters with at least one viewpoint (these drive exploration) and dormant ones: set aside by
-  // deactivate(), or without a viewpoint (sampled again when an update reaches their surroundings).
+  // deactivate() (they keep their viewpoints), or without a viewpoint (sampled again when an update
+  // reaches their surroundings).
   const std::vector<Frontier>& frontiers() const { return frontiers_; }
   const std::vector<Frontier>& dormant() const { return dormant_; }
   const Frontier* find(uint64_t uid) const;
@@ -134,7 +134,9 @@ class FrontierFinder {
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;
   std::map<uint64_t, int> unreachable_;  // uid -> failed plans in a row
-  std::set<uint64_t> set_aside_;         // dormant by deactivate(), not for want of viewpoints
+  // The cluster's viewpoints: the sampled ones, or its weak ones when it has none and borders
+  // enough unknown space (bordersUnknownVolume); empty when neither.
+  std::vector<Viewpoint> chooseViewpoints(const map::OccupancyMap& map, const Frontier& f) const;
   // Whether the unknown voxels next to the cluster's cells (above the ignored floor band, inside the
   // box, 6-connected) make up at least weak_min_unknown_m3.
   bool bordersUnknownVolume(const map::OccupancyMap& map, const Frontier& f) const;
