@@ -144,6 +144,7 @@ void bindOptimizer(B& b, motion::BsplineOptimizerConfig& c) {
   b("max_evaluations", c.max_evaluations);
   b("lbfgs_memory", c.lbfgs_memory);
   b("max_time_s", c.max_time_s);
+  b("xtol_rel", c.xtol_rel);
   b("max_rounds", c.max_rounds);
 }
 
