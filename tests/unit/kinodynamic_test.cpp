@@ -46,28 +46,6 @@ TEST(KinoShot, HandCaseRestToRestOneMetre) {
   EXPECT_NEAR(optimalShotDuration(Vec3::Zero(), Vec3::Zero(), Vec3(1, 0, 0), Vec3::Zero(), 10.0, 2.0), 2.0, 1e-12);
 }
 
-TEST(KinoShot, FeasibleShotTakesTheBestGridDurationWithinTheAccelerationLimit) {
-  // 1 m rest-to-rest along x: a(t) = 6/T^2 - 12 t/T^3 peaks at 6/T^2, so a_max = 2 needs
-  // T >= sqrt(3) = 1.7321 s; the optimum T* = 3.6^(1/4) = 1.3774 s (above) exceeds it. J* + w T
-  // grows past T*, so the best feasible grid duration is the first grid point t_lb 1.05^k >= sqrt(3)
-  // with t_lb = 1 m / 2 m/s = 0.5 s: k = 26, T = 0.5 x 1.05^26 = 1.7778 s (peak 6 / T^2 = 1.898).
-  // (Steps of 25 % from T* gave 1.5 T* = 2.066 s.)
-  const BoxWorld env(BoxWorld::box(Vec3(-5, -5, -5), Vec3(5, 5, 5)), {});
-  const KinodynamicAstar astar{KinoConfig{}};
-  MotionSegment seg;
-  ASSERT_TRUE(astar.findFeasibleShot(env, Vec3::Zero(), Vec3::Zero(), Vec3(1, 0, 0), Vec3::Zero(), &seg));
-  EXPECT_NEAR(seg.duration_s, 0.5 * std::pow(1.05, 26), 1e-9);
-  EXPECT_NEAR(seg.acceleration(0).x(), 6.0 / (seg.duration_s * seg.duration_s), 1e-9);
-  EXPECT_NEAR((seg.position(seg.duration_s) - Vec3(1, 0, 0)).norm(), 0.0, 1e-9);
-  // The candidates start with T* and are ordered by J* + w T.
-  const std::vector<double> ts = shotDurations(Vec3::Zero(), Vec3::Zero(), Vec3(1, 0, 0), Vec3::Zero(), 10.0, 0.5, 1.05, 2.0);
-  ASSERT_GT(ts.size(), 27u);
-  EXPECT_NEAR(ts.front(), std::pow(3.6, 0.25), 1e-9);
-  auto J = [](double t) { return 12.0 / (t * t * t) + 10.0 * t; };
-  for (size_t i = 1; i < ts.size(); ++i) EXPECT_LE(J(ts[i - 1]), J(ts[i]) + 1e-12);
-  EXPECT_LE(ts.back(), 2.0 * std::pow(3.6, 0.25) + 1e-9);
-}
-
 TEST(KinoShot, OptimalDurationIsALocalMinimumWithVelocities) {
   const Vec3 p0(0, 0, 0), v0(1.5, -0.5, 0), pn(3, 2, 0.5), vn(0, 1, 0);
   const double w = 10.0;

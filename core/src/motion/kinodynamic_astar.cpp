@@ -101,8 +101,7 @@ bool KinoConfig::IsValid(std::string* why) const {
   else if (max_nodes < 1) os << "kino.max_nodes = " << max_nodes << " must be >= 1";
   else if (!(shot_radius_m >= 0)) os << "kino.shot_radius_m = " << shot_radius_m << " must be >= 0";
   else if (!(shot_check_dt_s > 0)) os << "kino.shot_check_dt_s = " << shot_check_dt_s << " must be > 0";
-  else if (!(shot_grid_ratio > 1.0)) os << "kino.shot_grid_ratio = " << shot_grid_ratio << " must be > 1";
-  else if (!(shot_max_factor >= 1.0)) os << "kino.shot_max_factor = " << shot_max_factor << " must be >= 1";
+  else if (shot_duration_tries < 1) os << "kino.shot_duration_tries = " << shot_duration_tries << " must be >= 1";
   else if (!(lambda_de >= 0 && lambda_dg >= 0 && lambda_dtheta >= 0))
     os << "kino.lambda_de/dg/dtheta must be >= 0";
   else if (!(direct_max_dist_m >= 0)) os << "kino.direct_max_dist_m = " << direct_max_dist_m << " must be >= 0";
@@ -245,25 +244,14 @@ bool KinodynamicAstar::segmentFeasible(const CollisionEnv& env, const MotionSegm
   return true;
 }
 
-std::vector<double> shotDurations(const Vec3& p0, const Vec3& v0, const Vec3& pn, const Vec3& vn, double w_time,
-                                  double t_lb, double grid_ratio, double max_factor) {
-  const double T_opt = optimalShotDuration(p0, v0, pn, vn, w_time, t_lb);
-  const double hi = T_opt * max_factor;
-  std::vector<std::pair<double, double>> grid{{analyticShotCost(p0, v0, pn, vn, T_opt) + w_time * T_opt, T_opt}};
-  for (double T = std::max(t_lb, 1e-2); T <= hi * (1.0 + 1e-9); T *= grid_ratio)
-    grid.emplace_back(analyticShotCost(p0, v0, pn, vn, T) + w_time * T, T);
-  std::stable_sort(grid.begin(), grid.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
-  std::vector<double> out;
-  out.reserve(grid.size());
-  for (const auto& g : grid) out.push_back(g.second);
-  return out;
-}
-
 bool KinodynamicAstar::findFeasibleShot(const CollisionEnv& env, const Vec3& p0, const Vec3& v0, const Vec3& pn,
                                         const Vec3& vn, MotionSegment* seg) const {
   const double t_lb = (pn - p0).cwiseAbs().maxCoeff() / config_.max_vel_mps;
-  // FAEP Eq. (13) under the limits: the feasible duration with the lowest J*(T) + w_time T.
-  for (double T : shotDurations(p0, v0, pn, vn, config_.w_time, t_lb, config_.shot_grid_ratio, config_.shot_max_factor)) {
+  const double T_opt = optimalShotDuration(p0, v0, pn, vn, config_.w_time, t_lb);
+  // The unconstrained optimum ignores the acceleration bound (a 1 m rest-to-rest shot at the
+  // optimum 1.377 s peaks at 3.2 m/s^2): slower shots have smaller accelerations, so try a few.
+  for (int k = 0; k < config_.shot_duration_tries; ++k) {
+    const double T = T_opt * (1.0 + 0.25 * k);
     *seg = analyticShot(p0, v0, pn, vn, T).segment;
     if (segmentFeasible(env, *seg, config_.shot_check_dt_s)) return true;
   }

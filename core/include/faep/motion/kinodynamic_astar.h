@@ -74,13 +74,8 @@ struct KinoConfig {
   double shot_radius_m = 1.0;
   // Sampling step for checking the shot and the direct solution (s).
   double shot_check_dt_s = 0.02;
-  // Shot durations: T* = argmin J*(T) + w_time T (Eq. (13)) and the grid T_lb r^k (r =
-  // shot_grid_ratio, T_lb = max per-axis distance / v_max) up to shot_max_factor T*; the feasible
-  // one with the lowest J*(T) + w_time T is taken. T* itself often exceeds the acceleration limit
-  // (a 1 m rest-to-rest shot peaks at 3.2 m/s^2); a fine grid keeps the shot close to the
-  // constrained optimum: steps of 25 % made the direct solutions of FAEP ~20 % slower.
-  double shot_grid_ratio = 1.05;
-  double shot_max_factor = 2.0;
+  // Shot durations tried: T* (1 + 0.25 k), k = 0 .. shot_duration_tries - 1, T* = argmin J*(T) + w_time T.
+  int shot_duration_tries = 5;
 
   // ---- FAEP guided search (Eq. (14)) ----
   // h_c = lambda_de d_e + lambda_dg d_g + lambda_dtheta d_theta.
@@ -162,8 +157,7 @@ class KinodynamicAstar {
   // Whether a segment is collision-free (sampled every step_s) and within the speed limit (norm)
   // and the per-axis acceleration limit.
   bool segmentFeasible(const CollisionEnv& env, const MotionSegment& seg, double step_s) const;
-  // The analytic shot (p0, v0) -> (pn, vn) at the feasible duration of shotDurations() with the
-  // lowest J*(T) + w_time T.
+  // The analytic shot (p0, v0) -> (pn, vn) at the first feasible duration T* (1 + 0.25 k).
   bool findFeasibleShot(const CollisionEnv& env, const Vec3& p0, const Vec3& v0, const Vec3& pn, const Vec3& vn,
                         MotionSegment* seg) const;
 
@@ -173,11 +167,6 @@ class KinodynamicAstar {
                         bool use_start_acc) const;
   KinoConfig config_;
 };
-
-// The shot durations findFeasibleShot tries, best first: T* and the grid t_lb r^k (r =
-// grid_ratio) up to max_factor T*, ordered by J*(T) + w_time T (FAEP Eq. (13)).
-std::vector<double> shotDurations(const Vec3& p0, const Vec3& v0, const Vec3& pn, const Vec3& vn, double w_time,
-                                  double t_lb, double grid_ratio, double max_factor);
 
 // FAEP Sec. III-C: with guide path P_g (pruned geometric A* path ending at the goal p_e), use the
 // direct Eq. (11)-(13) solution when |p_c - p_e| < direct_max_dist_m or P_g has fewer than
