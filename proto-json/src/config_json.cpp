@@ -173,6 +173,11 @@ void bindHeading(B& b, planner::PlannerConfig& c) {
   b("gamma_end", c.heading.gamma_end);
   b("gamma_feasi", c.heading.gamma_feasi);
   b("gamma_middle", c.heading.gamma_middle);
+  b("look_ahead", c.heading.look_ahead);
+  b("look_ahead_s", c.heading.look_ahead_s);
+  b("relax_time_s", c.heading.relax_time_s);
+  b("look_ahead_min_m", c.heading.look_ahead_min_m);
+  b("gamma_waypoint", c.heading.gamma_waypoint);
 }
 
 template <class B>

@@ -183,3 +183,44 @@ TEST(Heading, InvalidInputIsAStatus) {
   EXPECT_FALSE(cfg.IsValid(&why));
   EXPECT_EQ(planYaw(0.0, 1.0, 2.0, cfg).status, HeadingStatus::kInvalidInput);
 }
+
+TEST(Heading, LookAheadWaypointsFaceThePositionAhead) {
+  // Straight along +y at 1 m/s for 6 s: waypoints every 0.25 s while t < 6 - 1 (relax time), i.e.
+  // t = 0.25 ... 4.75 (19 of them), each facing +y (pi / 2).
+  std::vector<Vec3> pts;
+  for (int k = 0; k <= 24; ++k) pts.push_back(Vec3(1, -3 + 0.25 * k, 1));
+  const Vec3 v(0, 1, 0);
+  const faep::motion::UniformBspline line =
+      faep::motion::UniformBspline::fromPoints(pts, v, v, Vec3::Zero(), Vec3::Zero(), 0.25);
+  ASSERT_NEAR(line.durationS(), 6.0, 1e-9);
+  HeadingConfig cfg;
+  const std::vector<YawWaypoint> w = lookAheadWaypoints(line, cfg);
+  ASSERT_EQ(w.size(), 19u);
+  EXPECT_NEAR(w.front().t_s, 0.25, 1e-12);
+  EXPECT_NEAR(w.back().t_s, 4.75, 1e-12);
+  for (const YawWaypoint& p : w) EXPECT_NEAR(p.yaw_rad, M_PI / 2, 1e-6) << p.t_s;
+  // Hovering: no direction, no waypoints.
+  const faep::motion::UniformBspline hover = faep::motion::UniformBspline::fromPoints(
+      std::vector<Vec3>(25, Vec3(1, 2, 1)), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.25);
+  EXPECT_TRUE(lookAheadWaypoints(hover, cfg).empty());
+}
+
+TEST(Heading, LookAheadWaypointsTurnTheYawUntilTheRelaxTime) {
+  // From yaw 0 to a viewpoint yaw 0 over 6 s, flying along +y: without waypoints the yaw stays at
+  // 0; with the look-ahead it faces the flight (pi / 2) in the middle and turns back at the end.
+  HeadingConfig cfg;
+  std::vector<YawWaypoint> w;
+  for (int k = 1; k <= 19; ++k) w.push_back({0.25 * k, M_PI / 2});
+  const YawPlan plain = planYaw(0.0, 0.0, 6.0, cfg);
+  const YawPlan ahead = planYaw(0.0, 0.0, 6.0, cfg, 0.0, w);
+  ASSERT_TRUE(plain.ok()) << plain.message;
+  ASSERT_TRUE(ahead.ok()) << ahead.message;
+  EXPECT_NEAR(plain.yaw.evaluate(3.0)(0), 0.0, 1e-6);
+  EXPECT_NEAR(ahead.yaw.evaluate(3.0)(0), M_PI / 2, 0.1);
+  EXPECT_LT(ahead.yaw.evaluate(6.0)(0), ahead.yaw.evaluate(4.75)(0) - 0.3);
+  // Waypoints are unwrapped along the way: the same targets given as pi / 2 - 2 pi plan the same turn.
+  for (YawWaypoint& p : w) p.yaw_rad -= 2 * M_PI;
+  const YawPlan wrapped = planYaw(0.0, 0.0, 6.0, cfg, 0.0, w);
+  ASSERT_TRUE(wrapped.ok());
+  EXPECT_NEAR(wrapped.yaw.evaluate(3.0)(0), ahead.yaw.evaluate(3.0)(0), 1e-9);
+}

@@ -22,6 +22,8 @@ bool HeadingConfig::IsValid(std::string* why) const {
     os << "heading.gamma_* must be >= 0";
   else if (!(feasibility_margin > 0 && feasibility_margin <= 1)) os << "heading.feasibility_margin must be in (0, 1]";
   else if (max_active_set_iterations < 1) os << "heading.max_active_set_iterations must be >= 1";
+  else if (!(look_ahead_s > 0 && relax_time_s >= 0 && look_ahead_min_m >= 0 && gamma_waypoint >= 0))
+    os << "heading.look_ahead_s must be > 0 and heading.relax_time_s, look_ahead_min_m, gamma_waypoint >= 0";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;
@@ -143,9 +145,10 @@ struct Target {
   double weight;
 };
 
-// Solves Eq. (10) over duration T; with has_middle, also passes yaw_m at t_m.
+// Solves Eq. (10) over duration T; with has_middle, also passes yaw_m at t_m; `waypoints` (already
+// unwrapped) are soft targets of weight gamma_waypoint.
 YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_middle, double yaw_m, double t_m,
-                 const HeadingConfig& cfg) {
+                 const HeadingConfig& cfg, const std::vector<YawWaypoint>& waypoints = {}) {
   YawPlan plan;
   std::string why;
   if (!cfg.IsValid(&why)) {
@@ -165,6 +168,8 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
   targets.push_back({basisAt(T, dt, nseg, false), yaw_n, cfg.gamma_end});
   targets.push_back({basisAt(T, dt, nseg, true), 0.0, cfg.gamma_end});
   if (has_middle) targets.push_back({basisAt(t_m, dt, nseg, false), yaw_m, cfg.gamma_middle});
+  for (const YawWaypoint& w : waypoints)
+    if (w.t_s > 0 && w.t_s < T) targets.push_back({basisAt(w.t_s, dt, nseg, false), w.yaw_rad, cfg.gamma_waypoint});
 
   // Eq. (10) with quadratic hinge penalties gamma4 (|V_i| - w)^2 for |V_i| > w (and likewise for
   // the acceleration control points) is a piecewise-quadratic least-squares problem: solve it by
@@ -251,15 +256,34 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
 
 }  // namespace
 
-YawPlan planYaw(double yaw0, double yaw_end, double duration_s, const HeadingConfig& cfg, double rate0) {
-  const double yaw_n = yaw0 + wrapAngle(yaw_end - yaw0);  // shortest turn
-  return solveYaw(yaw0, rate0, yaw_n, duration_s, false, 0.0, 0.0, cfg);
+std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& position, const HeadingConfig& cfg) {
+  std::vector<YawWaypoint> out;
+  if (position.empty()) return out;
+  const double T = position.durationS();
+  for (int k = 1;; ++k) {
+    const double t = k * cfg.knot_span_s;
+    if (!(t < T - cfg.relax_time_s)) break;
+    const Vec3 d = position.evaluate(std::min(T, t + cfg.look_ahead_s)) - position.evaluate(t);
+    if (std::hypot(d.x(), d.y()) < cfg.look_ahead_min_m) continue;
+    out.push_back({t, std::atan2(d.y(), d.x())});
+  }
+  return out;
+}
+
+YawPlan planYaw(double yaw0, double yaw_end, double duration_s, const HeadingConfig& cfg, double rate0,
+                const std::vector<YawWaypoint>& waypoints) {
+  // Unwrap: each waypoint by the shortest turn from the one before, the end from the last.
+  std::vector<YawWaypoint> unwrapped = waypoints;
+  double ref = yaw0;
+  for (YawWaypoint& w : unwrapped) ref = w.yaw_rad = ref + wrapAngle(w.yaw_rad - ref);
+  const double yaw_n = ref + wrapAngle(yaw_end - ref);  // shortest turn
+  return solveYaw(yaw0, rate0, yaw_n, duration_s, false, 0.0, 0.0, cfg, unwrapped);
 }
 
 YawPlan planTwoStageHeading(const HeadingDecision& d, double yaw0, double yaw_n, double t_real, const HeadingConfig& cfg,
-                            double rate0) {
+                            double rate0, const std::vector<YawWaypoint>& waypoints) {
   if (!d.two_stage || t_real < d.t_min_s) {
-    YawPlan p = planYaw(yaw0, yaw_n, t_real, cfg, rate0);
+    YawPlan p = planYaw(yaw0, yaw_n, t_real, cfg, rate0, waypoints);
     if (p.ok() && d.two_stage) p.message += " (single stage: T_real < T_min)";
     return p;
   }

@@ -172,11 +172,14 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   // 5. Heading over the real duration (Algorithm 1, l. 6-15).
   sw.restart();
   const double t_real = opt.spline.durationS();
+  // FUEL's look-ahead waypoints for the single-stage heading (FAEP's two stages have none).
+  const std::vector<heading::YawWaypoint> look_ahead =
+      heading_config.look_ahead ? heading::lookAheadWaypoints(opt.spline, heading_config) : std::vector<heading::YawWaypoint>{};
   auto planHeading = [&](double duration_s) {
     return req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, duration_s,
-                                                                heading_config, req.yaw_rate_radps)
+                                                                heading_config, req.yaw_rate_radps, look_ahead)
                                  : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, heading_config,
-                                                    req.yaw_rate_radps);
+                                                    req.yaw_rate_radps, look_ahead);
   };
   heading::YawPlan yaw = planHeading(t_real);
   // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it

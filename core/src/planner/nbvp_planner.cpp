@@ -159,6 +159,8 @@ NbvPlanner::NbvPlanner(Method method, const PlannerConfig& config, const sensing
   // The same motion constraints as FUEL: its kinodynamic search and single-stage heading.
   config_.motion.guided_search = false;
   config_.heading_two_stage = false;
+  // A sampled pose is flown to with its own yaw (Bircher et al., Selin et al.): no look-ahead.
+  config_.heading.look_ahead = false;
   config_.motion.kino.max_vel_mps = config_.limits.max_vel_mps;
   config_.motion.kino.max_acc_mps2 = config_.limits.max_acc_mps2;
   config_.motion.optimizer.max_vel_mps = config_.limits.max_vel_mps;

@@ -15,6 +15,10 @@ static PlannerConfig effectiveConfig(TourExplorationPlanner::Method method, Plan
     c.motion.guided_search = false;
     c.heading_two_stage = false;
     c.replan.adaptive_start = false;
+  } else {
+    // FAEP's HeadingPlanning is Eq. (10) alone (smoothness, start, end, feasibility), in both its
+    // stages and its single-stage fallback: no look-ahead waypoints.
+    c.heading.look_ahead = false;
   }
   c.motion.kino.max_vel_mps = c.limits.max_vel_mps;
   c.motion.kino.max_acc_mps2 = c.limits.max_acc_mps2;

@@ -43,6 +43,18 @@ struct HeadingConfig {
   double gamma_feasi = 200.0;
   double gamma_middle = 200.0;
   double feasibility_margin = 0.95;
+  // FUEL's look-ahead (planYawExplore with lookfwd; the fuel planner only, FAEP's Eq. (10) has no
+  // waypoints): on the single-stage heading, soft yaw
+  // waypoints every knot_span_s face the position look_ahead_s ahead on the trajectory, except in
+  // the last relax_time_s, where the yaw turns to the viewpoint's. gamma_waypoint = 0.6 gamma_end,
+  // FUEL's ratio of its waypoint and end weights (ld_waypt 0.3, ld_end 0.5). Waypoints are skipped
+  // where the look-ahead point is closer than look_ahead_min_m horizontally (hovering, turning on
+  // the spot).
+  bool look_ahead = true;
+  double look_ahead_s = 2.0;
+  double relax_time_s = 1.0;
+  double look_ahead_min_m = 0.1;
+  double gamma_waypoint = 120.0;
   // Active-set iterations of the penalised least-squares solve (see planYaw).
   int max_active_set_iterations = 30;
 
@@ -122,17 +134,31 @@ struct YawPlan {
   bool ok() const { return status == HeadingStatus::kSuccess; }
 };
 
+// A soft yaw target at time t_s (weight gamma_waypoint).
+struct YawWaypoint {
+  double t_s = 0.0;
+  double yaw_rad = 0.0;
+};
+
+// FUEL's look-ahead waypoints for a position trajectory: at t = k knot_span_s (k >= 1) while
+// t < duration - relax_time_s, the bearing from p(t) to p(min(t + look_ahead_s, duration)), where
+// the two are at least look_ahead_min_m apart horizontally. Yaws are wrapped to (-pi, pi].
+std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& position, const HeadingConfig& config);
+
 // FUEL-style single stage: yaw0 (with rate yaw_rate0) to the shortest-turn equivalent of yaw_end,
-// at rest, over duration_s, optimising Eq. (10).
+// at rest, over duration_s, optimising Eq. (10), plus soft waypoints (each unwrapped to the
+// shortest turn from the one before; the end yaw is unwrapped from the last of them).
 YawPlan planYaw(double yaw0_rad, double yaw_end_rad, double duration_s, const HeadingConfig& config,
-                double yaw_rate0_radps = 0.0);
+                double yaw_rate0_radps = 0.0, const std::vector<YawWaypoint>& waypoints = {});
 
 // Lines 7-15 of Algorithm 1: with decision.two_stage and T_real >= T_min, one spline over T_real
 // that passes yaw_m at T_real R and ends at yaw_n, i.e. Y1 on [0, T_real R] followed by Y2 on
 // [T_real R, T_real], C2 at the junction (one optimisation with the middle yaw as a waypoint
 // instead of two separate ones, which would need equal knot spans and would stop the turn at xm);
 // otherwise the single-stage planYaw(yaw0, yaw_n, T_real).
+// `waypoints` are used by the single-stage fallback only.
 YawPlan planTwoStageHeading(const HeadingDecision& decision, double yaw0_rad, double yaw_n_rad, double t_real_s,
-                            const HeadingConfig& config, double yaw_rate0_radps = 0.0);
+                            const HeadingConfig& config, double yaw_rate0_radps = 0.0,
+                            const std::vector<YawWaypoint>& waypoints = {});
 
 }  // namespace faep::heading
