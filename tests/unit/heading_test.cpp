@@ -224,3 +224,23 @@ TEST(Heading, LookAheadWaypointsTurnTheYawUntilTheRelaxTime) {
   ASSERT_TRUE(wrapped.ok());
   EXPECT_NEAR(wrapped.yaw.evaluate(3.0)(0), ahead.yaw.evaluate(3.0)(0), 1e-9);
 }
+
+TEST(Heading, LongLookAheadPlanMatchesTheDenseSolve) {
+  // With waypoints the problem is solved through its banded normal equations (sparse LDLT). With
+  // their weight at 0 it is the waypoint-free problem, solved by dense QR: the two plans agree.
+  // With the weight on, 100 waypoints at 0.3 rad over 25 s hold the yaw there mid-way, and the
+  // last 5 s (relax) turn it towards the end yaw of 1 rad.
+  HeadingConfig cfg;
+  std::vector<YawWaypoint> w;
+  for (int k = 1; k <= 100; ++k) w.push_back({0.25 * k, 0.3});
+  HeadingConfig zero = cfg;
+  zero.gamma_waypoint = 0.0;
+  const YawPlan dense = planYaw(0.0, 1.0, 30.0, cfg);
+  const YawPlan banded = planYaw(0.0, 1.0, 30.0, zero, 0.0, w);
+  ASSERT_TRUE(dense.ok() && banded.ok());
+  for (double t = 0; t <= 30.0; t += 0.5) EXPECT_NEAR(banded.yaw.evaluate(t)(0), dense.yaw.evaluate(t)(0), 1e-6) << t;
+  const YawPlan pulled = planYaw(0.0, 1.0, 30.0, cfg, 0.0, w);
+  ASSERT_TRUE(pulled.ok());
+  EXPECT_NEAR(pulled.yaw.evaluate(15.0)(0), 0.3, 0.02);
+  EXPECT_GT(pulled.yaw.evaluate(30.0)(0), 0.8);
+}

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <Eigen/QR>
+#include <Eigen/SparseCholesky>
 #include <sstream>
 
 namespace faep::heading {
@@ -216,7 +217,34 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
       A(r, i + 2) = wf / (dt * dt);
       b(r++) = wf * acc_sign[i] * a_lim;
     }
-    q = A.colPivHouseholderQr().solve(b);
+    if (waypoints.empty()) {
+      q = A.colPivHouseholderQr().solve(b);
+    } else {
+      // With FUEL's look-ahead waypoints the active set takes more iterations, and a long plan has
+      // ~150 control points: a dense QR per iteration cost up to 0.4 s per plan. Every row touches
+      // at most 4 neighbouring control points, so the normal equations are banded: sparse LDLT.
+      std::vector<Eigen::Triplet<double>> trip;
+      trip.reserve(static_cast<size_t>(rows) * 16);
+      Eigen::VectorXd atb = Eigen::VectorXd::Zero(N);
+      for (int i = 0; i < rows; ++i) {
+        int lo = N, hi = -1;
+        for (int j = 0; j < N; ++j)
+          if (A(i, j) != 0.0) {
+            lo = std::min(lo, j);
+            hi = std::max(hi, j);
+          }
+        for (int j = lo; j <= hi; ++j) {
+          if (A(i, j) == 0.0) continue;
+          atb(j) += A(i, j) * b(i);
+          for (int k = lo; k <= hi; ++k)
+            if (A(i, k) != 0.0) trip.emplace_back(j, k, A(i, j) * A(i, k));
+        }
+      }
+      Eigen::SparseMatrix<double> ata(N, N);
+      ata.setFromTriplets(trip.begin(), trip.end());
+      Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(ata);
+      q = ldlt.info() == Eigen::Success ? Eigen::VectorXd(ldlt.solve(atb)) : A.colPivHouseholderQr().solve(b);
+    }
     if (!q.allFinite()) {
       plan.status = HeadingStatus::kOptimizerError;
       plan.message = "yaw least squares produced non-finite control points";
