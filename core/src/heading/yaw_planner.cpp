@@ -226,18 +226,14 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
       std::vector<Eigen::Triplet<double>> trip;
       trip.reserve(static_cast<size_t>(rows) * 16);
       Eigen::VectorXd atb = Eigen::VectorXd::Zero(N);
+      std::vector<int> nz;
       for (int i = 0; i < rows; ++i) {
-        int lo = N, hi = -1;
+        nz.clear();
         for (int j = 0; j < N; ++j)
-          if (A(i, j) != 0.0) {
-            lo = std::min(lo, j);
-            hi = std::max(hi, j);
-          }
-        for (int j = lo; j <= hi; ++j) {
-          if (A(i, j) == 0.0) continue;
+          if (A(i, j) != 0.0) nz.push_back(j);
+        for (int j : nz) {
           atb(j) += A(i, j) * b(i);
-          for (int k = lo; k <= hi; ++k)
-            if (A(i, k) != 0.0) trip.emplace_back(j, k, A(i, j) * A(i, k));
+          for (int k : nz) trip.emplace_back(j, k, A(i, j) * A(i, k));
         }
       }
       Eigen::SparseMatrix<double> ata(N, N);
