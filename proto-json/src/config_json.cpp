@@ -152,6 +152,7 @@ template <class B>
 void bindMotion(B& b, planner::MotionConfig& c) {
   b("guided_search", c.guided_search);
   b("max_goal_distance_m", c.max_goal_distance_m);
+  b("far_goal_search", c.far_goal_search);
   b("short_path_m", c.short_path_m);
   b("guide_step_voxels", c.guide_step_voxels);
   b("knot_span_s", c.knot_span_s);
@@ -177,6 +178,7 @@ void bindHeading(B& b, planner::PlannerConfig& c) {
   b("look_ahead_s", c.heading.look_ahead_s);
   b("relax_time_s", c.heading.relax_time_s);
   b("look_ahead_min_m", c.heading.look_ahead_min_m);
+  b("look_ahead_segments", c.heading.look_ahead_segments);
   b("gamma_waypoint", c.heading.gamma_waypoint);
 }
 

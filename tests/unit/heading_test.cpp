@@ -185,8 +185,10 @@ TEST(Heading, InvalidInputIsAStatus) {
 }
 
 TEST(Heading, LookAheadWaypointsFaceThePositionAhead) {
-  // Straight along +y at 1 m/s for 6 s: waypoints every 0.25 s while t < 6 - 1 (relax time), i.e.
-  // t = 0.25 ... 4.75 (19 of them), each facing +y (pi / 2).
+  // Straight along +y at 1 m/s for 6 s. FUEL's 12 yaw spans of 0.5 s: waypoints at the inner knots
+  // while t < 6 - 1 (relax time), i.e. t = 0.5 ... 4.5 (9 of them), each facing +y (pi / 2).
+  // Without the fixed span count (look_ahead_segments 0): every knot_span_s = 0.25 s, i.e.
+  // t = 0.25 ... 4.75 (19 of them).
   std::vector<Vec3> pts;
   for (int k = 0; k <= 24; ++k) pts.push_back(Vec3(1, -3 + 0.25 * k, 1));
   const Vec3 v(0, 1, 0);
@@ -194,6 +196,12 @@ TEST(Heading, LookAheadWaypointsFaceThePositionAhead) {
       faep::motion::UniformBspline::fromPoints(pts, v, v, Vec3::Zero(), Vec3::Zero(), 0.25);
   ASSERT_NEAR(line.durationS(), 6.0, 1e-9);
   HeadingConfig cfg;
+  const std::vector<YawWaypoint> fuel = lookAheadWaypoints(line, cfg);
+  ASSERT_EQ(fuel.size(), 9u);
+  EXPECT_NEAR(fuel.front().t_s, 0.5, 1e-12);
+  EXPECT_NEAR(fuel.back().t_s, 4.5, 1e-12);
+  for (const YawWaypoint& p : fuel) EXPECT_NEAR(p.yaw_rad, M_PI / 2, 1e-6) << p.t_s;
+  cfg.look_ahead_segments = 0;
   const std::vector<YawWaypoint> w = lookAheadWaypoints(line, cfg);
   ASSERT_EQ(w.size(), 19u);
   EXPECT_NEAR(w.front().t_s, 0.25, 1e-12);

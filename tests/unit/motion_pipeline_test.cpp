@@ -27,7 +27,7 @@ double hullRate(const faep::motion::UniformBspline& yaw) {
   return peak;
 }
 
-TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
+OccupancyMap openMap() {
   Box3 box;
   box.min_m = Vec3(0, 0, 0);
   box.max_m = Vec3(10, 10, 3);
@@ -38,6 +38,11 @@ TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
       for (int z = 0; z < n.z(); ++z)
         if (map.isInBox(Vec3i(x, y, z))) map.setOccupancy(Vec3i(x, y, z), Occupancy::kFree);
   map.updateEsdfAll();
+  return map;
+}
+
+TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
+  const OccupancyMap map = openMap();
   const faep::motion::MapEnv env(map);
   planner::MotionConfig config;
   faep::motion::AstarConfig astar;
@@ -60,6 +65,60 @@ TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
     EXPECT_LE(hullRate(out.trajectory->yaw()), heading.yaw_rate_max_radps + 1e-9) << "request " << i;
   }
   EXPECT_GE(planned, 30);
+}
+
+TEST(MotionPipeline, FarGoalIsCutAtFiveMetresAndSearchedOnlyWithFarGoalSearch) {
+  // A viewpoint 8 m away in the open: the goal is cut 5 m along the guide path, i.e. at (6, 5, 1.2).
+  // With far_goal_search (FAEP) a kinodynamic path is searched to the cut point; without it
+  // (FUEL's planExploreMotion) the cut guide path goes to the optimiser as it is.
+  const OccupancyMap map = openMap();
+  const faep::motion::MapEnv env(map);
+  faep::motion::AstarConfig astar;
+  faep::heading::HeadingConfig heading;
+  planner::MotionRequest req;
+  req.p_W = Vec3(1, 5, 1.2);
+  req.goal_W = Vec3(9, 5, 1.2);
+  for (const bool search : {true, false}) {
+    planner::MotionConfig config;
+    config.far_goal_search = search;
+    const planner::MotionOutcome out = planner::planMotion(map, env, req, config, astar, heading);
+    ASSERT_EQ(out.status, planner::MotionStatus::kOk) << out.message;
+    EXPECT_EQ(out.used_search, search);
+    const Vec3 end = out.trajectory->sample(out.trajectory->endTimeS()).p_W;
+    EXPECT_NEAR(end.x(), 6.0, 0.6) << "far_goal_search " << search;  // the soft end may stop short
+    EXPECT_NEAR(end.y(), 5.0, 0.1);
+  }
+  // 3 m away: searched either way.
+  req.goal_W = Vec3(4, 5, 1.2);
+  planner::MotionConfig fuel;
+  fuel.far_goal_search = false;
+  EXPECT_TRUE(planner::planMotion(map, env, req, fuel, astar, heading).used_search);
+}
+
+TEST(MotionPipeline, LookAheadHeadingHasFuelsTwelveYawSpans) {
+  // FUEL's planYawExplore splits the yaw over the trajectory into 12 spans whatever its duration;
+  // without the look-ahead (FAEP's Eq. (10)) the spans are at most knot_span_s = 0.25 s.
+  const OccupancyMap map = openMap();
+  const faep::motion::MapEnv env(map);
+  faep::motion::AstarConfig astar;
+  planner::MotionConfig config;
+  planner::MotionRequest req;
+  req.p_W = Vec3(1, 5, 1.2);
+  req.goal_W = Vec3(5, 5, 1.2);
+  for (const bool look_ahead : {true, false}) {
+    faep::heading::HeadingConfig heading;
+    heading.look_ahead = look_ahead;
+    const planner::MotionOutcome out = planner::planMotion(map, env, req, config, astar, heading);
+    ASSERT_EQ(out.status, planner::MotionStatus::kOk) << out.message;
+    const faep::motion::UniformBspline& yaw = out.trajectory->yaw();
+    const int spans = static_cast<int>(std::lround(yaw.durationS() / yaw.knotSpanS()));
+    if (look_ahead) {
+      EXPECT_EQ(spans, 12);
+    } else {
+      EXPECT_LE(yaw.knotSpanS(), 0.25 + 1e-9);
+      EXPECT_GT(spans, 12);  // a 4 m hop from rest takes well over 3 s
+    }
+  }
 }
 
 }  // namespace

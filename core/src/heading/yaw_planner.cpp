@@ -19,6 +19,9 @@ bool HeadingConfig::IsValid(std::string* why) const {
   else if (!(max_bearing_deg > 0 && max_bearing_deg <= 180)) os << "heading.max_bearing_deg must be in (0, 180]";
   else if (!(knot_span_s > 0)) os << "heading.knot_span_s = " << knot_span_s << " must be > 0";
   else if (min_segments < 1) os << "heading.min_segments = " << min_segments << " must be >= 1";
+  else if (look_ahead_segments < 0 || look_ahead_segments > 1000)
+    os << "heading.look_ahead_segments = " << look_ahead_segments << " must be in [0, 1000]";
+  else if (segments < 0 || segments > 1000) os << "heading segments = " << segments << " must be in [0, 1000]";
   else if (!(gamma_smooth >= 0 && gamma_start >= 0 && gamma_end >= 0 && gamma_feasi >= 0 && gamma_middle >= 0))
     os << "heading.gamma_* must be >= 0";
   else if (!(feasibility_margin > 0 && feasibility_margin <= 1)) os << "heading.feasibility_margin must be in (0, 1]";
@@ -160,7 +163,9 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
     plan.message = "yaw duration must be > 0";
     return plan;
   }
-  const int nseg = std::max(cfg.min_segments, static_cast<int>(std::ceil(T / cfg.knot_span_s - 1e-9)));
+  const int nseg = cfg.segments > 0
+                       ? cfg.segments
+                       : std::max(cfg.min_segments, static_cast<int>(std::ceil(T / cfg.knot_span_s - 1e-9)));
   const double dt = T / nseg;
   const int N = nseg + 3;
   std::vector<Target> targets;
@@ -284,8 +289,9 @@ std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& positi
   std::vector<YawWaypoint> out;
   if (position.empty()) return out;
   const double T = position.durationS();
+  const double span = cfg.look_ahead_segments > 0 ? T / cfg.look_ahead_segments : cfg.knot_span_s;
   for (int k = 1;; ++k) {
-    const double t = k * cfg.knot_span_s;
+    const double t = k * span;
     if (!(t < T - cfg.relax_time_s)) break;
     const Vec3 d = position.evaluate(std::min(T, t + cfg.look_ahead_s)) - position.evaluate(t);
     if (std::hypot(d.x(), d.y()) < cfg.look_ahead_min_m) continue;

@@ -98,7 +98,8 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     return out;
   }
   std::vector<Vec3> guide = motion::prunePath(map, path.path_W);
-  if (motion::pathLength(guide) > config.max_goal_distance_m) guide = motion::truncatePath(guide, config.max_goal_distance_m);
+  const bool far_goal = motion::pathLength(guide) > config.max_goal_distance_m;
+  if (far_goal) guide = motion::truncatePath(guide, config.max_goal_distance_m);
   const Vec3 goal = guide.back();
   out.stage_ms["trajectory.guide"] = sw.elapsedMs();  // parts of "trajectory", for profiling
   Stopwatch sw_part;
@@ -119,7 +120,7 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   motion::UniformBspline initial;
   const double guide_len = motion::pathLength(guide);
   bool have_initial = false;
-  if (guide_len >= config.short_path_m) {
+  if (guide_len >= config.short_path_m && (config.far_goal_search || !far_goal)) {
     motion::KinoResult kino;
     if (config.guided_search) {
       kino = motion::planGuidedKinodynamic(env, req.p_W, req.v_W, req.a_W, goal, Vec3::Zero(), guide, config.kino);
@@ -133,6 +134,7 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
       const motion::KinoState end = kino.stateAt(kino.durationS());
       initial = motion::UniformBspline::fromPoints(pts, req.v_W, end.v_W, req.a_W, end.a_W, dt);
       have_initial = true;
+      out.used_search = true;
     }
   }
   if (!have_initial) {
@@ -175,10 +177,13 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   // FUEL's look-ahead waypoints for the single-stage heading (FAEP's two stages have none).
   const std::vector<heading::YawWaypoint> look_ahead =
       heading_config.look_ahead ? heading::lookAheadWaypoints(opt.spline, heading_config) : std::vector<heading::YawWaypoint>{};
+  // FUEL's planYawExplore: a fixed number of yaw spans over the trajectory, whatever its duration.
+  heading::HeadingConfig yaw_config = heading_config;
+  if (heading_config.look_ahead) yaw_config.segments = heading_config.look_ahead_segments;
   auto planHeading = [&](double duration_s) {
     return req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, duration_s,
-                                                                heading_config, req.yaw_rate_radps, look_ahead)
-                                 : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, heading_config,
+                                                                yaw_config, req.yaw_rate_radps, look_ahead)
+                                 : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, yaw_config,
                                                     req.yaw_rate_radps, look_ahead);
   };
   heading::YawPlan yaw = planHeading(t_real);

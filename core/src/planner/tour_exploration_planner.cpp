@@ -13,6 +13,7 @@ static PlannerConfig effectiveConfig(TourExplorationPlanner::Method method, Plan
     c.tour.edge_priority = false;
     c.tour.small_area_priority = false;
     c.motion.guided_search = false;
+    c.motion.far_goal_search = false;  // FUEL's planExploreMotion: a far goal's cut path goes to the optimiser
     c.heading_two_stage = false;
     c.replan.adaptive_start = false;
   } else {

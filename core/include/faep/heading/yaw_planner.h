@@ -32,6 +32,9 @@ struct HeadingConfig {
   // least min_segments spans.
   double knot_span_s = 0.25;
   int min_segments = 6;
+  // > 0: exactly this many spans over the duration instead (set from look_ahead_segments for
+  // FUEL's heading; not a config field of its own).
+  int segments = 0;
   // FAEP Eq. (10) weights: gamma1 smoothness (squared third differences of the control points),
   // gamma2 start (yaw and yaw rate), gamma3 end (yaw and zero yaw rate), gamma4 feasibility:
   // quadratic hinges (|V_i| - w)^2, (|A_i| - a)^2 on the rate / acceleration control points beyond
@@ -55,6 +58,10 @@ struct HeadingConfig {
   double relax_time_s = 1.0;
   double look_ahead_min_m = 0.1;
   double gamma_waypoint = 120.0;
+  // With look_ahead, the yaw B-spline has exactly this many spans over the position trajectory's
+  // duration and the waypoints sit at its inner knots, as in FUEL's planYawExplore (12); 0 = the
+  // knot_span_s rule above, with waypoints every knot_span_s.
+  int look_ahead_segments = 12;
   // Active-set iterations of the penalised least-squares solve (see planYaw).
   int max_active_set_iterations = 30;
 

@@ -24,6 +24,10 @@ struct MotionConfig {
   // The goal is cut to the point this far along the guide path; the policy replans before the
   // vehicle gets there (FUEL: 5 m) (m).
   double max_goal_distance_m = 5.0;
+  // For a viewpoint farther than max_goal_distance_m along the guide path, search a kinodynamic
+  // path to the cut point (true), or optimise the cut guide path itself as FUEL's planExploreMotion
+  // does (false: no search for far goals; FUEL forces this off).
+  bool far_goal_search = true;
   // Below this guide length the initial trajectory comes straight from the guide path, without a
   // kinodynamic search (FUEL: 1.5 m) (m).
   double short_path_m = 1.5;
@@ -62,6 +66,9 @@ struct MotionOutcome {
   std::shared_ptr<motion::BsplineTrajectory> trajectory;
   StageTimes stage_ms;  // trajectory, heading
   bool used_direct_solution = false;
+  // The initial trajectory came from the kinodynamic search (or its direct solution); false: from
+  // the guide path (short paths, far goals without far_goal_search, a failed search).
+  bool used_search = false;
   bool two_stage_used = false;
   double t_min_s = 0.0;
 };
