@@ -190,6 +190,7 @@ void bindReplan(B& b, planner::ReplanConfig& c) {
   b("faep_end_threshold_s", c.faep_end_threshold_s);
   b("end_threshold_s", c.end_threshold_s);
   b("covered_threshold_s", c.covered_threshold_s);
+  b("covered_any", c.covered_any);
   b("periodic_s", c.periodic_s);
   b("start_offset_s", c.start_offset_s);
   b("safety_horizon_s", c.safety_horizon_s);

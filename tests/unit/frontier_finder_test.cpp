@@ -78,6 +78,32 @@ TEST_F(FrontierFinderTest, PlaneOfFrontierCellsSplitsIntoTwoClusters) {
   EXPECT_EQ(update.removed_uids.size(), 0u);
 }
 
+TEST_F(FrontierFinderTest, CoveredTriggerCountsTheLostFractionOfACluster) {
+  // The two 640-cell halves of the plane x = 1.95 (y < 4 and y > 4). Mapping the slab x in [2, 2.1)
+  // for y < 0.7 takes 7 x 16 = 112 cells of the first half off the frontier (17.5 %, below
+  // min_view_finish_fraction 0.2 = 128 cells); for y < 1.0, 160 cells (25 %): covered.
+  FrontierFinder finder(FrontierConfig{}, fov_);
+  finder.update(*map_, map_->explorationBox());
+  std::vector<uint64_t> low, high;  // uids of the y < 4 and y > 4 halves
+  for (const auto* list : {&finder.frontiers(), &finder.dormant()})
+    for (const auto& f : *list) (f.mean_W.y() < 4 ? low : high).push_back(f.uid);
+  ASSERT_EQ(low.size(), 1u);
+  ASSERT_EQ(high.size(), 1u);
+  const double inf = std::numeric_limits<double>::infinity();
+  const Box3 changed = makeBox(Vec3(2.0, 0.0, 0.0), Vec3(2.1, 1.0, 2.0));
+  fillBox(map_.get(), Vec3(2.0, -inf, -inf), Vec3(2.1, 0.7, inf), Occupancy::kFree);
+  EXPECT_FALSE(finder.isCovered(*map_, low[0]));
+  EXPECT_FALSE(finder.isAnyCovered(*map_, changed));
+  fillBox(map_.get(), Vec3(2.0, -inf, -inf), Vec3(2.1, 1.0, inf), Occupancy::kFree);
+  EXPECT_TRUE(finder.isCovered(*map_, low[0]));
+  EXPECT_FALSE(finder.isCovered(*map_, high[0]));
+  EXPECT_TRUE(finder.isAnyCovered(*map_, changed));
+  // FUEL's trigger only looks at clusters the updates touched: a box that meets the other half
+  // only (or no update at all) does not fire.
+  EXPECT_FALSE(finder.isAnyCovered(*map_, makeBox(Vec3(2.0, 6.0, 0.0), Vec3(2.1, 7.0, 2.0))));
+  EXPECT_FALSE(finder.isAnyCovered(*map_, Box3::Empty()));
+}
+
 TEST_F(FrontierFinderTest, ViewpointsLookTowardsTheUnknownSide) {
   FrontierFinder finder(FrontierConfig{}, fov_);
   finder.update(*map_, map_->explorationBox());

@@ -370,14 +370,32 @@ int FrontierFinder::deactivateReached(const Vec3& p_W, double yaw_rad, double mi
   return static_cast<int>(reached.size());
 }
 
+// Whether the cluster has lost at least min_view_finish_fraction of its cells.
+static bool lostFraction(const FrontierFinder& finder, const OccupancyMap& map, const Frontier& f, double fraction) {
+  int lost = 0;
+  const int need = static_cast<int>(std::ceil(fraction * f.cells.size()));
+  for (const Vec3i& c : f.cells) {
+    if (!finder.isFrontierCell(map, c) && ++lost >= need) return true;
+  }
+  return false;
+}
+
 bool FrontierFinder::isCovered(const OccupancyMap& map, uint64_t uid) const {
   const Frontier* f = find(uid);
   if (f == nullptr) return true;  // removed: its cells changed
-  int lost = 0;
-  const int need = static_cast<int>(std::ceil(config_.min_view_finish_fraction * f->cells.size()));
-  for (const Vec3i& c : f->cells) {
-    if (!isFrontierCell(map, c) && ++lost >= need) return true;
-  }
+  return lostFraction(*this, map, *f, config_.min_view_finish_fraction);
+}
+
+bool FrontierFinder::isAnyCovered(const OccupancyMap& map, const Box3& updated_box_W) const {
+  if (updated_box_W.empty()) return false;
+  const double r = map.resolution();  // a cell changes with its 6-neighbours
+  auto touched = [&](const Frontier& f) {
+    return (f.box_W.min_m.array() - r <= updated_box_W.max_m.array()).all() &&
+           (f.box_W.max_m.array() + r >= updated_box_W.min_m.array()).all();
+  };
+  for (const std::vector<Frontier>* list : {&frontiers_, &dormant_})
+    for (const Frontier& f : *list)
+      if (touched(f) && lostFraction(*this, map, f, config_.min_view_finish_fraction)) return true;
   return false;
 }
 

@@ -69,7 +69,9 @@ bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const Veh
   const double remaining = current->endTimeS() - state.t_s;
   const double end_threshold = adaptive_start_ ? r.faep_end_threshold_s : r.end_threshold_s;
   if (remaining < end_threshold) return true;
-  if (flown > r.covered_threshold_s && finder_.isCovered(map, target_uid_)) return true;
+  if (flown > r.covered_threshold_s &&
+      (r.covered_any ? finder_.isAnyCovered(map, pending_box_W_) : finder_.isCovered(map, target_uid_)))
+    return true;
   if (flown > r.periodic_s) return true;
   // Safety: the part about to be flown must stay clear of the (grown) map's inflated obstacles.
   const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);

@@ -109,6 +109,9 @@ class FrontierFinder {
   bool isFrontierCell(const map::OccupancyMap& map, const Vec3i& idx) const;
   // Whether the cluster has lost at least min_view_finish_fraction of its cells (FUEL's trigger).
   bool isCovered(const map::OccupancyMap& map, uint64_t uid) const;
+  // FUEL's isFrontierCovered: whether any cluster, active or dormant, whose box (grown by one voxel)
+  // meets updated_box_W has lost at least min_view_finish_fraction of its cells.
+  bool isAnyCovered(const map::OccupancyMap& map, const Box3& updated_box_W) const;
   // Number of down-sampled cells of `cells_W` visible from (p_W, yaw): inside the FOV and with a
   // line of sight through known, non-inflated voxels.
   int countVisible(const map::OccupancyMap& map, const Vec3& p_W, double yaw_rad, const std::vector<Vec3>& cells_W) const;

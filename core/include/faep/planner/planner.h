@@ -37,6 +37,10 @@ struct ReplanConfig {
   double covered_threshold_s = 0.5;
   double periodic_s = 1.5;
   double start_offset_s = 0.2;
+  // The "covered" trigger: the target cluster has lost min_view_finish_fraction of its cells
+  // (false, as the issue specifies FUEL's policy), or any cluster the map updates since the plan
+  // touched, active or dormant, has (true: FUEL's isFrontierCovered, also in the public FAEP code).
+  bool covered_any = false;
   // FAEP Eq. (15): start at traj(t + t_i), t_i = max(rho t_{i-1}, t_min) with t_{i-1} the previous
   // planning time; a plan that took longer than t_i is dropped and planning starts again; replan
   // when less than faep_end_threshold_s remains.
