@@ -33,12 +33,18 @@ TEST(TourExplorationPlanner, FuelSwitchesOffEveryFaepFeature) {
   EXPECT_FALSE(fuel.config().motion.guided_search);
   EXPECT_FALSE(fuel.config().heading_two_stage);
   EXPECT_FALSE(fuel.dropLatePlans());
+  // FUEL's own motion and yaw: far viewpoints without a search, the 12-span look-ahead yaw.
+  EXPECT_FALSE(fuel.config().motion.far_goal_search);
+  EXPECT_TRUE(fuel.config().heading.look_ahead);
+  EXPECT_EQ(fuel.config().heading.look_ahead_segments, 12);
   config.heading_two_stage = false;  // one FAEP feature off by configuration
   TourExplorationPlanner faep(TourExplorationPlanner::Method::kFaep, config, fov);
   EXPECT_TRUE(faep.config().tour.edge_priority);
   EXPECT_TRUE(faep.config().motion.guided_search);
   EXPECT_FALSE(faep.config().heading_two_stage);
   EXPECT_TRUE(faep.dropLatePlans());
+  EXPECT_TRUE(faep.config().motion.far_goal_search);  // the guided search also to a cut goal
+  EXPECT_FALSE(faep.config().heading.look_ahead);     // Eq. (10) alone, also single-stage
   // limits override the limits inside the motion and heading configs.
   EXPECT_DOUBLE_EQ(faep.config().motion.optimizer.max_vel_mps, config.limits.max_vel_mps);
   EXPECT_DOUBLE_EQ(faep.config().heading.yaw_rate_max_radps, config.limits.yaw_rate_max_radps);
