@@ -89,6 +89,41 @@ TEST_F(BottomRayTest, ClosedPocketGivesItsDepth) {
   EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 0.1, 1e-6);
 }
 
+TEST(CostTerms, PublicCodeEdgeTermOnTheOfficeBox) {
+  const Box3 box = makeBox(Vec3(-15, -8, 0), Vec3(15, 8, 2));
+  // 3 m from the y = 8 face, viewpoint 5 m away: e = 3 (not above 5, so not scaled).
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(0, 5, 1), box, 5.0), 3.0, 1e-12);
+  // The box centre line: e = 8; 5 m away x 1.3 = 10.4, 10 m away x 1.5 = 12, 2 m away 8.
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(0, 0, 1), box, 5.0), 10.4, 1e-12);
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(0, 0, 1), box, 10.0), 12.0, 1e-12);
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(0, 0, 1), box, 2.0), 8.0, 1e-12);
+  // Near the y face only, 2 m away: 2 - 3 x |10 - 0| = -28.
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(10, 6, 1), box, 2.0), -28.0, 1e-12);
+  // A corner (2 m from x = 15 and from y = 8), 2 m away: 2 - 20 = -18.
+  EXPECT_NEAR(publicCodeEdgeTerm(Vec3(13, 6, 1), box, 2.0), -18.0, 1e-12);
+}
+
+TEST_F(BottomRayTest, PublicCodeSmallAreaBonusFollowsTheMarch) {
+  // Known free up to x = 3; viewpoint (1, 3, 1), mean (3.05, 3, 1); the march goes along +x.
+  set(Vec3(0.05, 0.05, 0.05), Vec3(3.05, 5.95, 1.95), Occupancy::kFree);
+  const Vec3 vp(1.05, 3.05, 1.05), mean(3.05, 3.05, 1.05);
+  // Nothing met within 29 steps: no bonus.
+  EXPECT_NEAR(publicCodeSmallAreaBonus(*map_, vp, mean), 0.0, 1e-12);
+  // A wall at x = 4.05 is met at step 10: pre_info 1.0, pre_para 15 -> (5 - 1) x 15 = 60.
+  set(Vec3(4.05, 0.05, 0.05), Vec3(4.05, 5.95, 1.95), Occupancy::kOccupied);
+  EXPECT_NEAR(publicCodeSmallAreaBonus(*map_, vp, mean), 60.0, 1e-9);
+  // Moved to x = 5.05 (step 20): pre_info 2.0, pre_para 5 -> 15.
+  set(Vec3(4.05, 0.05, 0.05), Vec3(4.05, 5.95, 1.95), Occupancy::kUnknown);
+  set(Vec3(5.05, 0.05, 0.05), Vec3(5.05, 5.95, 1.95), Occupancy::kOccupied);
+  EXPECT_NEAR(publicCodeSmallAreaBonus(*map_, vp, mean), 15.0, 1e-9);
+  // Free there instead (step 20 > 15): pre_info 3.5 -> (5 - 3.5) x 5 = 7.5.
+  set(Vec3(5.05, 0.05, 0.05), Vec3(5.05, 5.95, 1.95), Occupancy::kFree);
+  EXPECT_NEAR(publicCodeSmallAreaBonus(*map_, vp, mean), 7.5, 1e-9);
+  // A wall at step 4 (x = 3.45) is too close to count: pre_info stays 5 -> 0.
+  set(Vec3(3.45, 0.05, 0.05), Vec3(3.45, 5.95, 1.95), Occupancy::kOccupied);
+  EXPECT_NEAR(publicCodeSmallAreaBonus(*map_, vp, mean), 0.0, 1e-12);
+}
+
 TEST(TourConfig, DefaultsValidAndErrorsNamed) {
   TourConfig c;
   std::string why;

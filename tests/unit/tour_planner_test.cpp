@@ -75,6 +75,27 @@ TEST_F(TourPlannerTest, FaepRowZeroAddsEdgeAndBottomRayTerms) {
   }
 }
 
+TEST_F(TourPlannerTest, PublicCodeRulesReplaceTheEquationTwoTerms) {
+  TourConfig config;
+  config.public_code_rules = true;
+  TourPlanner fuel(config, 2.0, 1.0, false), faep(config, 2.0, 1.0, true);
+  const TourState state{Vec3(2, 4, 1), Vec3::Zero(), 0.0};
+  for (const auto& f : finder_->frontiers()) {
+    // Unknown beyond the plane up to x = 16 and no obstacle: the march meets nothing, no bonus;
+    // the row adds 0.5 x the edge term at the viewpoint's distance.
+    // Row 0 uses the best viewpoint farther than min_candidate_dist from the vehicle.
+    Vec3 vp = f.viewpoints.front().p_W;
+    for (const auto& v : f.viewpoints)
+      if ((v.p_W - state.p_W).norm() > config.min_candidate_dist_m) {
+        vp = v.p_W;
+        break;
+      }
+    const double d = (vp - state.p_W).norm();
+    const double expected = 0.5 * publicCodeEdgeTerm(f.mean_W, map_->explorationBox(), d);
+    EXPECT_NEAR(faep.firstRowEntry(*map_, f, state) - fuel.firstRowEntry(*map_, f, state), expected, 1e-9);
+  }
+}
+
 TEST_F(TourPlannerTest, PlanPicksAReachableViewpoint) {
   TourPlanner tour(TourConfig{}, 2.0, 1.0, true);
   tour.updateCosts(*map_, *finder_);

@@ -54,4 +54,44 @@ double firstRowCost(double t_lb_s, double c_c_rad, double d_kmin_m, double h_k_m
   return t_lb_s + w_c * c_c_rad + w_b * d_kmin_m - w_f * (h_max_m - h_k_m);
 }
 
+// Public FAEP code, getFullCostMatrix (notes §5)
+double publicCodeEdgeTerm(const Vec3& mean_W, const Box3& box, double d_m) {
+  const Vec3 centre = 0.5 * (box.min_m + box.max_m);
+  const double dx = std::min(mean_W.x() - box.min_m.x(), box.max_m.x() - mean_W.x());
+  const double dy = std::min(mean_W.y() - box.min_m.y(), box.max_m.y() - mean_W.y());
+  double e = std::max(0.0, std::min(dx, dy));
+  if (d_m < 3.0) {
+    if (dx < 4.0 && dy < 4.0) e -= 20.0;
+    else if (dx < 4.0) e -= 3.0 * std::abs(mean_W.y() - centre.y());
+    else if (dy < 4.0) e -= 3.0 * std::abs(mean_W.x() - centre.x());
+  } else if (d_m < 8.0) {
+    if (e > 5.0) e *= 1.3;
+  } else if (e > 0.0) {
+    e *= 1.5;
+  }
+  return e;
+}
+
+// Public FAEP code, getFullCostMatrix (notes §5)
+double publicCodeSmallAreaBonus(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W) {
+  Vec3 dir = mean_W - viewpoint_W;
+  if (dir.norm() < 1e-9) return 0.0;
+  dir.normalize();
+  double pre_info = 5.0, pre_para = 5.0;
+  for (int i = 1; i <= 29; ++i) {
+    const Vec3 p = mean_W + 0.1 * i * dir;
+    const bool blocked = !map.isInBox(p) || map.occupancy(map.worldToIndex(p)) == map::Occupancy::kOccupied;
+    if (blocked) {
+      if (i > 5) pre_info = 0.1 * i;
+      if (i < 15) pre_para = 15.0;
+      break;
+    }
+    if (i > 5 && map.occupancy(map.worldToIndex(p)) == map::Occupancy::kFree) {
+      if (i > 15) pre_info = 3.5;
+      break;
+    }
+  }
+  return (5.0 - pre_info) * pre_para;
+}
+
 }  // namespace faep::tour

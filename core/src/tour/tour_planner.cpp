@@ -114,6 +114,12 @@ double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::
   const double t_lb = timeLowerBound(pathLength(map, state.p_W, vp.p_W), state.yaw_rad, vp.yaw_rad, v_max_mps_,
                                      yaw_rate_max_radps_);
   const double c_c = motionConsistency(state.p_W, state.v_W, vp.p_W);
+  if (faep_terms_ && config_.public_code_rules) {
+    const double d = (vp.p_W - state.p_W).norm();
+    double c = t_lb + config_.w_c * c_c + 0.5 * publicCodeEdgeTerm(f.mean_W, map.explorationBox(), d);
+    if (d < 3.0) c -= publicCodeSmallAreaBonus(map, vp.p_W, f.mean_W);
+    return c;
+  }
   double d_kmin = 0.0, h_k = config_.h_max_m;
   if (faep_terms_ && config_.edge_priority)
     d_kmin = edgeDistance(f.mean_W, map.explorationBox(), Vec3(config_.b_min_xy_m, config_.b_min_xy_m, config_.b_min_z_m));

@@ -30,4 +30,21 @@ double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, con
 double firstRowCost(double t_lb_s, double c_c_rad, double d_kmin_m, double h_k_m, double h_max_m, double w_c,
                     double w_b, double w_f);
 
+// The public FAEP code's first-row rules (Zyhlibrary/FAEP getFullCostMatrix, notes §5), which
+// replace Eq. (1)-(2)'s terms there; not in the paper. d_m is the distance from the vehicle to the
+// cluster's viewpoint. Box edge term e: the cluster mean's smallest xy distance to the box's
+// faces; within 3 m of the vehicle, a mean < 4 m from both an x and a y face (a corner) gets
+// e - 20, one < 4 m from a single face gets e - 3 x its offset from the box centre along the
+// other axis; farther, a positive e > 5 is scaled by 1.3 (3-8 m) and any positive e by 1.5 past
+// 8 m. The row adds 0.5 e.
+double publicCodeEdgeTerm(const Vec3& mean_W, const Box3& box, double d_m);
+
+// The public FAEP code's "small area" bonus for a cluster within 3 m: march from the mean away
+// from the viewpoint in 0.1 m steps (up to 29). Step i meeting an occupied voxel or the box
+// boundary with i > 5: pre_info = 0.1 i, and pre_para = 15 when i < 15; meeting a free voxel
+// with i > 15: pre_info = 3.5 (free voxels within the first 5 steps are the frontier's own and
+// are passed). Defaults pre_info = pre_para = 5. Returns the row's reduction (5 - pre_info) x
+// pre_para (0 when nothing is met).
+double publicCodeSmallAreaBonus(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W);
+
 }  // namespace faep::tour

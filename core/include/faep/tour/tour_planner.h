@@ -23,6 +23,9 @@ struct TourConfig {
   // Switches of FAEP's frontier-level terms (only the faep planner uses them).
   bool edge_priority = true;
   bool small_area_priority = true;
+  // Row 0 with the public FAEP code's rules (publicCodeEdgeTerm, publicCodeSmallAreaBonus) in
+  // place of Eq. (1)-(2)'s terms; a variant for measurement, not the paper.
+  bool public_code_rules = false;
   // FAEP Eq. (1): an axis whose box range is below B_min is left out of d_kmin. The paper uses
   // three times the sensor's reach per axis: 3 x 4.5 m horizontally, and vertically 3 x the
   // camera's vertical reach at max range (4.5 m x sin 30 deg = 2.25 m) (m).
