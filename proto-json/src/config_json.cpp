@@ -86,6 +86,7 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("edge_priority", c.edge_priority);
   b("small_area_priority", c.small_area_priority);
   b("public_code_rules", c.public_code_rules);
+  b("consistency_inside_max", c.consistency_inside_max);
   b("b_min_xy_m", c.b_min_xy_m);
   b("b_min_z_m", c.b_min_z_m);
   b("d_thr_m", c.d_thr_m);

@@ -39,6 +39,15 @@ TEST(CostTerms, MotionConsistencyIsTheAngleToTheVelocity) {
   EXPECT_EQ(motionConsistency(Vec3(0, 0, 1), Vec3::Zero(), Vec3(-1, 0, 1)), 0.0);  // at rest
 }
 
+TEST(CostTerms, FuelCodePutsConsistencyInsideTheMax) {
+  // 1 m at 2 m/s + 1.5 x 0.5 rad = 1.25 s against a 180 deg turn at 1 rad/s = 3.1416 s -> 3.1416.
+  EXPECT_NEAR(consistencyInsideMax(1.0, 0.0, M_PI, 2.0, 1.0, 1.5, 0.5), M_PI, 1e-12);
+  // The papers' form adds it: max(0.5, 3.1416) + 0.75 = 3.8916.
+  EXPECT_NEAR(timeLowerBound(1.0, 0.0, M_PI, 2.0, 1.0) + 1.5 * 0.5, M_PI + 0.75, 1e-12);
+  // 4 m + 1.5 x 90 deg = 2 + 2.3562 = 4.3562 s beats the 1.5708 s turn: both forms agree.
+  EXPECT_NEAR(consistencyInsideMax(4.0, 0.0, M_PI / 2, 2.0, 1.0, 1.5, M_PI / 2), 2.0 + 0.75 * M_PI, 1e-12);
+}
+
 TEST(CostTerms, EdgeDistanceDropsShortAxes) {
   // Office-like box 30 x 16 x 2 m with B_min (13.5, 13.5, 6.75): z is left out.
   const Box3 box = makeBox(Vec3(-15, -8, 0), Vec3(15, 8, 2));

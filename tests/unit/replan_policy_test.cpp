@@ -37,9 +37,12 @@ TEST(TourExplorationPlanner, FuelSwitchesOffEveryFaepFeature) {
   EXPECT_FALSE(fuel.config().motion.far_goal_search);
   EXPECT_TRUE(fuel.config().heading.look_ahead);
   EXPECT_EQ(fuel.config().heading.look_ahead_segments, 12);
+  // FUEL's code form of the flight-level cost; FAEP keeps Eq. (2)'s sum.
+  EXPECT_TRUE(fuel.config().tour.consistency_inside_max);
   config.heading_two_stage = false;  // one FAEP feature off by configuration
   TourExplorationPlanner faep(TourExplorationPlanner::Method::kFaep, config, fov);
   EXPECT_TRUE(faep.config().tour.edge_priority);
+  EXPECT_FALSE(faep.config().tour.consistency_inside_max);
   EXPECT_TRUE(faep.config().motion.guided_search);
   EXPECT_FALSE(faep.config().heading_two_stage);
   EXPECT_TRUE(faep.dropLatePlans());

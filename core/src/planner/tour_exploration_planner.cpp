@@ -14,6 +14,9 @@ static PlannerConfig effectiveConfig(TourExplorationPlanner::Method method, Plan
     c.tour.small_area_priority = false;
     c.motion.guided_search = false;
     c.motion.far_goal_search = false;  // FUEL's planExploreMotion: a far goal's cut path goes to the optimiser
+    // FUEL's ViewNode::computeCost: max(length / v_max + w_c c_c, yaw change / yaw rate), the form
+    // the paper's FUEL runs used (its open-source code); FAEP keeps Eq. (2)'s t_lb + w_c c_c.
+    c.tour.consistency_inside_max = true;
     c.heading_two_stage = false;
     c.replan.adaptive_start = false;
   } else {

@@ -20,6 +20,13 @@ double motionConsistency(const Vec3& p0_W, const Vec3& v0_W, const Vec3& pk_W) {
   return std::acos(c);
 }
 
+// FUEL's ViewNode::computeCost
+double consistencyInsideMax(double path_length_m, double yaw_from_rad, double yaw_to_rad, double v_max_mps,
+                            double yaw_rate_max_radps, double w_c, double c_c_rad) {
+  return std::max(path_length_m / v_max_mps + w_c * c_c_rad,
+                  angleDistance(yaw_from_rad, yaw_to_rad) / yaw_rate_max_radps);
+}
+
 // FAEP Eq. (1)
 double edgeDistance(const Vec3& mean_W, const Box3& box, const Vec3& b_min_m) {
   double d = std::numeric_limits<double>::infinity();

@@ -71,6 +71,8 @@ double TourPlanner::localPathLength(const map::OccupancyMap& map, const Vec3& a_
 double TourPlanner::viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1,
                                   const Vec3& p2, double yaw2, bool local) const {
   const double len = local ? localPathLength(map, p1, p2) : pathLength(map, p1, p2);
+  if (config_.consistency_inside_max)
+    return consistencyInsideMax(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_, config_.w_c, motionConsistency(p1, v1, p2));
   return timeLowerBound(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_) +
          config_.w_c * motionConsistency(p1, v1, p2);
 }
@@ -111,9 +113,13 @@ const frontier::Viewpoint& TourPlanner::topViewpoint(const frontier::Frontier& f
 double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f,
                                   const TourState& state) const {
   const frontier::Viewpoint& vp = topViewpoint(f, state.p_W);
-  const double t_lb = timeLowerBound(pathLength(map, state.p_W, vp.p_W), state.yaw_rad, vp.yaw_rad, v_max_mps_,
-                                     yaw_rate_max_radps_);
-  const double c_c = motionConsistency(state.p_W, state.v_W, vp.p_W);
+  const double len = pathLength(map, state.p_W, vp.p_W);
+  double t_lb = timeLowerBound(len, state.yaw_rad, vp.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
+  double c_c = motionConsistency(state.p_W, state.v_W, vp.p_W);
+  if (config_.consistency_inside_max) {  // FUEL's code: the flight-level cost is one max
+    t_lb = consistencyInsideMax(len, state.yaw_rad, vp.yaw_rad, v_max_mps_, yaw_rate_max_radps_, config_.w_c, c_c);
+    c_c = 0.0;
+  }
   if (faep_terms_ && config_.public_code_rules) {
     const double d = (vp.p_W - state.p_W).norm();
     double c = t_lb + config_.w_c * c_c + 0.5 * publicCodeEdgeTerm(f.mean_W, map.explorationBox(), d);

@@ -16,6 +16,11 @@ double timeLowerBound(double path_length_m, double yaw_from_rad, double yaw_to_r
 // vehicle is (nearly) at rest or p_k = p_0.
 double motionConsistency(const Vec3& p0_W, const Vec3& v0_W, const Vec3& pk_W);
 
+// FUEL's code (ViewNode::computeCost, notes §3.4) puts the consistency term inside the max:
+// max(path_length / v_max + w_c c_c, yaw_change / yaw_rate_max); the papers add it to t_lb.
+double consistencyInsideMax(double path_length_m, double yaw_from_rad, double yaw_to_rad, double v_max_mps,
+                            double yaw_rate_max_radps, double w_c, double c_c_rad);
+
 // FAEP Eq. (1): d_kmin = min(d_kx, d_ky, d_kz), the distance from the cluster mean to the nearest
 // face of the exploration box per axis, leaving out every axis whose box range is below b_min_m on
 // that axis. Returns 0 when every axis is left out (the term then has no effect).

@@ -26,6 +26,9 @@ struct TourConfig {
   // Row 0 with the public FAEP code's rules (publicCodeEdgeTerm, publicCodeSmallAreaBonus) in
   // place of Eq. (1)-(2)'s terms; a variant for measurement, not the paper.
   bool public_code_rules = false;
+  // FUEL's code form of the flight-level cost (consistencyInsideMax) in row 0 and in the local
+  // refinement's first layer, instead of the papers' t_lb + w_c c_c.
+  bool consistency_inside_max = false;
   // FAEP Eq. (1): an axis whose box range is below B_min is left out of d_kmin. The paper uses
   // three times the sensor's reach per axis: 3 x 4.5 m horizontally, and vertically 3 x the
   // camera's vertical reach at max range (4.5 m x sin 30 deg = 2.25 m) (m).
