@@ -14,7 +14,9 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   enum class Method { kFuel, kFaep };
   // The FAEP features follow config (tour.edge_priority, tour.small_area_priority,
   // motion.guided_search, heading_two_stage, replan.adaptive_start) for kFaep and are all off for
-  // kFuel. limits.* override the limits inside the motion and heading configs.
+  // kFuel, which also gets FUEL's code where it departs from the papers (motion.far_goal_search
+  // off, tour.consistency_inside_max on); kFaep never uses heading.look_ahead. limits.* override
+  // the limits inside the motion and heading configs.
   TourExplorationPlanner(Method method, const PlannerConfig& config, const sensing::FovModel& fov);
 
   std::string name() const override { return method_ == Method::kFaep ? "faep" : "fuel"; }
