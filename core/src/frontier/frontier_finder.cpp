@@ -388,14 +388,13 @@ bool FrontierFinder::isCovered(const OccupancyMap& map, uint64_t uid) const {
 
 bool FrontierFinder::isAnyCovered(const OccupancyMap& map, const Box3& updated_box_W) const {
   if (updated_box_W.empty()) return false;
-  const double r = map.resolution();  // a cell changes with its 6-neighbours
-  auto touched = [&](const Frontier& f) {
-    return (f.box_W.min_m.array() - r <= updated_box_W.max_m.array()).all() &&
-           (f.box_W.max_m.array() + r >= updated_box_W.min_m.array()).all();
-  };
+  // A cell changes with its 6-neighbours: grow the updated box by one voxel.
+  Box3 grown = updated_box_W;
+  grown.min_m.array() -= map.resolution();
+  grown.max_m.array() += map.resolution();
   for (const std::vector<Frontier>* list : {&frontiers_, &dormant_})
     for (const Frontier& f : *list)
-      if (touched(f) && lostFraction(*this, map, f, config_.min_view_finish_fraction)) return true;
+      if (overlaps(f.box_W, grown) && lostFraction(*this, map, f, config_.min_view_finish_fraction)) return true;
   return false;
 }
 

@@ -87,13 +87,13 @@ double publicCodeSmallAreaBonus(const map::OccupancyMap& map, const Vec3& viewpo
   double pre_info = 5.0, pre_para = 5.0;
   for (int i = 1; i <= 29; ++i) {
     const Vec3 p = mean_W + 0.1 * i * dir;
-    const bool blocked = !map.isInBox(p) || map.occupancy(map.worldToIndex(p)) == map::Occupancy::kOccupied;
-    if (blocked) {
+    const map::Occupancy occ = map.isInBox(p) ? map.occupancy(map.worldToIndex(p)) : map::Occupancy::kOccupied;
+    if (occ == map::Occupancy::kOccupied) {  // an obstacle or the box boundary
       if (i > 5) pre_info = 0.1 * i;
       if (i < 15) pre_para = 15.0;
       break;
     }
-    if (i > 5 && map.occupancy(map.worldToIndex(p)) == map::Occupancy::kFree) {
+    if (i > 5 && occ == map::Occupancy::kFree) {
       if (i > 15) pre_info = 3.5;
       break;
     }

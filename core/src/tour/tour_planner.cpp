@@ -71,10 +71,13 @@ double TourPlanner::localPathLength(const map::OccupancyMap& map, const Vec3& a_
 double TourPlanner::viewpointCost(const map::OccupancyMap& map, const Vec3& p1, double yaw1, const Vec3& v1,
                                   const Vec3& p2, double yaw2, bool local) const {
   const double len = local ? localPathLength(map, p1, p2) : pathLength(map, p1, p2);
+  return flightCost(len, yaw1, yaw2, motionConsistency(p1, v1, p2));
+}
+
+double TourPlanner::flightCost(double length_m, double yaw_from_rad, double yaw_to_rad, double c_c_rad) const {
   if (config_.consistency_inside_max)
-    return consistencyInsideMax(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_, config_.w_c, motionConsistency(p1, v1, p2));
-  return timeLowerBound(len, yaw1, yaw2, v_max_mps_, yaw_rate_max_radps_) +
-         config_.w_c * motionConsistency(p1, v1, p2);
+    return consistencyInsideMax(length_m, yaw_from_rad, yaw_to_rad, v_max_mps_, yaw_rate_max_radps_, config_.w_c, c_c_rad);
+  return timeLowerBound(length_m, yaw_from_rad, yaw_to_rad, v_max_mps_, yaw_rate_max_radps_) + config_.w_c * c_c_rad;
 }
 
 double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder) {
@@ -113,16 +116,12 @@ const frontier::Viewpoint& TourPlanner::topViewpoint(const frontier::Frontier& f
 double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f,
                                   const TourState& state) const {
   const frontier::Viewpoint& vp = topViewpoint(f, state.p_W);
-  const double len = pathLength(map, state.p_W, vp.p_W);
-  double t_lb = timeLowerBound(len, state.yaw_rad, vp.yaw_rad, v_max_mps_, yaw_rate_max_radps_);
-  double c_c = motionConsistency(state.p_W, state.v_W, vp.p_W);
-  if (config_.consistency_inside_max) {  // FUEL's code: the flight-level cost is one max
-    t_lb = consistencyInsideMax(len, state.yaw_rad, vp.yaw_rad, v_max_mps_, yaw_rate_max_radps_, config_.w_c, c_c);
-    c_c = 0.0;
-  }
+  // t_lb + w_c c_c (or FUEL's code form): the flight-level part of the row.
+  const double flight = flightCost(pathLength(map, state.p_W, vp.p_W), state.yaw_rad, vp.yaw_rad,
+                                   motionConsistency(state.p_W, state.v_W, vp.p_W));
   if (faep_terms_ && config_.public_code_rules) {
     const double d = (vp.p_W - state.p_W).norm();
-    double c = t_lb + config_.w_c * c_c + 0.5 * publicCodeEdgeTerm(f.mean_W, map.explorationBox(), d);
+    double c = flight + 0.5 * publicCodeEdgeTerm(f.mean_W, map.explorationBox(), d);
     if (d < 3.0) c -= publicCodeSmallAreaBonus(map, vp.p_W, f.mean_W);
     return c;
   }
@@ -131,8 +130,9 @@ double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::
     d_kmin = edgeDistance(f.mean_W, map.explorationBox(), Vec3(config_.b_min_xy_m, config_.b_min_xy_m, config_.b_min_z_m));
   if (faep_terms_ && config_.small_area_priority && (vp.p_W - state.p_W).norm() < config_.d_thr_m)
     h_k = bottomRayDepth(map, vp.p_W, f.mean_W, config_.h_max_m);
-  // FAEP Eq. (2); with both FAEP terms off this is FUEL's row: t_lb + w_c c_c.
-  return firstRowCost(t_lb, c_c, d_kmin, h_k, config_.h_max_m, config_.w_c, config_.w_b, config_.w_f);
+  // FAEP Eq. (2), its t_lb + w_c c_c given as `flight` (c_c = 0 here); with both FAEP terms off
+  // this is FUEL's row.
+  return firstRowCost(flight, 0.0, d_kmin, h_k, config_.h_max_m, config_.w_c, config_.w_b, config_.w_f);
 }
 
 Eigen::MatrixXd TourPlanner::costMatrix(const map::OccupancyMap& map,

@@ -127,6 +127,9 @@ class TourPlanner {
 
  private:
   const frontier::Viewpoint& topViewpoint(const frontier::Frontier& f, const Vec3& p0) const;
+  // The flight-level cost of a move with consistency angle c_c: the papers' t_lb + w_c c_c, or
+  // FUEL's code form with consistency_inside_max.
+  double flightCost(double length_m, double yaw_from_rad, double yaw_to_rad, double c_c_rad) const;
   // FUEL Eq. (5): M(k1, k2) = M(k2, k1) = t_lb between the clusters' top viewpoints.
   double pairCost(const map::OccupancyMap& map, const frontier::Frontier& a, const frontier::Frontier& b) const;
   std::vector<frontier::Viewpoint> refineLocal(const map::OccupancyMap& map,
