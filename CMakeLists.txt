@@ -28,6 +28,7 @@ add_library(faep_warnings INTERFACE)
 target_compile_options(faep_warnings INTERFACE -Wall -Wextra -Wno-unused-parameter)
 
 add_subdirectory(core)
+add_subdirectory(service)
 add_subdirectory(sim)
 add_subdirectory(proto-json)
 add_subdirectory(server)

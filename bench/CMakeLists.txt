@@ -8,4 +8,4 @@ endif()
 
 # The faep/1 server: ingest throughput, request latency, in-process comparison.
 add_executable(faep_server_bench ${CMAKE_CURRENT_SOURCE_DIR}/server_throughput.cpp)
-target_link_libraries(faep_server_bench PRIVATE faep::server faep::client faep::sim faep::proto benchmark::benchmark faep_warnings)
+target_link_libraries(faep_server_bench PRIVATE faep::server faep::client faep::service faep::sim faep::proto benchmark::benchmark faep_warnings)

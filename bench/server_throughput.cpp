@@ -8,8 +8,8 @@
 #include "faep/client/client.h"
 #include "faep/proto/messages.h"
 #include "faep/server/server.h"
+#include "faep/service/planning_session.h"
 #include "faep/sim/depth_renderer.h"
-#include "faep/sim/planning_session.h"
 #include "faep/sim/scene.h"
 
 namespace {
@@ -69,9 +69,9 @@ json frameParams(const std::string& sid, double stamp) {
 
 void BM_IngestInProcess(benchmark::State& state) {
   const auto& f = fixture();
-  faep::sim::RunConfig run;
-  faep::sim::RunOptions ro;
-  faep::sim::PlanningSession s(faep::sim::PlanningSessionConfig::FromRun(run, ro, f.scene.exploration_box));
+  faep::service::RunConfig run;
+  faep::service::RunOptions ro;
+  faep::service::PlanningSession s(faep::service::PlanningSessionConfig::FromRun(run, ro, f.scene.exploration_box));
   std::string why;
   s.init(&why);
   for (auto _ : state) benchmark::DoNotOptimize(s.integrateDepth(f.depth, f.T_W_C));

@@ -21,6 +21,7 @@
 #include "commands.h"
 #include "faep/common/statistics.h"
 #include "faep/proto/config_json.h"
+#include "faep/proto/report_json.h"
 #include "report_files.h"
 #include "run_setup.h"
 

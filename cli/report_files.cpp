@@ -9,7 +9,7 @@
 #include <sstream>
 
 #include "commands.h"
-#include "faep/proto/config_json.h"
+#include "faep/proto/report_json.h"
 
 namespace faep::cli {
 namespace {

@@ -39,7 +39,7 @@ void validate(const json& msg, const std::string& attachment) {
   });
   guarded([&] { (void)p::getNumberOr(params, "params", "sample_rate_hz", 20.0); });
   if (p::has(params, "config") && params["config"].is_object()) {
-    faep::sim::RunConfig run;
+    faep::service::RunConfig run;
     std::string why;
     if (p::applyConfigJson(params["config"], &run, &why)) (void)run.IsValid(&why);
   }

@@ -6,5 +6,5 @@ target_include_directories(faep_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(faep_sim SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_compile_features(faep_sim PUBLIC cxx_std_17)
 target_link_libraries(faep_sim
-  PUBLIC faep::core
+  PUBLIC faep::core faep::service
   PRIVATE faep_warnings ${OCTOMAP_LIBRARIES} assimp::assimp)

@@ -3,7 +3,7 @@ file(GLOB FAEP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_t
 foreach(src ${FAEP_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main GTest::gmock faep_warnings)
+  target_link_libraries(${name} PRIVATE faep::core faep::service faep::sim faep::proto faep::proto_report GTest::gtest_main GTest::gmock faep_warnings)
   target_include_directories(${name} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(${name} PRIVATE ${OCTOMAP_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
@@ -16,7 +16,7 @@ file(GLOB FAEP_INTEGRATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/i
 foreach(src ${FAEP_INTEGRATION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto faep::client GTest::gtest_main faep_warnings)
+  target_link_libraries(${name} PRIVATE faep::core faep::service faep::sim faep::proto faep::client GTest::gtest_main faep_warnings)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     FAEP_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

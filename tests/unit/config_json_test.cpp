@@ -8,13 +8,13 @@ using faep::proto::configToJson;
 using nlohmann::json;
 
 TEST(ConfigJson, DumpHasEverySectionAndRoundTrips) {
-  faep::sim::RunConfig config;
+  faep::service::RunConfig config;
   const json dumped = configToJson(config);
   for (const char* section : {"map", "sensing", "limits", "frontier", "astar", "planner", "sim"})
     EXPECT_TRUE(dumped.contains(section)) << section;
   EXPECT_DOUBLE_EQ(dumped["map"]["resolution_m"].get<double>(), 0.1);
   EXPECT_EQ(dumped["sim"]["camera"]["width_px"].get<int>(), 640);
-  faep::sim::RunConfig copy;
+  faep::service::RunConfig copy;
   copy.map.resolution_m = 0.2;
   std::string why;
   ASSERT_TRUE(applyConfigJson(dumped, &copy, &why)) << why;
@@ -22,7 +22,7 @@ TEST(ConfigJson, DumpHasEverySectionAndRoundTrips) {
 }
 
 TEST(ConfigJson, PartialOverrideChangesOnlyNamedKeys) {
-  faep::sim::RunConfig config;
+  faep::service::RunConfig config;
   std::string why;
   ASSERT_TRUE(applyConfigJson(json::parse(R"({"limits": {"max_vel_mps": 1.5}, "sim": {"camera": {"fx_px": 300}}})"),
                               &config, &why))
@@ -33,7 +33,7 @@ TEST(ConfigJson, PartialOverrideChangesOnlyNamedKeys) {
 }
 
 TEST(ConfigJson, UnknownKeyAndWrongTypeAreNamed) {
-  faep::sim::RunConfig config;
+  faep::service::RunConfig config;
   std::string why;
   EXPECT_FALSE(applyConfigJson(json::parse(R"({"map": {"resolutoin_m": 0.2}})"), &config, &why));
   EXPECT_NE(why.find("unknown config key 'map.resolutoin_m'"), std::string::npos) << why;
@@ -46,7 +46,7 @@ TEST(ConfigJson, UnknownKeyAndWrongTypeAreNamed) {
 }
 
 TEST(ConfigJson, RangeErrorsComeFromIsValid) {
-  faep::sim::RunConfig config;
+  faep::service::RunConfig config;
   std::string why;
   ASSERT_TRUE(applyConfigJson(json::parse(R"({"limits": {"max_vel_mps": -1}})"), &config, &why));
   EXPECT_FALSE(config.IsValid(&why));

@@ -1,7 +1,7 @@
-// Live mode's ingestion map (sim::LiveIngest): wherever the hand-overs fall, and with one thread
+// Live mode's ingestion map (service::LiveIngest): wherever the hand-overs fall, and with one thread
 // fusing frames while another hands them over, the planning session's map ends equal voxel for
 // voxel to that of a session that fused every frame itself, and every frame is counted.
-#include "faep/sim/live_ingest.h"
+#include "faep/service/live_ingest.h"
 
 #include <gtest/gtest.h>
 
@@ -13,6 +13,11 @@
 
 namespace faep::sim {
 namespace {
+
+using service::FrameUpdate;
+using service::LiveIngest;
+using service::PlanningSession;
+using service::PlanningSessionConfig;
 
 Box3 makeBox(const Vec3& lo, const Vec3& hi) {
   Box3 b;

@@ -12,12 +12,17 @@
 #include <vector>
 
 #include "faep/map/map_snapshot.h"
+#include "faep/service/planning_session.h"
 #include "faep/sim/depth_renderer.h"
-#include "faep/sim/planning_session.h"
 #include "faep/sim/vehicle.h"
 
 namespace faep::sim {
 namespace {
+
+using service::PlanningSession;
+using service::PlanningSessionConfig;
+using service::PolicySnapshot;
+using service::StepResult;
 
 struct Outcome {
   std::string termination = "time_limit";

@@ -1,5 +1,5 @@
 // The faep/1 TCP server (Boost.Asio): connections, framing, per-session workers, recording.
-// Nothing algorithmic lives here: each session wraps a sim::PlanningSession.
+// Nothing algorithmic lives here: each session wraps a service::PlanningSession.
 #pragma once
 
 #include <cstddef>

@@ -1,9 +1,9 @@
 // Live mode's ingestion map and its hand-over to the planning session; see live_ingest.h.
-#include "faep/sim/live_ingest.h"
+#include "faep/service/live_ingest.h"
 
 #include "faep/map/map_snapshot.h"
 
-namespace faep::sim {
+namespace faep::service {
 
 LiveIngest::LiveIngest(const PlanningSessionConfig& config)
     : config_(config), map_(config.map, config.exploration_box) {}
@@ -70,4 +70,4 @@ int LiveIngest::pendingFrames() const {
   return pending_frames_;
 }
 
-}  // namespace faep::sim
+}  // namespace faep::service

@@ -13,9 +13,9 @@
 #include "faep/map/occupancy_map.h"
 #include "faep/planner/planner.h"
 #include "faep/sensing/camera.h"
-#include "faep/sim/explorer.h"
+#include "faep/service/run_config.h"
 
-namespace faep::sim {
+namespace faep::service {
 
 struct PlanningSessionConfig {
   map::MapConfig map;
@@ -143,4 +143,4 @@ class PlanningSession {
   Box3 esdf_dirty_ = Box3::Empty();  // map changes the ESDF has not seen yet
 };
 
-}  // namespace faep::sim
+}  // namespace faep::service

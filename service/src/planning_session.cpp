@@ -1,12 +1,12 @@
 // The per-vehicle planning session (map + planner + replanning policy); see planning_session.h.
-#include "faep/sim/planning_session.h"
+#include "faep/service/planning_session.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "faep/map/map_snapshot.h"
 
-namespace faep::sim {
+namespace faep::service {
 
 bool PlanningSessionConfig::IsValid(std::string* why) const {
   if (!map.IsValid(why) || !sensing.IsValid(why) || !planner.IsValid(why)) return false;
@@ -220,4 +220,4 @@ bool PlanningSession::restore(const PolicySnapshot& p, const std::string& map_bl
   return true;
 }
 
-}  // namespace faep::sim
+}  // namespace faep::service

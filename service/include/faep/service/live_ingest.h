@@ -21,9 +21,9 @@
 
 #include "faep/common/timing.h"
 #include "faep/map/occupancy_map.h"
-#include "faep/sim/planning_session.h"
+#include "faep/service/planning_session.h"
 
-namespace faep::sim {
+namespace faep::service {
 
 class LiveIngest {
  public:
@@ -72,4 +72,4 @@ class LiveIngest {
   std::atomic<double> explored_m3_{0.0};
 };
 
-}  // namespace faep::sim
+}  // namespace faep::service

@@ -1,0 +1,23 @@
+// A session's recording, encoded: every message in or out becomes one faep-recording/1 line
+// (PROTOCOL.md, "Recordings"). Not here: the file's order and clock (service::RecordingFile), sockets.
+#pragma once
+
+#include <string>
+
+#include "faep/proto/messages.h"
+#include "faep/service/recording.h"
+
+namespace faep::server {
+
+class Recorder {
+ public:
+  Recorder(const std::string& path, const std::string& session, double created_unix_s);
+  bool ok() const { return file_.ok(); }
+  // Thread-safe. dir: "in" or "out".
+  void write(const char* dir, const proto::json& msg, const std::string& attachment);
+
+ private:
+  service::RecordingFile file_;
+};
+
+}  // namespace faep::server

@@ -1,0 +1,45 @@
+// Server::Impl: what the whole server shares -- the I/O context, the acceptor, the session table and
+// the connection set under one mutex. Not here: per-connection or per-session logic.
+#pragma once
+
+#include <atomic>
+#include <boost/asio.hpp>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "faep/server/server.h"
+
+namespace faep::server {
+
+class Connection;
+class Session;
+
+struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
+  explicit Impl(const ServerOptions& o) : options(o), acceptor(io), tick_timer(io) {}
+  ServerOptions options;
+  boost::asio::io_context io;
+  boost::asio::ip::tcp::acceptor acceptor;
+  std::mutex mu;
+  std::map<std::string, std::shared_ptr<Session>> sessions;
+  std::set<std::shared_ptr<Connection>> connections;
+  uint64_t next_session = 1;
+  std::atomic<bool> stopping{false};
+  std::atomic<uint64_t> dropped_total{0};
+  int restored = 0;
+  boost::asio::steady_timer tick_timer;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+  void accept();
+  void closeSession(const std::string& id);
+  void detachSession(const std::shared_ptr<Session>& s);
+  // Once a second: detached sessions older than idle_timeout_s are closed.
+  void tick();
+  // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
+  bool restoreSnapshots(std::string* why);
+};
+
+}  // namespace faep::server

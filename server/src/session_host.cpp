@@ -1,0 +1,143 @@
+// The session's threads (session_host.h): the worker's task queue, the live planner thread's
+// rounds and tasks, shutdown and teardown. Not here: what the tasks do, sockets, JSON.
+#include "session_host.h"
+
+#include <malloc.h>
+
+#include <cstdio>
+
+#include "snapshot_store.h"
+
+namespace faep::server {
+
+void Session::startWorker() {
+  worker_ = std::thread([this] { loop(); });
+}
+
+void Session::startPlanner() {
+  planner_ = std::thread([this] { plannerLoop(); });
+}
+
+void Session::requestRound(std::function<void()> round) {
+  {
+    std::lock_guard<std::mutex> lock(pmu_);
+    if (pstop_) return;
+    round_ = std::move(round);
+  }
+  pcv_.notify_one();
+}
+
+void Session::postPlanner(std::function<void()> task) {
+  {
+    std::lock_guard<std::mutex> lock(pmu_);
+    if (pstop_) return;
+    ptasks_.push_back(std::move(task));
+  }
+  pcv_.notify_one();
+}
+
+void Session::post(std::function<void()> task) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stop_) return;
+    tasks_.push_back(std::move(task));
+  }
+  cv_.notify_one();
+}
+
+size_t Session::queueDepth() {
+  std::lock_guard<std::mutex> lock(mu_);
+  return tasks_.size();
+}
+
+void Session::shutdown(bool final_snapshot) {
+  std::deque<std::function<void()>> dropped;
+  std::function<void()> dropped_round;
+  {
+    std::lock_guard<std::mutex> lock(pmu_);
+    pstop_ = true;
+    dropped.swap(ptasks_);
+    dropped_round.swap(round_);
+  }
+  pcv_.notify_one();
+  if (planner_.joinable() && planner_.get_id() != std::this_thread::get_id()) planner_.join();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!stop_) final_snapshot_ = final_snapshot;
+    stop_ = true;
+    tasks_.clear();
+  }
+  cv_.notify_one();
+  if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
+}
+
+Session::~Session() {
+  bool on_own_thread = false;
+  if (worker_.joinable() || planner_.joinable()) {
+    shutdown();
+    for (std::thread* t : {&worker_, &planner_}) {
+      if (t->joinable()) {
+        t->detach();
+        on_own_thread = true;
+      }
+    }
+  }
+  if (on_own_thread) return;  // the last reference went on a session thread: leave the rest to it
+  ingest.reset();
+  planning.reset();
+  recorder.reset();
+  // A session's map and planner are large, short-lived allocations spread over per-thread malloc
+  // arenas; hand the freed pages back so that a long-running server's RSS tracks its live
+  // sessions (scripts/soak) instead of its fragmentation high-water mark.
+  malloc_trim(0);
+}
+
+void Session::loop() {
+  const auto wait = std::chrono::duration<double>(std::max(0.01, snapshot_interval_s));
+  for (;;) {
+    std::function<void()> task;
+    {
+      std::unique_lock<std::mutex> lock(mu_);
+      if (snapshot_path.empty()) cv_.wait(lock, [&] { return stop_ || !tasks_.empty(); });
+      else cv_.wait_for(lock, wait, [&] { return stop_ || !tasks_.empty(); });
+      if (stop_) {
+        const bool keep = final_snapshot_;
+        lock.unlock();
+        if (keep) snapshotNow(*this);
+        else if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
+        return;
+      }
+      if (!tasks_.empty()) {
+        task = std::move(tasks_.front());
+        tasks_.pop_front();
+      }
+    }
+    if (task) task();
+    snapshotIfDue(*this);
+  }
+}
+
+void Session::plannerLoop() {
+  for (;;) {
+    std::function<void()> job;
+    {
+      std::unique_lock<std::mutex> lock(pmu_);
+      pcv_.wait(lock, [&] { return pstop_ || !ptasks_.empty() || round_; });
+      if (pstop_) return;
+      if (!ptasks_.empty()) {
+        job = std::move(ptasks_.front());
+        ptasks_.pop_front();
+      } else {
+        job.swap(round_);
+      }
+    }
+    try {
+      job();
+    } catch (const std::exception& e) {
+      // A planner that throws is a bug; say so and keep the session (and the server) alive.
+      std::fprintf(stderr, "faep serve: session %s: planner thread: %s\n", id.c_str(), e.what());
+    }
+  }
+}
+
+}  // namespace faep::server

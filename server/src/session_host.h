@@ -1,0 +1,119 @@
+// A server session: one service::PlanningSession with its worker thread (messages in order) and, in
+// live mode, its planner thread and ingestion map. Not here: sockets, JSON decoding, what a frame does.
+//
+// Live mode, planning beside ingestion: a live session has two threads. Its worker runs the
+// session's messages in order as in lockstep, but fuses frames into a map of its own
+// (service::LiveIngest) and never plans; its planner thread owns the service::PlanningSession and
+// runs rounds: hand over every frame fused since the last round (copy the changed voxels, update
+// the frontiers), then the policy step at the live clock, then the trajectory / status
+// notifications (session_modes.h). A frame fused while a plan runs waits for the next round, so
+// frames are never skipped; a round asked for while one is waiting is merged into it (a round
+// always takes all fused frames). Queries of the planner's state (frontiers.get, stats) go worker
+// -> planner thread, so they see every frame sent before them. The few session fields both
+// threads use are under shared_mu.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "faep/service/live_ingest.h"
+#include "faep/service/planning_session.h"
+#include "recorder.h"
+
+namespace faep::server {
+
+class Connection;
+
+// A session: a PlanningSession driven by its own worker thread, in message order; in live mode
+// the PlanningSession belongs to the planner thread and the worker fuses frames into `ingest`.
+class Session {
+ public:
+  std::string id;
+  std::string mode;  // live | lockstep
+  std::string planner_name;
+  std::weak_ptr<Connection> owner;
+  std::unique_ptr<service::PlanningSession> planning;
+  // Live mode only (null in lockstep): the map the worker fuses frames into.
+  std::unique_ptr<service::LiveIngest> ingest;
+  std::unique_ptr<Recorder> recorder;
+  double sample_rate_hz = 20.0;
+  double status_interval_s = 1.0;
+  // session.create's params (JSON text), kept for snapshots (a restore rebuilds the session from them).
+  std::string create_params_json;
+  // Crash safety (empty path: off). Only the worker thread writes snapshots (snapshot_store.h).
+  std::string snapshot_path;
+  double snapshot_interval_s = 1.0;
+  std::atomic<bool> dirty{false};  // changed since the last snapshot
+  std::chrono::steady_clock::time_point last_snapshot = std::chrono::steady_clock::now();
+  // Guarded by Server::Impl::mu: no live connection owns the session (restored, or its connection
+  // vanished); since when.
+  bool detached = false;
+  std::chrono::steady_clock::time_point detached_since;
+
+  // Worker-thread state. In live mode the planner thread uses it too: then every access is under
+  // shared_mu (in lockstep only the worker touches it).
+  std::mutex shared_mu;
+  bool exploring = false;
+  bool finished = false;
+  std::string termination, termination_detail;
+  int64_t next_traj_id = 1;
+  double next_status_stamp = 0.0;
+  double last_stamp = 0.0;
+  std::chrono::steady_clock::time_point odom_wall;
+  bool have_odom = false;
+  // Live mode (shared_mu): the last odometry (lockstep hands it to the PlanningSession at once),
+  // and what the planner thread published after its last round.
+  planner::VehicleState odom;
+  service::PolicySnapshot policy;
+  int planner_frontiers = 0;  // the planner's frontier count
+  int planner_frames = 0;     // frames in the planner's map
+
+  // Shared with the connection thread.
+  std::atomic<int> frames{0};
+  std::atomic<int> replans{0};
+  std::atomic<bool> exploring_flag{false};
+
+  void startWorker();
+  // Live mode: the planner thread (see the top of this file).
+  void startPlanner();
+  // Live mode: asks the planner thread for a round; a round already waiting is replaced.
+  void requestRound(std::function<void()> round);
+  // Live mode: a task for the planner thread (queries of the planner's state), run in order and
+  // before the next round.
+  void postPlanner(std::function<void()> task);
+  void post(std::function<void()> task);
+  size_t queueDepth();
+  // Stops after the task being run; queued tasks are dropped. With final_snapshot the worker
+  // writes a last snapshot before it ends (graceful stop); otherwise the snapshot file is removed
+  // (the session is closed for good).
+  // The planner thread (live) stops first, after its current round or task.
+  void shutdown(bool final_snapshot = false);
+  ~Session();
+
+ private:
+  void loop();
+  void plannerLoop();
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<std::function<void()>> tasks_;
+  bool stop_ = false;
+  bool final_snapshot_ = false;
+  std::thread worker_;
+  // Live mode: the planner thread, its tasks and the waiting round.
+  std::mutex pmu_;
+  std::condition_variable pcv_;
+  std::deque<std::function<void()>> ptasks_;
+  std::function<void()> round_;
+  bool pstop_ = false;
+  std::thread planner_;
+};
+
+}  // namespace faep::server
