@@ -91,6 +91,7 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("b_min_z_m", c.b_min_z_m);
   b("d_thr_m", c.d_thr_m);
   b("h_max_m", c.h_max_m);
+  b("bottom_ray_pass_start_free", c.bottom_ray_pass_start_free);
   b("min_candidate_dist_m", c.min_candidate_dist_m);
   b("refine_local", c.refine_local);
   b("refined_num", c.refined_num);
@@ -156,6 +157,7 @@ void bindMotion(B& b, planner::MotionConfig& c) {
   b("max_goal_distance_m", c.max_goal_distance_m);
   b("far_goal_search", c.far_goal_search);
   b("short_path_m", c.short_path_m);
+  b("guided_short_paths", c.guided_short_paths);
   b("guide_step_voxels", c.guide_step_voxels);
   b("knot_span_s", c.knot_span_s);
   b.section("kino", [&](B& s) { bindKino(s, c.kino); });

@@ -94,8 +94,25 @@ TEST_F(BottomRayTest, ClosedPocketGivesItsDepth) {
   // The box boundary stops the ray: in the unknown part (x = 4.05), from y = 4.05 towards y = 6
   // the first sample outside the box is 2.0 m along.
   EXPECT_NEAR(bottomRayDepth(*map_, Vec3(4.05, 2.05, 1.05), Vec3(4.05, 4.05, 1.05), 3.0), 2.0, 1e-6);
-  // A free voxel right behind the mean stops the ray after one step.
-  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 0.1, 1e-6);
+  // From a mean inside the known free part (x = 1.05) towards +y: the free voxels before any
+  // unknown one are passed, and the box face at y = 6 stops the ray 2.0 m along. The literal
+  // reading (pass_start_free off) stops at the first free voxel, after one step.
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0), 2.0, 1e-6);
+  EXPECT_NEAR(bottomRayDepth(*map_, Vec3(1.05, 2.05, 1.05), Vec3(1.05, 4.05, 1.05), 3.0, false), 0.1, 1e-6);
+}
+
+TEST_F(BottomRayTest, ObliqueRayPassesTheFrontiersOwnFreeCells) {
+  // Known free up to x = 3.05 (the frontier at x = 3.05), unknown beyond, a back wall at x = 4.05.
+  // Viewpoint (2.05, 1.05), mean (3.05, 3.05): direction (1, 2) / sqrt(5), 26.6 deg to the
+  // frontier plane, so the first sample (3.095, 3.139) is the free voxel beside the mean's. Passing
+  // the start's free cells, it crosses unknown x = 3.1-4.0; in 0.1 m steps the first sample with
+  // x >= 4.0 (the wall) is step 22 (x = 3.05 + 2.2 / sqrt(5) = 4.034): h = 2.2 m. The literal
+  // reading stops at the first sample, h = 0.1 m (the full small-area bonus for an oblique view).
+  set(Vec3(0.05, 0.05, 0.05), Vec3(3.05, 5.95, 1.95), Occupancy::kFree);
+  set(Vec3(4.05, 0.05, 0.05), Vec3(4.05, 5.95, 1.95), Occupancy::kOccupied);
+  const Vec3 vp(2.05, 1.05, 1.05), mean(3.05, 3.05, 1.05);
+  EXPECT_NEAR(bottomRayDepth(*map_, vp, mean, 3.0), 2.2, 1e-6);
+  EXPECT_NEAR(bottomRayDepth(*map_, vp, mean, 3.0, false), 0.1, 1e-6);
 }
 
 TEST(CostTerms, PublicCodeEdgeTermOnTheOfficeBox) {

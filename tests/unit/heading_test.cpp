@@ -252,3 +252,44 @@ TEST(Heading, LongLookAheadPlanMatchesTheDenseSolve) {
   EXPECT_NEAR(pulled.yaw.evaluate(15.0)(0), 0.3, 0.02);
   EXPECT_GT(pulled.yaw.evaluate(30.0)(0), 0.8);
 }
+
+TEST(Heading, EquationTenByHand) {
+  // FAEP Eq. (10) without active feasibility terms: 0 -> 1 rad over 4 s (mean rate 0.25 rad/s,
+  // far below 1 rad/s), at rest at both ends. Start and end carry the same weight, so the
+  // solution is point-symmetric about (T/2, 0.5): yaw(2 s) = 0.5, yaw(t) + yaw(4 - t) = 1; the
+  // soft ends hold within 1e-2 rad of 0 and 1 with zero rates.
+  HeadingConfig cfg;
+  const YawPlan p = planYaw(0.0, 1.0, 4.0, cfg);
+  ASSERT_TRUE(p.ok()) << p.message;
+  const auto rate = p.yaw.derivative();
+  EXPECT_NEAR(p.yaw.evaluate(2.0)(0), 0.5, 1e-9);
+  EXPECT_NEAR(p.yaw.evaluate(1.0)(0) + p.yaw.evaluate(3.0)(0), 1.0, 1e-9);
+  EXPECT_NEAR(p.yaw.evaluate(0.0)(0), 0.0, 1e-2);
+  EXPECT_NEAR(p.yaw.evaluate(4.0)(0), 1.0, 1e-2);
+  EXPECT_NEAR(rate.evaluate(0.0)(0), 0.0, 1e-2);
+  EXPECT_NEAR(rate.evaluate(4.0)(0), 0.0, 1e-2);
+  // The same yaw at both ends: every term is zero at q = const, the unique minimum.
+  const YawPlan flat = planYaw(0.7, 0.7, 2.0, cfg);
+  ASSERT_TRUE(flat.ok());
+  for (int i = 0; i < flat.yaw.controlPoints().cols(); ++i) EXPECT_NEAR(flat.yaw.controlPoints()(0, i), 0.7, 1e-9);
+  // The gamma4 term: pi rad in 2 s needs 1.57 rad/s on average, above the 1 rad/s limit. The
+  // rate control points are pulled to the limit shrunk by the margin (0.95 rad/s) where they
+  // would exceed it; the hinge is soft, so they may end a little above, well under the mean.
+  const YawPlan fast = planYaw(0.0, M_PI - 1e-3, 2.0, cfg);
+  ASSERT_TRUE(fast.ok());
+  const Eigen::MatrixXd& q = fast.yaw.controlPoints();
+  double peak = 0.0;
+  for (int i = 0; i + 1 < q.cols(); ++i) peak = std::max(peak, std::fabs(q(0, i + 1) - q(0, i)) / fast.yaw.knotSpanS());
+  EXPECT_LT(peak, 1.4);
+  const HeadingConfig no_feasi = [] {
+    HeadingConfig c;
+    c.gamma_feasi = 0.0;
+    return c;
+  }();
+  const YawPlan free_fast = planYaw(0.0, M_PI - 1e-3, 2.0, no_feasi);
+  ASSERT_TRUE(free_fast.ok());
+  const Eigen::MatrixXd& q2 = free_fast.yaw.controlPoints();
+  double peak2 = 0.0;
+  for (int i = 0; i + 1 < q2.cols(); ++i) peak2 = std::max(peak2, std::fabs(q2(0, i + 1) - q2(0, i)) / free_fast.yaw.knotSpanS());
+  EXPECT_GT(peak2, peak + 0.1);  // without gamma4 the peak rate is higher
+}

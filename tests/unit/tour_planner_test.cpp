@@ -96,6 +96,30 @@ TEST_F(TourPlannerTest, PublicCodeRulesReplaceTheEquationTwoTerms) {
   }
 }
 
+TEST_F(TourPlannerTest, PairCostAndFreeReturnByHand) {
+  // FAEP Eq. (5): M(k1, k2) = M(k2, k1) = t_lb(V_k1, V_k2), no consistency term (v = 0). In the
+  // known free part, (1, 4, 1) and (3, 4, 1) see each other: length 2 m at 2 m/s = 1.0 s.
+  TourPlanner tour(TourConfig{}, 2.0, 1.0, /*faep_terms=*/true);
+  const Vec3 a(1, 4, 1), b(3, 4, 1);
+  EXPECT_NEAR(tour.viewpointCost(*map_, a, 0.0, Vec3::Zero(), b, 0.5), 1.0, 1e-9);   // yaw 0.5 s < 1.0 s
+  EXPECT_NEAR(tour.viewpointCost(*map_, a, 0.0, Vec3::Zero(), b, 2.0), 2.0, 1e-9);   // yaw 2 rad at 1 rad/s
+  EXPECT_NEAR(tour.viewpointCost(*map_, b, 2.0, Vec3::Zero(), a, 0.0), 2.0, 1e-9);   // symmetric
+  EXPECT_NEAR(tour.viewpointCost(*map_, a, 3.0, Vec3::Zero(), b, -3.0), 1.0, 1e-9);  // 0.28 rad the short way
+  // The matrix block holds exactly these costs between the clusters' top viewpoints, both ways.
+  tour.updateCosts(*map_, *finder_);
+  std::vector<const faep::frontier::Frontier*> clusters;
+  for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
+  ASSERT_GE(clusters.size(), 2u);
+  const Eigen::MatrixXd m = tour.costMatrix(*map_, clusters, TourState{Vec3(1, 4, 1), Vec3(1, 0, 0), 0.0});
+  const auto& va = clusters[0]->viewpoints.front();
+  const auto& vb = clusters[1]->viewpoints.front();
+  const double ab = tour.viewpointCost(*map_, va.p_W, va.yaw_rad, Vec3::Zero(), vb.p_W, vb.yaw_rad);
+  EXPECT_NEAR(m(1, 2), ab, 1e-9);  // FAEP Eq. (5)
+  EXPECT_NEAR(m(2, 1), ab, 1e-9);
+  // FAEP Eq. (6): M(k, 0) = 0 for every k, the current state's row included (an open tour).
+  for (int k = 0; k < m.rows(); ++k) EXPECT_EQ(m(k, 0), 0.0);
+}
+
 TEST_F(TourPlannerTest, PlanPicksAReachableViewpoint) {
   TourPlanner tour(TourConfig{}, 2.0, 1.0, true);
   tour.updateCosts(*map_, *finder_);

@@ -120,7 +120,9 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   motion::UniformBspline initial;
   const double guide_len = motion::pathLength(guide);
   bool have_initial = false;
-  if (guide_len >= config.short_path_m && (config.far_goal_search || !far_goal)) {
+  // FAEP's guided search takes short paths too (its d_e < 3 m rule gives the direct solution).
+  const bool search_short = config.guided_search && config.guided_short_paths && guide_len > 1e-3;
+  if ((guide_len >= config.short_path_m || search_short) && (config.far_goal_search || !far_goal)) {
     motion::KinoResult kino;
     if (config.guided_search) {
       kino = motion::planGuidedKinodynamic(env, req.p_W, req.v_W, req.a_W, goal, Vec3::Zero(), guide, config.kino);

@@ -2,6 +2,8 @@
 #include "faep/planner/planner.h"
 
 #include <algorithm>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 #include "faep/planner/classic_planner.h"
@@ -99,9 +101,65 @@ const char* toString(PlanStatus s) {
 
 std::vector<std::string> plannerNames() { return {"classic", "fuel", "faep", "nbvp", "aeplanner"}; }
 
+namespace {
+std::mutex& factoryMutex() {
+  static std::mutex m;
+  return m;
+}
+std::map<std::string, PlannerFactory>& factories() {
+  static std::map<std::string, PlannerFactory> f;
+  return f;
+}
+}  // namespace
+
+void registerPlannerFactory(const std::string& name, PlannerFactory factory) {
+  std::lock_guard<std::mutex> lock(factoryMutex());
+  factories()[name] = std::move(factory);
+}
+
+void unregisterPlannerFactory(const std::string& name) {
+  std::lock_guard<std::mutex> lock(factoryMutex());
+  factories().erase(name);
+}
+
+MotionRequest startRequest(const VehicleState& state, const Trajectory* current, double offset_s) {
+  MotionRequest req;
+  req.start_time_s = state.t_s + offset_s;
+  req.p_W = state.p_W;
+  req.v_W = state.v_W;
+  req.a_W = state.a_W;
+  req.yaw_rad = state.yaw_rad;
+  req.yaw_rate_radps = state.yaw_rate_radps;
+  if (current == nullptr) return req;
+  const double t_start = state.t_s + offset_s;
+  if (t_start < current->endTimeS()) {
+    const TrajectoryPoint s = current->sample(t_start);
+    req.start_time_s = t_start;
+    req.p_W = s.p_W;
+    req.v_W = s.v_W;
+    req.a_W = s.a_W;
+    req.yaw_rad = s.yaw_rad;
+    req.yaw_rate_radps = s.yaw_rate_radps;
+  } else {
+    const TrajectoryPoint s = current->sample(current->endTimeS());
+    req.start_time_s = std::max(t_start, current->endTimeS());
+    req.p_W = s.p_W;
+    req.v_W = Vec3::Zero();
+    req.a_W = Vec3::Zero();
+    req.yaw_rad = s.yaw_rad;
+    req.yaw_rate_radps = 0.0;
+  }
+  return req;
+}
+
 std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
                                                 const sensing::FovModel& fov, std::string* why) {
   if (!config.IsValid(why)) return nullptr;
+  {
+    std::lock_guard<std::mutex> lock(factoryMutex());
+    const auto it = factories().find(name);
+    if (it != factories().end()) return it->second(config, fov);
+  }
   if (name == "classic") return std::make_unique<ClassicPlanner>(config, fov);
   if (name == "fuel") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFuel, config, fov);
   if (name == "faep") return std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFaep, config, fov);

@@ -4,6 +4,7 @@
 #include "faep/tour/cost_terms.h"
 
 #include <cmath>
+#include <set>
 
 namespace faep::planner {
 
@@ -83,6 +84,28 @@ bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const Veh
   return false;
 }
 
+std::vector<heading::Viewpoint> TourExplorationPlanner::headingViewpoints(const map::OccupancyMap& map,
+                                                                         const tour::TourDecision& d,
+                                                                         const Vec3& p0_W) const {
+  std::vector<heading::Viewpoint> vps{{d.next.p_W, d.next.yaw_rad}};  // V_n counts (Algorithm 1)
+  std::set<uint64_t> seen{d.target_uid};
+  auto add = [&](const frontier::Frontier* f, const frontier::Viewpoint& vp) {
+    if (f == nullptr || !seen.insert(f->uid).second) return;  // each cluster once
+    if (config_.heading_small_area_only) {
+      if ((vp.p_W - p0_W).norm() >= config_.heading.local_radius_m) return;  // not local anyway
+      if (tour::bottomRayDepth(map, vp.p_W, f->mean_W, config_.tour.h_max_m, config_.tour.bottom_ray_pass_start_free) >=
+          config_.tour.h_max_m)  // FAEP Eq. (2) h_k: not a small area
+        return;
+    }
+    vps.push_back({vp.p_W, vp.yaw_rad});
+  };
+  // Refined viewpoints first (the local part of the tour), then each other cluster's best one.
+  for (size_t i = 1; i < d.refined.size() && i < d.order.size(); ++i) add(finder_.find(d.order[i]), d.refined[i]);
+  for (const auto& f : finder_.frontiers())
+    if (!f.viewpoints.empty()) add(&f, f.viewpoints.front());
+  return vps;
+}
+
 PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const VehicleState& state,
                                         const Trajectory* current) {
   PlanResult result;
@@ -95,37 +118,8 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
     result.message = "no frontier with a viewpoint left";
     return result;
   }
-  // Start point: on the current trajectory, ahead by the start offset (FUEL: 0.2 s; FAEP: Eq. (15)),
-  // unless the trajectory ends before that.
-  // From rest (no trajectory, or past its end) the vehicle holds its state, so the plan may start at
-  // the same offset: planning time then delays it instead of making it late.
-  MotionRequest req;
-  req.start_time_s = state.t_s + startOffsetS();
-  req.p_W = state.p_W;
-  req.v_W = state.v_W;
-  req.a_W = state.a_W;
-  req.yaw_rad = state.yaw_rad;
-  req.yaw_rate_radps = state.yaw_rate_radps;
-  if (current != nullptr) {
-    const double t_start = state.t_s + startOffsetS();
-    if (t_start < current->endTimeS()) {
-      const TrajectoryPoint s = current->sample(t_start);
-      req.start_time_s = t_start;
-      req.p_W = s.p_W;
-      req.v_W = s.v_W;
-      req.a_W = s.a_W;
-      req.yaw_rad = s.yaw_rad;
-      req.yaw_rate_radps = s.yaw_rate_radps;
-    } else {
-      const TrajectoryPoint s = current->sample(current->endTimeS());
-      req.start_time_s = std::max(state.t_s + startOffsetS(), current->endTimeS());
-      req.p_W = s.p_W;
-      req.v_W = Vec3::Zero();
-      req.a_W = Vec3::Zero();
-      req.yaw_rad = s.yaw_rad;
-      req.yaw_rate_radps = 0.0;
-    }
-  }
+  // Start point: on the current trajectory, ahead by the start offset (FUEL: 0.2 s; FAEP: Eq. (15)).
+  MotionRequest req = startRequest(state, current, startOffsetS());
 
   const tour::TourDecision d = tour_.plan(map, finder_, {req.p_W, req.v_W, req.yaw_rad});
   for (const auto& [k, v] : d.stage_ms) result.stage_ms[k] = v;
@@ -145,20 +139,8 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
   req.goal_W = d.next.p_W;
   req.goal_yaw_rad = d.next.yaw_rad;
   req.two_stage_heading = config_.heading_two_stage;
-  if (req.two_stage_heading) {
-    // Candidates for ViewpointsInLocal: the other refined viewpoints and each cluster's best one
-    // (with heading_small_area_only, those of small-area clusters only).
-    auto wanted = [&](const frontier::Frontier* f, const frontier::Viewpoint& vp) {
-      if (f == nullptr || f->uid == d.target_uid) return false;
-      if (!config_.heading_small_area_only) return true;
-      if ((vp.p_W - req.p_W).norm() >= config_.heading.local_radius_m) return false;  // not local anyway
-      return tour::bottomRayDepth(map, vp.p_W, f->mean_W, config_.tour.h_max_m) < config_.tour.h_max_m;  // FAEP Eq. (2) h_k
-    };
-    for (size_t i = 1; i < d.refined.size() && i < d.order.size(); ++i)
-      if (wanted(finder_.find(d.order[i]), d.refined[i])) req.nearby_viewpoints.push_back({d.refined[i].p_W, d.refined[i].yaw_rad});
-    for (const auto& f : finder_.frontiers())
-      if (wanted(&f, f.viewpoints.front())) req.nearby_viewpoints.push_back({f.viewpoints.front().p_W, f.viewpoints.front().yaw_rad});
-  }
+  if (req.two_stage_heading) req.nearby_viewpoints = headingViewpoints(map, d, req.p_W);
+  last_heading_viewpoints_ = req.nearby_viewpoints;
   const motion::MapEnv env(map);
   MotionOutcome m = planMotion(map, env, req, config_.motion, config_.astar, config_.heading);
   for (const auto& [k, v] : m.stage_ms) result.stage_ms[k] = v;

@@ -39,18 +39,26 @@ double edgeDistance(const Vec3& mean_W, const Box3& box, const Vec3& b_min_m) {
 }
 
 // FAEP §III-A, "Bottom Ray"
-double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W, double h_max_m) {
+double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W, double h_max_m,
+                      bool pass_start_free) {
   Vec3 dir = mean_W - viewpoint_W;
   if (dir.norm() < 1e-9) return h_max_m;
   dir.normalize();
   const double step = map.resolution();
   const Vec3i start = map.worldToIndex(mean_W);
+  bool in_start_free = pass_start_free;  // still on the frontier's own free cells
   for (double h = step; h <= h_max_m + 1e-9; h += step) {
     const Vec3 p = mean_W + h * dir;
     if (!map.isInBox(p)) return std::min(h, h_max_m);
     const Vec3i idx = map.worldToIndex(p);
     if (idx == start) continue;
-    if (map.occupancy(idx) != map::Occupancy::kUnknown) return h;
+    const map::Occupancy occ = map.occupancy(idx);
+    if (occ == map::Occupancy::kUnknown) {
+      in_start_free = false;
+      continue;
+    }
+    if (occ == map::Occupancy::kFree && in_start_free) continue;
+    return h;
   }
   return h_max_m;
 }

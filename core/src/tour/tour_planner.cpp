@@ -129,7 +129,7 @@ double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::
   if (faep_terms_ && config_.edge_priority)
     d_kmin = edgeDistance(f.mean_W, map.explorationBox(), Vec3(config_.b_min_xy_m, config_.b_min_xy_m, config_.b_min_z_m));
   if (faep_terms_ && config_.small_area_priority && (vp.p_W - state.p_W).norm() < config_.d_thr_m)
-    h_k = bottomRayDepth(map, vp.p_W, f.mean_W, config_.h_max_m);
+    h_k = bottomRayDepth(map, vp.p_W, f.mean_W, config_.h_max_m, config_.bottom_ray_pass_start_free);
   // FAEP Eq. (2), its t_lb + w_c c_c given as `flight` (c_c = 0 here); with both FAEP terms off
   // this is FUEL's row.
   return firstRowCost(flight, 0.0, d_kmin, h_k, config_.h_max_m, config_.w_c, config_.w_b, config_.w_f);

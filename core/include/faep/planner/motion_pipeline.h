@@ -31,6 +31,10 @@ struct MotionConfig {
   // Below this guide length the initial trajectory comes straight from the guide path, without a
   // kinodynamic search (FUEL: 1.5 m) (m).
   double short_path_m = 1.5;
+  // With guided_search, guide paths shorter than short_path_m also go to the guided search, whose
+  // direct Eq. (11)-(13) solution the paper uses for d_e < 3 m (off: the public FAEP code's and
+  // FUEL's polyline initial guess below 1.5 m).
+  bool guided_short_paths = true;
   // The guide path's A* first searches a lattice of this many voxels (FUEL's A* uses 0.2 m, i.e. 2
   // at 0.1 m; a 3-D search at full resolution expanded ~20k nodes for a 10 m path in the maze),
   // and again at astar.step_voxels when that finds no path (narrow passages).

@@ -2,6 +2,7 @@
 // and the configuration shared by them.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -179,6 +180,16 @@ class ExplorationPlanner {
 
 // Planner names known to makePlanner().
 std::vector<std::string> plannerNames();
+// A planner made by a factory registered under a name, which makePlanner() then knows (the
+// oracle registers its precomputed tour so the simulator flies it like any planner). Thread-safe;
+// registering a name again replaces its factory.
+using PlannerFactory = std::function<std::unique_ptr<ExplorationPlanner>(const PlannerConfig&, const sensing::FovModel&)>;
+void registerPlannerFactory(const std::string& name, PlannerFactory factory);
+void unregisterPlannerFactory(const std::string& name);
+// The start of a plan: ahead of the vehicle by offset_s on the trajectory being flown, or, from
+// rest or past its end, the held state, delayed by the same offset (planning time then delays
+// the start instead of making the plan late). Fills start_time_s, p, v, a, yaw and yaw rate.
+MotionRequest startRequest(const VehicleState& state, const Trajectory* current, double offset_s);
 // Creates a planner by name; null with a message listing the names when unknown.
 std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
                                                 const sensing::FovModel& fov, std::string* why);

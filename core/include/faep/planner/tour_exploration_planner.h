@@ -4,6 +4,7 @@
 // policy (FUEL's thresholds or FAEP's adaptive dynamic start).
 #pragma once
 
+#include "faep/heading/yaw_planner.h"
 #include "faep/planner/planner.h"
 #include "faep/tour/tour_planner.h"
 
@@ -33,6 +34,15 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
   const tour::TourPlanner& tour() const { return tour_; }
   const PlannerConfig& config() const { return config_; }
+  // Algorithm 1's VPs, the list ViewpointsInLocal counts in: V_n (d.next) first, then one
+  // viewpoint per other cluster, each cluster once (its refined viewpoint when the local
+  // refinement placed one, else its best); with heading_small_area_only, only clusters within
+  // heading.local_radius_m of p0 whose bottom ray is shorter than tour.h_max_m. plan() passes
+  // this list to the motion stage.
+  std::vector<heading::Viewpoint> headingViewpoints(const map::OccupancyMap& map, const tour::TourDecision& d,
+                                                    const Vec3& p0_W) const;
+  // The list the last plan() passed to ViewpointsInLocal (empty without the two-stage heading).
+  const std::vector<heading::Viewpoint>& lastHeadingViewpoints() const { return last_heading_viewpoints_; }
 
  private:
   double startOffsetS() const;
@@ -47,6 +57,7 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   Box3 pending_box_W_ = Box3::Empty();  // map changes not yet seen by the frontier structure
   uint64_t target_uid_ = 0;
   double last_planning_time_s_ = 0.0;
+  std::vector<heading::Viewpoint> last_heading_viewpoints_;
 };
 
 }  // namespace faep::planner

@@ -29,7 +29,12 @@ double edgeDistance(const Vec3& mean_W, const Box3& box, const Vec3& b_min_m);
 // FAEP's bottom ray (§III-A): march from the cluster mean p_ka along (p_ka - p_k) at map
 // resolution; stop at the first known voxel (occupied or free), at the exploration box boundary,
 // or at h_max_m. Returns h_k = |p_kc - p_ka|, the distance from the mean to that bottom point.
-double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W, double h_max_m);
+// pass_start_free: the free voxels the ray meets before its first unknown one (the frontier's own
+// free cells, which an oblique ray runs along) do not stop it; only occupied voxels and the box do
+// until it has crossed unknown space. Off, the literal reading: an oblique ray stops after one
+// step with h_k = resolution, the full small-area bonus.
+double bottomRayDepth(const map::OccupancyMap& map, const Vec3& viewpoint_W, const Vec3& mean_W, double h_max_m,
+                      bool pass_start_free = true);
 
 // FAEP Eq. (2), row 0 of the matrix: M(0, k) = t_lb + w_c c_c + w_b d_kmin - w_f (h_max - h_k).
 double firstRowCost(double t_lb_s, double c_c_rad, double d_kmin_m, double h_k_m, double h_max_m, double w_c,

@@ -29,11 +29,15 @@ struct TourConfig {
   // FUEL's code form of the flight-level cost (consistencyInsideMax) in row 0 and in the local
   // refinement's first layer, instead of the papers' t_lb + w_c c_c.
   bool consistency_inside_max = false;
-  // FAEP Eq. (1): an axis whose box range is below B_min is left out of d_kmin. The paper uses
-  // three times the sensor's reach per axis: 3 x 4.5 m horizontally, and vertically 3 x the
-  // camera's vertical reach at max range (4.5 m x sin 30 deg = 2.25 m) (m).
-  double b_min_xy_m = 13.5;
-  double b_min_z_m = 6.75;
+  // FAEP Eq. (1): an axis whose box range is below B_min is left out of d_kmin. The paper states
+  // B_min = (15, 15, 10) m ("three times the sensor's maximum range on each axis"); 3 x 4.5 m =
+  // 13.5 m and 3 x the camera's vertical reach (6.75 m) are the values that sentence derives.
+  // On the scenes here both leave out z (2-3 m high) and keep x and y (m).
+  double b_min_xy_m = 15.0;
+  double b_min_z_m = 10.0;
+  // Bottom ray (bottomRayDepth): the frontier's own free cells at the ray's start do not stop it
+  // (off: the first free voxel does, so an oblique ray gets h_k = 0.1 m).
+  bool bottom_ray_pass_start_free = true;
   // Bottom ray: only viewpoints closer than d_thr_m to the vehicle get one; rays stop at h_max_m.
   // The paper leaves both open; 3 m each matches the public FAEP code's 3 m "near" band and its
   // 2.9 m march, and keeps the bonus local: a pocket the camera cannot see into from 3 m away
