@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <map>
@@ -21,6 +22,7 @@
 #include "commands.h"
 #include "faep/common/statistics.h"
 #include "faep/proto/config_json.h"
+#include "oracle_run.h"
 #include "report_files.h"
 #include "run_setup.h"
 
@@ -74,6 +76,8 @@ struct JobResult {
   std::string error;
   std::string dir;
   sim::RunReport report;  // flown and progress kept for the page
+  nlohmann::json time_split;                          // timeSplitJson of the full flown record
+  nlohmann::json oracle = nlohmann::json::object();   // the oracle's report fields (oracle runs)
   std::string grid;       // top-down map
   int nx = 0, ny = 0;
   double res = 0.1;
@@ -129,27 +133,45 @@ class ProgressLine {
   std::vector<std::string> running_;
 };
 
-JobResult runJob(const Job& job, const BenchArgs& args, const sim::RunConfig& base_config, const std::string& dir) {
+// The oracle's planner name in --planners: the full-knowledge tour (faep oracle), flown after the
+// other runs, to FAEP's median final coverage ratio on the scene.
+constexpr const char* kOracle = "oracle";
+
+JobResult runJob(const Job& job, const BenchArgs& args, const sim::RunConfig& base_config, const std::string& dir,
+                 double oracle_target) {
   JobResult r;
   r.dir = dir;
   try {
     sim::RunConfig config = base_config;
     sim::RunOptions options;
-    options.planner = resolvePlannerName(job.planner, &config);
+    const bool oracle = job.planner == kOracle;
+    options.planner = oracle ? "faep" : resolvePlannerName(job.planner, &config);
     options.seed = static_cast<uint64_t>(job.seed);
     options.time_limit_s = args.time_limit_s;
     parseComputeTime(args.compute_time, &options);
     config.planner.nbvp.seed = job.seed;
     const sim::Scene scene = loadSceneOrThrow(job.scene_arg, config, options.seed);
-    sim::Explorer explorer(scene, config, options);
-    std::string why;
-    if (!explorer.init(&why)) throw CommandError(why);
-    r.report = explorer.run();
-    r.report.planner = job.planner;
-    writeRunFiles(dir, r.report, explorer.map(), proto::configToJson(config).dump());
-    r.grid = topDownGrid(explorer.map(), &r.nx, &r.ny);
-    r.res = explorer.map().resolution();
-    r.box = explorer.map().explorationBox();
+    if (oracle) {
+      OracleRunResult o = runOracle(scene, config, options, oracle_target, dir);
+      r.report = std::move(o.report);
+      r.oracle = o.extra;
+      r.grid = o.grid;
+      r.nx = o.nx;
+      r.ny = o.ny;
+      r.res = o.res;
+      r.box = o.box;
+    } else {
+      sim::Explorer explorer(scene, config, options);
+      std::string why;
+      if (!explorer.init(&why)) throw CommandError(why);
+      r.report = explorer.run();
+      r.report.planner = job.planner;
+      writeRunFiles(dir, r.report, explorer.map(), proto::configToJson(config).dump());
+      r.grid = topDownGrid(explorer.map(), &r.nx, &r.ny);
+      r.res = explorer.map().resolution();
+      r.box = explorer.map().explorationBox();
+    }
+    r.time_split = timeSplitJson(r.report);
     r.ok = true;
   } catch (const std::exception& e) {
     r.error = e.what();
@@ -174,6 +196,8 @@ void writeRunCache(const JobResult& r, const json& key) {
   const json doc = {{"format", "faep-bench-run/1"},
                     {"key", key},
                     {"report", proto::reportToJson(r.report)},
+                    {"time_split", r.time_split},
+                    {"oracle", r.oracle},
                     {"progress", progress},
                     {"flown", flown},
                     {"grid", {{"nx", r.nx}, {"ny", r.ny}, {"res", r.res}, {"cells", r.grid}}},
@@ -210,6 +234,8 @@ bool readRunCache(const std::string& dir, const json& key, JobResult* r, std::st
       return false;
     }
     r->report = proto::reportFromJson(doc.at("report"));
+    r->time_split = doc.at("time_split");
+    r->oracle = doc.at("oracle");
     for (const auto& p : doc.at("progress")) {
       sim::ProgressSample s;
       s.t_s = p.at(0).get<double>();
@@ -272,6 +298,29 @@ struct Group {
   }
 };
 
+// Per scene: the oracle's average flown time (scenes without an oracle run are absent).
+std::map<std::string, double> oracleTimes(const std::vector<Group>& groups) {
+  std::map<std::string, double> t;
+  for (const Group& g : groups)
+    if (g.method == kOracle) t[g.scene] = summarize(g.values(&sim::RunReport::exploration_time_s)).mean;
+  return t;
+}
+
+// oracle_ratio: the group's average exploration time over the oracle's on its scene; NaN without one.
+double oracleRatio(const Group& g, const std::map<std::string, double>& oracle_s) {
+  const auto it = oracle_s.find(g.scene);
+  if (it == oracle_s.end() || !(it->second > 0)) return std::nan("");
+  return summarize(g.values(&sim::RunReport::exploration_time_s)).mean / it->second;
+}
+
+// The oracle runs' values of one report field (viewpoint_count, tour_lower_bound_s, ...).
+std::vector<double> oracleValues(const Group& g, const char* key) {
+  std::vector<double> v;
+  for (const auto* r : g.runs)
+    if (r->oracle.contains(key)) v.push_back(r->oracle[key].get<double>());
+  return v;
+}
+
 json statsJson(const SummaryStats& s) {
   return {{"avg", s.mean}, {"std", s.std_dev}, {"max", s.max}, {"min", s.min}, {"n", s.count}};
 }
@@ -286,15 +335,21 @@ void writeTables(const std::string& out, const std::vector<Group>& groups, const
      << "Coverage (m³) = explored_volume_m3; coverage ratio = known fraction of the observable voxels; stops = "
      << "times the vehicle stood still (< 0.1 m/s) for more than 0.5 s (mean per run); collisions = total.\n\n";
   md << "| Scene | Method | Time Avg | Time Std | Time Max | Time Min | Dist Avg | Dist Std | Dist Max | Dist Min | "
-        "Cov m³ Avg | Cov m³ Std | Cov m³ Max | Cov m³ Min | Cov ratio Avg | Stops Avg | Collisions | Terminations |\n";
+        "Cov m³ Avg | Cov m³ Std | Cov m³ Max | Cov m³ Min | Cov ratio Avg | Stops Avg | Collisions | Terminations | "
+        "Oracle ratio |\n";
   md << "|---|---|";
-  for (int i = 0; i < 16; ++i) md << "---:|";
+  for (int i = 0; i < 17; ++i) md << "---:|";
   md << "\n";
   std::ofstream csv(out + "/table.csv");
   if (!csv) throw CommandError("cannot write '" + out + "/table.csv'");
   csv << "scene,method,runs,time_avg_s,time_std_s,time_max_s,time_min_s,distance_avg_m,distance_std_m,distance_max_m,"
          "distance_min_m,coverage_avg_m3,coverage_std_m3,coverage_max_m3,coverage_min_m3,coverage_ratio_avg,"
-         "coverage_ratio_std,stops_avg,collisions_total,terminations\n";
+         "coverage_ratio_std,stops_avg,collisions_total,terminations,oracle_ratio\n";
+  const std::map<std::string, double> oracle_s = oracleTimes(groups);
+  auto ratioText = [&](const Group& g, int prec) {
+    const double r = oracleRatio(g, oracle_s);
+    return std::isnan(r) ? std::string() : fmt(r, prec);
+  };
   std::string last_scene;
   for (const Group& g : groups) {
     const SummaryStats t = summarize(g.values(&sim::RunReport::exploration_time_s));
@@ -306,13 +361,30 @@ void writeTables(const std::string& out, const std::vector<Group>& groups, const
     for (const SummaryStats* s : {&t, &d, &c})
       md << " | " << fmt(s->mean) << " | " << fmt(s->std_dev) << " | " << fmt(s->max) << " | " << fmt(s->min);
     md << " | " << fmt(cr.mean, 3) << " | " << fmt(st.mean) << " | " << g.collisions() << " | " << g.terminations()
-       << " |\n";
+       << " | " << ratioText(g, 2) << " |\n";
     csv << g.scene << "," << g.method << "," << g.runs.size();
     for (const SummaryStats* s : {&t, &d, &c})
       csv << "," << fmt(s->mean, 3) << "," << fmt(s->std_dev, 3) << "," << fmt(s->max, 3) << "," << fmt(s->min, 3);
     csv << "," << fmt(cr.mean, 4) << "," << fmt(cr.std_dev, 4) << "," << fmt(st.mean, 2) << "," << g.collisions()
-        << "," << g.terminations() << "\n";
+        << "," << g.terminations() << "," << ratioText(g, 4) << "\n";
     last_scene = g.scene;
+  }
+  if (!oracle_s.empty()) {
+    // The oracle per scene: flown time, the tour's lower bound, viewpoints, and each method's ratio.
+    md << "\nOracle (full-knowledge tour, `faep oracle`): averages over the seeds; ratio = method time / oracle time.\n\n"
+       << "| Scene | Oracle time (s) | Tour lower bound (s) | Viewpoints | Oracle cov ratio | Target cov ratio | Ratios |\n"
+       << "|---|---:|---:|---:|---:|---:|---|\n";
+    for (const Group& o : groups) {
+      if (o.method != kOracle) continue;
+      std::string ratios;
+      for (const Group& g : groups)
+        if (g.scene == o.scene && g.method != kOracle) ratios += (ratios.empty() ? "" : ", ") + g.method + " " + ratioText(g, 2);
+      md << "| " << o.scene << " | " << fmt(oracle_s.at(o.scene)) << " | "
+         << fmt(summarize(oracleValues(o, "tour_lower_bound_s")).mean) << " | "
+         << fmt(summarize(oracleValues(o, "viewpoint_count")).mean) << " | "
+         << fmt(summarize(o.values(&sim::RunReport::coverage_ratio)).mean, 3) << " | "
+         << fmt(summarize(oracleValues(o, "target_coverage")).mean, 3) << " | " << ratios << " |\n";
+    }
   }
   if (!skipped.empty()) {
     md << "\nSkipped scenes:\n";
@@ -356,11 +428,14 @@ void writeSummaryAndPage(const std::string& out, const std::vector<Group>& group
   summary["failed_runs"] = failed_j;
   json groups_j = json::array();
   json page_scenes = json::object();
+  const std::map<std::string, double> oracle_s = oracleTimes(groups);
   for (const Group& g : groups) {
     json runs = json::array();
     for (const auto* r : g.runs) {
       json rj = proto::reportToJson(r->report);
       rj["dir"] = r->dir;
+      rj["time_split"] = r->time_split;
+      for (const auto& [k, v] : r->oracle.items()) rj[k] = v;
       runs.push_back(rj);
     }
     groups_j.push_back({{"scene", g.scene},
@@ -374,6 +449,12 @@ void writeSummaryAndPage(const std::string& out, const std::vector<Group>& group
                         {"terminations", g.terminations()},
                         {"stage_ms", aggregateStages(g)},
                         {"runs", runs}});
+    const double ratio = oracleRatio(g, oracle_s);
+    groups_j.back()["oracle_ratio"] = std::isnan(ratio) ? json(nullptr) : json(ratio);
+    if (g.method == kOracle) {
+      groups_j.back()["tour_lower_bound_s"] = statsJson(summarize(oracleValues(g, "tour_lower_bound_s")));
+      groups_j.back()["viewpoint_count"] = statsJson(summarize(oracleValues(g, "viewpoint_count")));
+    }
     // The page: every run's volume curve; the first run's path and map per method.
     json& sj = page_scenes[g.scene];
     json curves = json::array();
@@ -506,10 +587,16 @@ void runBench(const BenchArgs& args) {
   for (const auto& p : planners) {
     const auto known = planner::plannerNames();
     const auto abl = ablationNames();
+    if (p == kOracle) {
+      if (std::find(planners.begin(), planners.end(), "faep") == planners.end())
+        throw CommandError("--planners: oracle needs faep in the same bench (its target is FAEP's median coverage ratio)");
+      continue;
+    }
     if (std::find(known.begin(), known.end(), p) == known.end() && std::find(abl.begin(), abl.end(), p) == abl.end()) {
       std::string names;
       for (const auto& n : known) names += (names.empty() ? "" : ", ") + n;
       for (const auto& n : abl) names += ", " + n;
+      names += ", oracle";
       throw CommandError("unknown planner '" + p + "'; known: " + names);
     }
   }
@@ -538,42 +625,62 @@ void runBench(const BenchArgs& args) {
   auto sceneLabel = [](const std::string& s) { return sanitize(fs::path(s).stem().string()); };
   const json config_json = proto::configToJson(config);
   std::vector<JobResult> results(jobs.size());
-  std::atomic<size_t> next{0};
+  std::vector<double> oracle_target(jobs.size(), 0.0);
   ProgressLine progress(jobs.size());
-  auto worker = [&] {
-    for (size_t i = next++; i < jobs.size(); i = next++) {
-      const Job& j = jobs[i];
-      const std::string label = sceneLabel(j.scene_arg) + "-" + sanitize(j.planner) + "-s" + std::to_string(j.seed);
-      const std::string dir = args.out + "/runs/" + label;
-      const json key = runKey(j, args, config_json);
-      progress.started(label);
-      std::string stale;
-      if (!(args.resume && readRunCache(dir, key, &results[i], &stale))) {
-        if (args.resume) std::fprintf(stderr, "faep bench: %s runs again: %s\n", label.c_str(), stale.c_str());
-        results[i] = runJob(j, args, config, dir);
-        // The page needs progress and a thinned path only.
-        auto& flown = results[i].report.flown;
-        if (flown.size() > 6000) {
-          std::vector<sim::FlownSample> thin;
-          const size_t stride = flown.size() / 3000;
-          for (size_t k = 0; k < flown.size(); k += stride) thin.push_back(flown[k]);
-          flown.swap(thin);
-        }
-        if (results[i].ok) {
-          try {
-            writeRunCache(results[i], key);
-          } catch (const std::exception& e) {
-            std::fprintf(stderr, "faep bench: %s (the run is kept, --resume will fly it again)\n", e.what());
+  // Runs the jobs whose index `pick` selects on args.jobs threads.
+  auto runPhase = [&](const std::function<bool(size_t)>& pick) {
+    std::vector<size_t> todo;
+    for (size_t i = 0; i < jobs.size(); ++i)
+      if (pick(i)) todo.push_back(i);
+    std::atomic<size_t> next{0};
+    auto worker = [&] {
+      for (size_t n = next++; n < todo.size(); n = next++) {
+        const size_t i = todo[n];
+        const Job& j = jobs[i];
+        const std::string label = sceneLabel(j.scene_arg) + "-" + sanitize(j.planner) + "-s" + std::to_string(j.seed);
+        const std::string dir = args.out + "/runs/" + label;
+        json key = runKey(j, args, config_json);
+        if (j.planner == kOracle) key["target_coverage"] = oracle_target[i];
+        progress.started(label);
+        std::string stale;
+        if (!(args.resume && readRunCache(dir, key, &results[i], &stale))) {
+          if (args.resume) std::fprintf(stderr, "faep bench: %s runs again: %s\n", label.c_str(), stale.c_str());
+          results[i] = runJob(j, args, config, dir, oracle_target[i]);
+          // The page needs progress and a thinned path only.
+          auto& flown = results[i].report.flown;
+          if (flown.size() > 6000) {
+            std::vector<sim::FlownSample> thin;
+            const size_t stride = flown.size() / 3000;
+            for (size_t k = 0; k < flown.size(); k += stride) thin.push_back(flown[k]);
+            flown.swap(thin);
+          }
+          if (results[i].ok) {
+            try {
+              writeRunCache(results[i], key);
+            } catch (const std::exception& e) {
+              std::fprintf(stderr, "faep bench: %s (the run is kept, --resume will fly it again)\n", e.what());
+            }
           }
         }
+        progress.finished(label, results[i]);
       }
-      progress.finished(label, results[i]);
-    }
+    };
+    std::vector<std::thread> threads;
+    const int n_threads = std::min<int>(args.jobs, static_cast<int>(todo.size()));
+    for (int t = 0; t < n_threads; ++t) threads.emplace_back(worker);
+    for (auto& t : threads) t.join();
   };
-  std::vector<std::thread> threads;
-  const int n_threads = std::min<int>(args.jobs, static_cast<int>(jobs.size()));
-  for (int t = 0; t < n_threads; ++t) threads.emplace_back(worker);
-  for (auto& t : threads) t.join();
+  runPhase([&](size_t i) { return jobs[i].planner != kOracle; });
+  // The oracle's target per scene: FAEP's median final coverage ratio there.
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (jobs[i].planner != kOracle) continue;
+    std::vector<double> ratios;
+    for (size_t k = 0; k < jobs.size(); ++k)
+      if (jobs[k].scene_arg == jobs[i].scene_arg && jobs[k].planner == "faep" && results[k].ok)
+        ratios.push_back(results[k].report.coverage_ratio);
+    oracle_target[i] = ratios.empty() ? 0.99 : median(ratios);
+  }
+  runPhase([&](size_t i) { return jobs[i].planner == kOracle; });
 
   // Groups in the order given: scene, then method.
   std::vector<Group> groups;
@@ -612,8 +719,9 @@ void setupBench(CLI::App& app) {
                   "skipped)")
       ->capture_default_str();
   sub->add_option("--planners", args->planners,
-                  "Comma-separated planners (classic, fuel, faep, nbvp, aeplanner) or ablations (faep-no-sequence, "
-                  "faep-no-heading, faep-no-guided, faep-no-dynamic-start)")
+                  "Comma-separated planners (classic, fuel, faep, nbvp, aeplanner), ablations (faep-no-sequence, "
+                  "faep-no-heading, faep-no-guided, faep-no-dynamic-start) or oracle (with faep: the full-knowledge "
+                  "tour to FAEP's median coverage ratio)")
       ->capture_default_str();
   sub->add_option("--seeds", args->seeds, "Seeds 1..N per scene and planner")->capture_default_str();
   sub->add_option("--jobs", args->jobs, "Runs in parallel (threads)")->capture_default_str();

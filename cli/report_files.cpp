@@ -10,6 +10,7 @@
 
 #include "commands.h"
 #include "faep/proto/config_json.h"
+#include "faep/sim/time_split.h"
 
 namespace faep::cli {
 namespace {
@@ -48,13 +49,23 @@ std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny) {
   return cells;
 }
 
+nlohmann::json timeSplitJson(const sim::RunReport& report) {
+  const sim::TimeSplit t = sim::splitTime(report);
+  return {{"new_space_s", t.new_space_s},
+          {"explored_space_s", t.explored_space_s},
+          {"turning_s", t.turning_s},
+          {"stopped_s", t.stopped_s}};
+}
+
 void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
-                   const std::string& config_json) {
+                   const std::string& config_json, const nlohmann::json& extra) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw CommandError("cannot create output folder '" + dir + "': " + ec.message());
 
   nlohmann::json report_json = proto::reportToJson(report);
+  report_json["time_split"] = timeSplitJson(report);
+  for (const auto& [k, v] : extra.items()) report_json[k] = v;
   {
     auto out = openOut(dir + "/report.json");
     out << report_json.dump(2) << "\n";

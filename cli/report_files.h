@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include <nlohmann/json.hpp>
+
 #include "faep/map/occupancy_map.h"
 #include "faep/sim/explorer.h"
 
@@ -13,7 +15,12 @@ namespace faep::cli {
 std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny);
 
 // Writes every file of the run into dir (created if needed). Throws CommandError on I/O failure.
+// report.json is proto::reportToJson(report) plus `time_split` (timeSplitJson) and the fields of
+// `extra` (e.g. the oracle's viewpoint count and tour lower bound).
 void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
-                   const std::string& config_json);
+                   const std::string& config_json, const nlohmann::json& extra = nlohmann::json::object());
+
+// sim::splitTime of the run as {new_space_s, explored_space_s, turning_s, stopped_s} (s).
+nlohmann::json timeSplitJson(const sim::RunReport& report);
 
 }  // namespace faep::cli

@@ -116,3 +116,36 @@ TEST(BenchCli, ResumeReusesRunsWithTheSameOptionsOnly) {
   EXPECT_NE(readText(dir / "table.csv"), table);
   fs::remove_all(dir);
 }
+
+// The oracle row (README: `oracle` with `faep` in --planners) and the oracle_ratio column.
+TEST(BenchCli, OracleRowAndRatio) {
+  const fs::path dir = fs::temp_directory_path() / ("faep_test_bench_oracle_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const RunResult r = run("bench --scenes maze --planners faep,oracle --seeds 1 --jobs 2 --compute-time zero --out " +
+                          dir.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  std::istringstream csv(readText(dir / "table.csv"));
+  std::string header, faep_row, oracle_row;
+  std::getline(csv, header);
+  std::getline(csv, faep_row);
+  std::getline(csv, oracle_row);
+  EXPECT_NE(header.find(",oracle_ratio"), std::string::npos) << header;
+  EXPECT_EQ(oracle_row.rfind("maze,oracle,1,", 0), 0u) << oracle_row;
+  EXPECT_EQ(oracle_row.substr(oracle_row.rfind(',') + 1), "1.0000") << oracle_row;
+  const json s = json::parse(readText(dir / "summary.json"));
+  ASSERT_EQ(s["groups"].size(), 2u);
+  const json& faep = s["groups"][0];
+  const json& oracle = s["groups"][1];
+  EXPECT_EQ(oracle["method"], "oracle");
+  const double ratio = faep["exploration_time_s"]["avg"].get<double>() / oracle["exploration_time_s"]["avg"].get<double>();
+  EXPECT_NEAR(faep["oracle_ratio"].get<double>(), ratio, 1e-9);
+  EXPECT_GT(oracle["tour_lower_bound_s"]["avg"].get<double>(), 0.0);
+  // The oracle's target: FAEP's (median) coverage ratio on the scene.
+  EXPECT_DOUBLE_EQ(oracle["runs"][0]["target_coverage"].get<double>(), faep["runs"][0]["coverage_ratio"].get<double>());
+  EXPECT_TRUE(faep["runs"][0].contains("time_split"));
+  EXPECT_NE(readText(dir / "table.md").find("Oracle (full-knowledge tour"), std::string::npos);
+  const RunResult bad = run("bench --scenes maze --planners fuel,oracle --seeds 1 --out " + (dir / "bad").string());
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("oracle needs faep"), std::string::npos) << bad.output;
+  fs::remove_all(dir);
+}
