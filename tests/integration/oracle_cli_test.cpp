@@ -1,45 +1,18 @@
 // `faep oracle` from its documented interface (README): the report of `faep explore` plus the
 // viewpoint count and the tour's lower bound, deterministic, with clear errors for bad input.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
-#include <cstdio>
-#include <filesystem>
-#include <fstream>
-#include <nlohmann/json.hpp>
-#include <string>
+#include "cli_run.h"
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
 
-struct RunResult {
-  int exit_code;
-  std::string output;  // stdout + stderr
-};
-
-RunResult run(const std::string& args) {
-  const std::string cmd = std::string(FAEP_BIN_DIR) + "/faep " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
-
-json readJson(const fs::path& p) {
-  std::ifstream in(p);
-  return json::parse(in);
-}
-
-fs::path tempDir(const std::string& name) {
-  fs::path d = fs::temp_directory_path() / ("faep_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
+using faep::test::RunResult;
+const auto run = faep::test::runFaep;
+const auto readJson = faep::test::readJsonFile;
+const auto tempDir = faep::test::freshTempDir;
 
 TEST(OracleCli, MazeTourReportAndDeterminism) {
   const fs::path a = tempDir("oracle_a"), b = tempDir("oracle_b");

@@ -38,15 +38,23 @@ bool samePoint(const faep::heading::Viewpoint& a, const faep::frontier::Viewpoin
   return (a.p_W - b.p_W).norm() < 1e-12 && a.yaw_rad == b.yaw_rad;
 }
 
+// A FAEP planner (every cluster a ViewpointsInLocal candidate) that planned once from (2, 4, 1).
+std::unique_ptr<TourExplorationPlanner> plannedOnce(const OccupancyMap& map, VehicleState* state) {
+  PlannerConfig config;
+  config.heading_small_area_only = false;
+  auto faep = std::make_unique<TourExplorationPlanner>(TourExplorationPlanner::Method::kFaep, config,
+                                                       faep::sensing::FovModel{});
+  faep->onMapUpdate(map, map.explorationBox());
+  state->p_W = Vec3(2, 4, 1);
+  faep->plan(map, *state, nullptr);
+  return faep;
+}
+
 TEST(HeadingViewpoints, PlanPassesVnAndEachClusterOnce) {
   auto map = halfKnownMap();
-  PlannerConfig config;
-  config.heading_small_area_only = false;  // every cluster is a candidate
-  TourExplorationPlanner faep(TourExplorationPlanner::Method::kFaep, config, faep::sensing::FovModel{});
-  faep.onMapUpdate(*map, map->explorationBox());
   VehicleState state;
-  state.p_W = Vec3(2, 4, 1);
-  faep.plan(*map, state, nullptr);
+  const auto planner = plannedOnce(*map, &state);
+  const TourExplorationPlanner& faep = *planner;
   const auto& clusters = faep.frontiers().frontiers();
   ASSERT_GE(clusters.size(), 2u);
   const auto& vps = faep.lastHeadingViewpoints();
@@ -62,13 +70,9 @@ TEST(HeadingViewpoints, PlanPassesVnAndEachClusterOnce) {
 
 TEST(HeadingViewpoints, RefinedClusterCountsOnceAndVnCounts) {
   auto map = halfKnownMap();
-  PlannerConfig config;
-  config.heading_small_area_only = false;
-  TourExplorationPlanner faep(TourExplorationPlanner::Method::kFaep, config, faep::sensing::FovModel{});
-  faep.onMapUpdate(*map, map->explorationBox());
   VehicleState state;
-  state.p_W = Vec3(2, 4, 1);
-  faep.plan(*map, state, nullptr);
+  const auto planner = plannedOnce(*map, &state);
+  const TourExplorationPlanner& faep = *planner;
   const auto& clusters = faep.frontiers().frontiers();
   ASSERT_GE(clusters.size(), 2u);
   ASSERT_GE(clusters[1].viewpoints.size(), 2u);
