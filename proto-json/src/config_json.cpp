@@ -2,6 +2,7 @@
 #include "faep/proto/config_json.h"
 
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -300,7 +301,13 @@ struct Reader {
     auto it = in->find(key);
     if (it == in->end()) return;
     if (!it->is_number_integer()) return fail(key, "an integer", *it);
-    value = it->get<int>();
+    // Range first, then the conversion: 2^32 + 2 must not be read as 2.
+    const bool fits = it->is_number_unsigned()
+                          ? it->get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<int>::max())
+                          : it->get<int64_t>() >= std::numeric_limits<int>::min() &&
+                                it->get<int64_t>() <= std::numeric_limits<int>::max();
+    if (!fits) return fail(key, "an integer in [-2147483648, 2147483647]", *it);
+    value = static_cast<int>(it->get<int64_t>());
   }
   void operator()(const char* key, bool& value) {
     known.insert(key);

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "faep/motion/uniform_bspline.h"
+#include "faep/proto/ranges.h"
 
 namespace faep::proto {
 
@@ -96,11 +97,14 @@ double getNumberOr(const json& obj, const std::string& where, const char* key, d
 int64_t getInt(const json& obj, const std::string& where, const char* key, int64_t lo, int64_t hi) {
   const json& v = field(obj, where, key);
   if (!v.is_number_integer()) badField(path(where, key), std::string("expected an integer, got ") + typeName(v));
-  const int64_t i = v.get<int64_t>();
-  if (i < lo || i > hi) {
+  // Compared before any narrowing: an unsigned value past INT64_MAX must not wrap into range.
+  const bool big = v.is_number_unsigned() && v.get<uint64_t>() > static_cast<uint64_t>(INT64_MAX);
+  const int64_t i = big ? 0 : v.get<int64_t>();
+  if (big || i < lo || i > hi) {
     std::ostringstream os;
-    os << "= " << i << " must be in [" << lo << ", " << hi << "]";
-    badField(path(where, key), os.str());
+    os << "= " << v.dump() << " must be in [" << lo << ", " << hi << "]";
+    fail(ErrorClass::kInvalidParams, path(where, key) + ": " + os.str(),
+         {{"field", path(where, key)}, {"value", v}, {"min", lo}, {"max", hi}});
   }
   return i;
 }
@@ -184,8 +188,8 @@ sensing::PinholeCamera getCamera(const json& c, const std::string& where) {
   sensing::PinholeCamera cam;
   cam.width_px = static_cast<int>(getInt(c, where, "width", 1, 8192));
   cam.height_px = static_cast<int>(getInt(c, where, "height", 1, 8192));
-  cam.fx_px = getNumber(c, where, "fx");
-  cam.fy_px = getNumber(c, where, "fy");
+  cam.fx_px = getNumberIn(c, where, "fx", ranges::kFocalLength);
+  cam.fy_px = getNumberIn(c, where, "fy", ranges::kFocalLength);
   cam.cx_px = getNumber(c, where, "cx");
   cam.cy_px = getNumber(c, where, "cy");
   std::string why;
@@ -342,8 +346,12 @@ json trajectoryToJson(const planner::Trajectory& traj, int64_t id, double activa
   json samples = json::array();
   if (sample_rate_hz > 0) {
     const double dt = 1.0 / sample_rate_hz;
-    const int n = static_cast<int>(std::floor(traj.durationS() / dt + 1e-9)) + 1;
-    for (int i = 0; i <= n; ++i) {
+    // Bounded in double before the conversion; callers check the cap first (checkTrajectorySamples),
+    // this only keeps a caller that did not from emitting an unbounded line.
+    const double count = std::min(trajectorySampleCount(traj.durationS(), sample_rate_hz),
+                                  static_cast<double>(kMaxTrajectorySamples));
+    const int64_t n = static_cast<int64_t>(count) - 1;
+    for (int64_t i = 0; i <= n; ++i) {
       const double t = traj.startTimeS() + std::min(i * dt, traj.durationS());
       const planner::TrajectoryPoint p = traj.sample(t);
       samples.push_back({{"t", t},

@@ -4,6 +4,9 @@
 #include <algorithm>
 #include <cstring>
 
+#include "faep/proto/ranges.h"
+#include "faep/proto/safe_json.h"
+
 namespace faep::server {
 
 using proto::ErrorClass;
@@ -75,9 +78,9 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
   if (line.find_first_not_of(" \t") == std::string::npos) return;  // blank lines are keep-alives
   FramerEvent e;
   e.kind = FramerEvent::Kind::kError;
-  proto::json msg = proto::json::parse(line, nullptr, /*allow_exceptions=*/false);
-  if (msg.is_discarded()) {
-    e.error = proto::makeError(ErrorClass::kParseError, "malformed JSON line (" + std::to_string(line.size()) + " bytes)");
+  proto::json msg;
+  // Depth-bounded: a deeply nested line is refused before any value is built (safe_json.h).
+  if (!proto::parseMessage(line, &msg, &e.error)) {
     out->push_back(std::move(e));
     return;
   }
@@ -86,7 +89,24 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
     out->push_back(std::move(e));
     return;
   }
-  if (msg.contains("id")) e.id = msg["id"];
+  // Only an integer or a short string is ever echoed; any other id is refused with id null. A
+  // refused message's attachment is still skipped, so that framing survives.
+  e.id = proto::echoableId(msg);
+  bool refused = msg.contains("id") && !proto::isEchoableId(msg["id"]);
+  if (refused) {
+    e.error = proto::makeError(ErrorClass::kInvalidRequest,
+                               "id must be an integer or a string of at most " + std::to_string(proto::kMaxIdBytes) +
+                                   " bytes, got " + msg["id"].type_name(),
+                               {{"field", "id"}});
+  } else {
+    // The documented ranges that need no session (PROTOCOL.md, "Ranges"), before dispatch.
+    try {
+      proto::checkRequestRanges(msg);
+    } catch (const proto::ProtocolError& pe) {
+      e.error = pe.error;
+      refused = true;
+    }
+  }
   if (msg.contains("attachment_bytes")) {
     const auto& a = msg["attachment_bytes"];
     if (!a.is_number_unsigned() && !(a.is_number_integer() && a.get<int64_t>() >= 0)) {
@@ -100,6 +120,12 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
       return;
     }
     const size_t bytes = a.get<size_t>();
+    if (refused) {
+      out->push_back(std::move(e));
+      remaining_ = bytes;
+      state_ = bytes > 0 ? State::kSkipAttachment : State::kLine;
+      return;
+    }
     if (bytes > max_attachment_) {
       e.error = proto::makeError(ErrorClass::kAttachmentTooLarge,
                                  "attachment_bytes = " + std::to_string(bytes) + " exceeds the limit of " +
@@ -118,6 +144,10 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
       state_ = State::kAttachment;
       return;
     }
+  }
+  if (refused) {
+    out->push_back(std::move(e));
+    return;
   }
   FramerEvent m;
   m.message.msg = std::move(msg);

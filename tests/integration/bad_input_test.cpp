@@ -2,13 +2,7 @@
 // oversized messages and out-of-order sequences. Every case must get its typed error (class and,
 // where the request was readable, its id) and the server must keep serving: after each case the
 // same connection answers a probe request, and a second connection's session keeps integrating.
-#include <arpa/inet.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
-#include <signal.h>
-#include <sys/socket.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -19,130 +13,17 @@
 #include <thread>
 #include <vector>
 
+#include "tests/integration/wire_client.h"
+
 namespace {
 
 using json = nlohmann::json;
 const std::string kBin = FAEP_BIN_DIR;
 
-// `faep serve --listen 127.0.0.1:0 EXTRA`; the port comes from its first stdout line.
-class ServerProcess {
- public:
-  explicit ServerProcess(const std::string& extra, const std::string& env = "") {
-    int fds[2];
-    if (pipe(fds) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(fds[1], 1);
-      close(fds[0]);
-      const std::string cmd = env + " exec " + kBin + "/faep serve --listen 127.0.0.1:0 " + extra;
-      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(fds[1]);
-    out_ = fdopen(fds[0], "r");
-    char line[256] = {0};
-    if (out_ && fgets(line, sizeof line, out_)) {
-      const std::string s(line);
-      if (s.rfind("listening", 0) == 0) port_ = static_cast<uint16_t>(std::stoi(s.substr(s.rfind(':') + 1)));
-    }
-  }
-  ~ServerProcess() { stop(); }
-  int stop() {
-    if (pid_ <= 0) return status_;
-    kill(pid_, SIGTERM);
-    int st = 0;
-    waitpid(pid_, &st, 0);
-    pid_ = 0;
-    if (out_) fclose(out_);
-    out_ = nullptr;
-    return status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  }
-  bool alive() const { return pid_ > 0 && kill(pid_, 0) == 0; }
-  uint16_t port() const { return port_; }
-
- private:
-  pid_t pid_ = -1;
-  uint16_t port_ = 0;
-  FILE* out_ = nullptr;
-  int status_ = -1;
-};
-
-// A raw TCP connection that sends bytes and reads faep/1 lines (skipping attachments).
-class Raw {
- public:
-  explicit Raw(uint16_t port) {
-    fd_ = socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    a.sin_port = htons(port);
-    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    if (connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
-      close(fd_);
-      fd_ = -1;
-    }
-  }
-  ~Raw() {
-    if (fd_ >= 0) close(fd_);
-  }
-  bool ok() const { return fd_ >= 0; }
-  bool send(const std::string& bytes) {
-    size_t off = 0;
-    while (off < bytes.size()) {
-      const ssize_t n = ::send(fd_, bytes.data() + off, bytes.size() - off, MSG_NOSIGNAL);
-      if (n <= 0) return false;
-      off += static_cast<size_t>(n);
-    }
-    return true;
-  }
-  // Next JSON line; false on EOF.
-  bool next(json* out) {
-    for (;;) {
-      const size_t nl = buf_.find('\n');
-      if (nl != std::string::npos) {
-        const std::string line = buf_.substr(0, nl);
-        buf_.erase(0, nl + 1);
-        if (line.empty()) continue;
-        *out = json::parse(line, nullptr, false);
-        if (out->is_object() && out->contains("attachment_bytes")) {
-          const size_t n = (*out)["attachment_bytes"].get<size_t>();
-          while (buf_.size() < n && fill()) {
-          }
-          buf_.erase(0, std::min(n, buf_.size()));
-        }
-        return true;
-      }
-      if (!fill()) return false;
-    }
-  }
-  // Sends a request with a string id and returns its reply; the lines before it go to *before.
-  json call(const std::string& line_without_newline, const json& id, std::vector<json>* before = nullptr) {
-    if (!send(line_without_newline + "\n")) return json();
-    json m;
-    while (next(&m)) {
-      if (m.is_object() && m.contains("id") && m["id"] == id && (m.contains("result") || m.contains("error"))) return m;
-      if (before) before->push_back(m);
-    }
-    return json();
-  }
-  json hello(const std::string& token = "") {
-    json m;
-    if (!next(&m)) return json();  // the server's hello
-    json p = {{"protocol", "faep/1"}, {"client", "bad-input-test"}};
-    if (!token.empty()) p["token"] = token;
-    return call(json{{"id", "hello"}, {"method", "hello"}, {"params", p}}.dump(), "hello");
-  }
-
- private:
-  bool fill() {
-    char b[65536];
-    const ssize_t n = recv(fd_, b, sizeof b, 0);
-    if (n <= 0) return false;
-    buf_.append(b, static_cast<size_t>(n));
-    return true;
-  }
-  int fd_ = -1;
-  std::string buf_;
-};
+using faep::testing::Raw;
+using faep::testing::req;
+using faep::testing::ServerProcess;
+using faep::testing::withAttachment;
 
 json cameraJson() { return {{"width", 8}, {"height", 6}, {"fx", 4.767}, {"fy", 5.196}, {"cx", 4}, {"cy", 3}}; }
 json boxJson() { return {{"min", {-4, -4, 0}}, {"max", {4, 4, 2}}}; }
@@ -153,12 +34,6 @@ json depthParams(const std::string& sid, double stamp) {
           {"encoding", "16UC1"}, {"width", 8}, {"height", 6}};
 }
 const std::string kDepth(8 * 6 * 2, '\x10');
-std::string req(const json& id, const std::string& method, const json& params) {
-  return json{{"id", id}, {"method", method}, {"params", params}}.dump();
-}
-std::string withAttachment(const json& id, const std::string& method, const json& params, const std::string& att) {
-  return json{{"id", id}, {"method", method}, {"params", params}, {"attachment_bytes", att.size()}}.dump() + "\n" + att;
-}
 
 struct Case {
   std::string name;
@@ -235,8 +110,9 @@ TEST_F(BadInputTest, EveryCaseGetsItsTypedErrorAndTheServerKeepsServing) {
       {"number instead of object", "42\n", "invalid_request", nullptr},
       {"no method", R"({"id": 5})" "\n", "invalid_request", 5},
       {"method not a string", R"({"id": 6, "method": 17})" "\n", "invalid_request", 6},
-      {"id is an object", R"({"id": {"a": 1}, "method": "stats"})" "\n", "invalid_request", json{{"a", 1}}},
-      {"id is a float", R"({"id": 1.5, "method": "stats"})" "\n", "invalid_request", 1.5},
+      // Only integers and strings of at most 128 bytes are echoed (PROTOCOL.md, "Errors").
+      {"id is an object", R"({"id": {"a": 1}, "method": "stats"})" "\n", "invalid_request", nullptr},
+      {"id is a float", R"({"id": 1.5, "method": "stats"})" "\n", "invalid_request", nullptr},
       {"line too long", std::string(5000, 'x') + "\n", "line_too_long", nullptr},
       {"attachment too large", withAttachment(7, "frame.depth", depthParams(sid, 0.0), huge_att), "attachment_too_large", 7},
       // Methods and types.

@@ -163,9 +163,13 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
     plan.message = "yaw duration must be > 0";
     return plan;
   }
+  // At most kMaxYawSegments (in double before the cast): the dense solve is O(N^2) memory, and a
+  // long, slow flight must not turn into a matrix of gigabytes; past it the knots are longer.
+  constexpr double kMaxYawSegments = 400;
   const int nseg = cfg.segments > 0
                        ? cfg.segments
-                       : std::max(cfg.min_segments, static_cast<int>(std::ceil(T / cfg.knot_span_s - 1e-9)));
+                       : std::max(cfg.min_segments,
+                                  static_cast<int>(std::min(kMaxYawSegments, std::ceil(T / cfg.knot_span_s - 1e-9))));
   const double dt = T / nseg;
   const int N = nseg + 3;
   std::vector<Target> targets;
@@ -290,7 +294,8 @@ std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& positi
   if (position.empty()) return out;
   const double T = position.durationS();
   const double span = cfg.look_ahead_segments > 0 ? T / cfg.look_ahead_segments : cfg.knot_span_s;
-  for (int k = 1;; ++k) {
+  constexpr int kMaxLookAheadWaypoints = 1000;  // bounds the loop and the solve's rows
+  for (int k = 1; k <= kMaxLookAheadWaypoints; ++k) {
     const double t = k * span;
     if (!(t < T - cfg.relax_time_s)) break;
     const Vec3 d = position.evaluate(std::min(T, t + cfg.look_ahead_s)) - position.evaluate(t);

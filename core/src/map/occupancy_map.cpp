@@ -15,6 +15,14 @@ constexpr double kInf = 1e300;
 // A hit end point is pushed this fraction of the ray further, so a surface lying exactly on a voxel
 // face is attributed to the voxel behind the face (the one the ray enters), not the one before it.
 constexpr double kHitPush = 1e-8;
+// No ray is longer than the validated max range (<= 100 m), so an end or origin this many voxels
+// from the grid cannot touch it; beyond it (or non-finite) a ray is refused before any arithmetic
+// that could overflow or any cast to an index.
+constexpr double kFarVoxels = 1e12;
+
+bool nearGrid(const double* v) {
+  return std::fabs(v[0]) < kFarVoxels && std::fabs(v[1]) < kFarVoxels && std::fabs(v[2]) < kFarVoxels;
+}
 
 double logit(double p) { return std::log(p / (1.0 - p)); }
 
@@ -222,6 +230,7 @@ double OccupancyMap::bytesPerVoxel() const {
 OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_vox, bool hit,
                                            bool skip_repeated_end) {
   const int sz[3] = {size_.x(), size_.y(), size_.z()};
+  if (!nearGrid(s_vox) || !nearGrid(e_vox)) return Trace::kMissedGrid;  // also NaN and inf
   double a[3] = {s_vox[0], s_vox[1], s_vox[2]};
   double b[3] = {e_vox[0], e_vox[1], e_vox[2]};
   const bool inside = a[0] >= 0 && a[1] >= 0 && a[2] >= 0 && a[0] < sz[0] && a[1] < sz[1] && a[2] < sz[2] &&
@@ -578,6 +587,11 @@ void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing:
   // The dedupe cube: every voxel a ray end can reach (the longest ray is max range along the pixel
   // ray farthest off axis), clipped to the grid; small enough to stay in cache.
   const Vec3 o = (T_W_C.translation() - map_box_.min_m) * inv_res_;
+  if (!nearGrid(o.data())) {
+    out->counts.ok = false;
+    out->counts.message = "the camera position is not finite or too far from the map";
+    return;
+  }
   double max_norm = 1.0;
   for (const double rx : column_x)
     for (const double ry : {row_y.front(), row_y.back()}) max_norm = std::max(max_norm, std::sqrt(rx * rx + ry * ry + 1.0));
@@ -677,6 +691,11 @@ IntegrationResult OccupancyMap::integratePoints(const std::vector<Vec3>& points_
   }
   const Vec3 o = (origin_W - map_box_.min_m) * inv_res_;
   const double s[3] = {o.x(), o.y(), o.z()};
+  if (!nearGrid(s)) {
+    result.ok = false;
+    result.message = "the sensor origin is not finite or too far from the map";
+    return result;
+  }
   for (int k = 0; k < 3; ++k) upd_min_[k] = upd_max_[k] = std::clamp(s[k], 0.0, static_cast<double>(size_[k]));
   const double min_r = config.min_range_m, max_r = config.max_range_m;
   for (const Vec3& p : points_W) {
@@ -685,7 +704,13 @@ IntegrationResult OccupancyMap::integratePoints(const std::vector<Vec3>& points_
       continue;
     }
     const Vec3 diff = p - origin_W;
-    const double dist = diff.norm();
+    // Scaled norm: a point 1e300 m away still has a direction (a plain norm overflows to inf).
+    const double m = diff.cwiseAbs().maxCoeff();
+    if (!std::isfinite(m)) {
+      ++result.pixels_out_of_range;
+      continue;
+    }
+    const double dist = m > 0 ? m * (diff / m).norm() : 0.0;
     bool hit = true;
     double scale = 1.0 + kHitPush;
     if (dist < min_r) {

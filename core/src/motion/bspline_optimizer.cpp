@@ -418,7 +418,8 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
   const UniformBspline vel = res.spline.derivative();
   const UniformBspline acc = vel.derivative();
   const double T = res.spline.durationS();
-  const int steps = std::max(1, static_cast<int>(std::ceil(T / c.check_dt_s)));
+  // Bounded in double before the cast: an absurd duration must not overflow or spin.
+  const int steps = std::max(1, static_cast<int>(std::min(1e6, std::ceil(T / c.check_dt_s))));
   res.min_distance_m = std::numeric_limits<double>::infinity();
   std::ostringstream collision;
   for (int s = 0; s <= steps; ++s) {

@@ -1,6 +1,8 @@
 // The classic nearest-frontier planner (the "Classic frontier" baseline of FUEL's benchmark).
 #include "faep/planner/classic_planner.h"
 
+#include "faep/common/time_steps.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -55,9 +57,8 @@ StageTimes ClassicPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3&
 
 // Whether the rest of the trajectory stays in traversable space (sampled every 0.05 s).
 static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, double t_s) {
-  for (double t = t_s; t < traj.endTimeS(); t += 0.05)
-    if (!motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W))) return false;
-  return true;
+  return forEachTime(t_s, traj.endTimeS(), 0.05,
+                     [&](double t) { return motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W)); });
 }
 
 bool ClassicPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {

@@ -45,7 +45,9 @@ motion::UniformBspline splineFromPolyline(const std::vector<Vec3>& path_W, const
   const double length = motion::pathLength(path_W);
   const double duration = std::max(length / std::max(speed_mps, 1e-3), 1.0);
   // At least 5 samples (7 control points), spans no longer than knot_span_s.
-  const int k = std::max(5, static_cast<int>(std::ceil(duration / knot_span_s)) + 1);
+  // At most kMaxGuideSamples (bounded in double before the cast): the fit is a dense solve.
+  constexpr double kMaxGuideSamples = 2000;
+  const int k = std::max(5, static_cast<int>(std::min(kMaxGuideSamples - 1, std::ceil(duration / knot_span_s))) + 1);
   const double dt = duration / (k - 1);
   std::vector<Vec3> pts;
   pts.reserve(k);

@@ -2,6 +2,8 @@
 // papers' descriptions: Bircher et al., ICRA 2016; Selin et al., RA-L 2019).
 #include "faep/planner/nbvp_planner.h"
 
+#include "faep/common/time_steps.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -203,9 +205,8 @@ bool NbvPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& s
   const ReplanConfig& r = config_.replan;
   if (current->endTimeS() - state.t_s < r.end_threshold_s) return true;
   const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);
-  for (double t = state.t_s; t < horizon; t += 0.05)
-    if (!motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W))) return true;
-  return false;
+  return !forEachTime(state.t_s, horizon, 0.05,
+                      [&](double t) { return motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W)); });
 }
 
 GainOptions NbvPlanner::gainOptions(const map::OccupancyMap& map) const {

@@ -12,12 +12,14 @@ namespace faep::planner {
 
 bool Limits::IsValid(std::string* why) const {
   std::ostringstream os;
-  if (!(max_vel_mps > 0 && max_vel_mps <= 20)) os << "limits.max_vel_mps = " << max_vel_mps << " must be in (0, 20]";
-  else if (!(max_acc_mps2 > 0 && max_acc_mps2 <= 50)) os << "limits.max_acc_mps2 = " << max_acc_mps2 << " must be in (0, 50]";
-  else if (!(yaw_rate_max_radps > 0 && yaw_rate_max_radps <= 10))
-    os << "limits.yaw_rate_max_radps = " << yaw_rate_max_radps << " must be in (0, 10]";
-  else if (!(yaw_acc_max_radps2 > 0 && yaw_acc_max_radps2 <= 50))
-    os << "limits.yaw_acc_max_radps2 = " << yaw_acc_max_radps2 << " must be in (0, 50]";
+  // Lower bounds of 0.01: below, flights take so long that trajectories lose any meaning.
+  if (!(max_vel_mps >= 0.01 && max_vel_mps <= 20)) os << "limits.max_vel_mps = " << max_vel_mps << " must be in [0.01, 20]";
+  else if (!(max_acc_mps2 >= 0.01 && max_acc_mps2 <= 50))
+    os << "limits.max_acc_mps2 = " << max_acc_mps2 << " must be in [0.01, 50]";
+  else if (!(yaw_rate_max_radps >= 0.01 && yaw_rate_max_radps <= 10))
+    os << "limits.yaw_rate_max_radps = " << yaw_rate_max_radps << " must be in [0.01, 10]";
+  else if (!(yaw_acc_max_radps2 >= 0.01 && yaw_acc_max_radps2 <= 50))
+    os << "limits.yaw_acc_max_radps2 = " << yaw_acc_max_radps2 << " must be in [0.01, 50]";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;

@@ -1,6 +1,8 @@
 // FUEL / FAEP planners over the shared frontier, tour, motion and heading stages.
 #include "faep/planner/tour_exploration_planner.h"
 
+#include "faep/common/time_steps.h"
+
 #include "faep/tour/cost_terms.h"
 
 #include <cmath>
@@ -78,9 +80,8 @@ bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const Veh
   if (flown > r.periodic_s) return true;
   // Safety: the part about to be flown must stay clear of the (grown) map's inflated obstacles.
   const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);
-  for (double t = state.t_s; t < horizon; t += 0.05)
-    if (!motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W))) return true;
-  return false;
+  return !forEachTime(state.t_s, horizon, 0.05,
+                      [&](double t) { return motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W)); });
 }
 
 PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const VehicleState& state,

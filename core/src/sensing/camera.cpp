@@ -11,8 +11,9 @@ bool PinholeCamera::IsValid(std::string* why) const {
   std::ostringstream os;
   if (width_px <= 0 || width_px > 8192) os << "camera.width_px = " << width_px << " must be in [1, 8192]";
   else if (height_px <= 0 || height_px > 8192) os << "camera.height_px = " << height_px << " must be in [1, 8192]";
-  else if (!(fx_px > 0) || !std::isfinite(fx_px)) os << "camera.fx_px = " << fx_px << " must be > 0";
-  else if (!(fy_px > 0) || !std::isfinite(fy_px)) os << "camera.fy_px = " << fy_px << " must be > 0";
+  // Focal lengths in [1, 1e6] px: below, a pixel's ray direction overflows; above, no real lens.
+  else if (!(fx_px >= 1 && fx_px <= 1e6)) os << "camera.fx_px = " << fx_px << " must be in [1, 1e6]";
+  else if (!(fy_px >= 1 && fy_px <= 1e6)) os << "camera.fy_px = " << fy_px << " must be in [1, 1e6]";
   else if (!std::isfinite(cx_px) || cx_px < 0 || cx_px > width_px) os << "camera.cx_px = " << cx_px << " must be in [0, width_px]";
   else if (!std::isfinite(cy_px) || cy_px < 0 || cy_px > height_px) os << "camera.cy_px = " << cy_px << " must be in [0, height_px]";
   if (os.str().empty()) return true;
@@ -24,7 +25,7 @@ bool PinholeCamera::project(const Vec3& p_C, double* u_px, double* v_px) const {
   if (p_C.z() <= 1e-9) return false;
   const double u = fx_px * p_C.x() / p_C.z() + cx_px;
   const double v = fy_px * p_C.y() / p_C.z() + cy_px;
-  if (u < 0 || v < 0 || u >= width_px || v >= height_px) return false;
+  if (!(u >= 0 && v >= 0 && u < width_px && v < height_px)) return false;  // NaN fails too
   *u_px = u;
   *v_px = v;
   return true;
@@ -110,16 +111,17 @@ FovModel FovModel::FromCamera(const PinholeCamera& camera, double max_range_m) {
 
 bool FovModel::inside(const Vec3& c_W, double yaw_rad, const Vec3& p_W) const {
   const Vec3 d = p_W - c_W;
-  if (d.norm() > max_range_m) return false;
+  if (!(d.norm() <= max_range_m)) return false;  // NaN fails too
   // Into the body frame (yaw only): x forward, y left, z up.
   const double c = std::cos(yaw_rad), s = std::sin(yaw_rad);
   const double x = c * d.x() + s * d.y();
   const double y = -s * d.x() + c * d.y();
   const double z = d.z();
-  if (x <= 0) return false;
-  if (std::fabs(z) > x * std::tan(top_half_angle_rad)) return false;
-  if (y > x * std::tan(left_half_angle_rad)) return false;
-  if (-y > x * std::tan(right_half_angle_rad)) return false;
+  // Written as "inside" tests, so that a NaN anywhere (yaw, point) is outside.
+  if (!(x > 0)) return false;
+  if (!(std::fabs(z) <= x * std::tan(top_half_angle_rad))) return false;
+  if (!(y <= x * std::tan(left_half_angle_rad))) return false;
+  if (!(-y <= x * std::tan(right_half_angle_rad))) return false;
   return true;
 }
 

@@ -15,6 +15,10 @@ bool traverseVoxels(const Vec3& grid_min_m, double resolution_m, const Vec3& a_W
   const double inv = 1.0 / resolution_m;
   const Vec3 a = (a_W - grid_min_m) * inv;
   const Vec3 b = (b_W - grid_min_m) * inv;
+  // Non-finite or absurdly far ends (beyond 1e7 voxels) are not traversed: the casts below would
+  // be undefined and the walk unbounded. Reported as stopped (not clear), the safe answer.
+  constexpr double kFar = 1e7;
+  if (!(a.allFinite() && b.allFinite() && a.cwiseAbs().maxCoeff() < kFar && b.cwiseAbs().maxCoeff() < kFar)) return false;
   Vec3i idx(static_cast<int>(std::floor(a.x())), static_cast<int>(std::floor(a.y())),
             static_cast<int>(std::floor(a.z())));
   const Vec3i end(static_cast<int>(std::floor(b.x())), static_cast<int>(std::floor(b.y())),

@@ -1,5 +1,6 @@
 // faep/1 framing: one JSON object per line, optionally followed by `attachment_bytes` raw bytes.
-// An incremental parser that turns a byte stream into messages and typed framing errors.
+// An incremental parser that turns a byte stream into messages and typed errors: framing, JSON
+// (depth-bounded), ids, and the number ranges that need no session (proto/ranges.h).
 #pragma once
 
 #include <cstddef>
