@@ -56,13 +56,17 @@ test-tsan: configure-tsan
 	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest|TourPlanner|ParallelFor|AheadRenderer|RenderAhead"
 
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
-# seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions).
+# seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions);
+# then whole sessions through the real server for FUZZ_SECONDS, on the corpus kept in fuzz/sessions
+# (new inputs are added to it: commit them).
 fuzz: configure-asan
-	@cmake --build $(ASAN_DIR) -j $(JOBS) --target fuzz_protocol
+	@cmake --build $(ASAN_DIR) -j $(JOBS) --target fuzz_protocol fuzz_session
 	@python3 fuzz/make_corpus.py proto-json/PROTOCOL.md $(ASAN_DIR)/fuzz-seeds
-	@mkdir -p $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-artifacts
+	@mkdir -p $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-artifacts fuzz/sessions
 	@$(ASAN_DIR)/bin/fuzz_protocol -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=8192 \
 	  -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-seeds fuzz/regressions
+	@ASAN_OPTIONS=detect_leaks=0 $(ASAN_DIR)/bin/fuzz_session -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	  -max_len=4096 -timeout=60 -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ fuzz/sessions
 
 # 4 simulated vehicles against one server for SOAK_SECONDS (default 600): RSS, errors, drops.
 soak: build

@@ -89,9 +89,11 @@ std::string resolveToken(const ServeArgs& args) {
   if (!args.token_file.empty()) {
     std::ifstream in(args.token_file);
     if (!in) throw CommandError("--token-file " + args.token_file + ": cannot read");
-    std::string t((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    while (!t.empty() && (t.back() == '\n' || t.back() == '\r' || t.back() == ' ')) t.pop_back();
-    if (t.empty()) throw CommandError("--token-file " + args.token_file + ": empty");
+    // The first line, as --help says (a trailing \r or blanks are not part of it).
+    std::string t;
+    std::getline(in, t);
+    while (!t.empty() && (t.back() == '\r' || t.back() == ' ' || t.back() == '\t')) t.pop_back();
+    if (t.empty()) throw CommandError("--token-file " + args.token_file + ": the first line is empty");
     return t;
   }
   if (const char* e = std::getenv("FAEP_TOKEN"); e && *e) return e;

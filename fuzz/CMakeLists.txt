@@ -10,3 +10,12 @@ target_include_directories(fuzz_protocol PRIVATE ${CMAKE_SOURCE_DIR}/server/incl
 target_link_libraries(fuzz_protocol PRIVATE faep::core faep::sim nlohmann_json::nlohmann_json)
 target_compile_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
 target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
+
+# Whole sessions through the real server (an in-process faep::server::Server on loopback): the server
+# sources are compiled into the target for coverage; proto, sim and core link as built.
+file(GLOB FAEP_FUZZ_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/src/*.cpp)
+add_executable(fuzz_session fuzz_session.cpp ${FAEP_FUZZ_SERVER_SOURCES})
+target_include_directories(fuzz_session PRIVATE ${CMAKE_SOURCE_DIR}/server/include)
+target_link_libraries(fuzz_session PRIVATE faep::proto faep::core faep::sim Boost::boost Threads::Threads)
+target_compile_options(fuzz_session PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
+target_link_options(fuzz_session PRIVATE -fsanitize=fuzzer,address,undefined)

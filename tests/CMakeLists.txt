@@ -3,7 +3,7 @@ file(GLOB FAEP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_t
 foreach(src ${FAEP_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main GTest::gmock faep_warnings)
+  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto faep::server GTest::gtest_main GTest::gmock faep_warnings)
   target_include_directories(${name} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(${name} PRIVATE ${OCTOMAP_LIBRARIES})
   target_compile_definitions(${name} PRIVATE

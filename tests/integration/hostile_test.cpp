@@ -46,7 +46,9 @@ void expectServing(const ServerProcess& srv, const std::string& token = "") {
 void expectError(const json& reply, const std::string& cls, const std::string& field = "") {
   ASSERT_TRUE(reply.contains("error")) << reply.dump().substr(0, 400);
   EXPECT_EQ(reply["error"]["class"], cls) << reply.dump().substr(0, 400);
-  if (!field.empty()) EXPECT_EQ(reply["error"]["data"].value("field", ""), field) << reply.dump().substr(0, 400);
+  if (!field.empty()) {
+    EXPECT_EQ(reply["error"]["data"].value("field", ""), field) << reply.dump().substr(0, 400);
+  }
   EXPECT_FALSE(reply["error"]["message"].get<std::string>().empty());
 }
 
@@ -118,7 +120,9 @@ TEST_F(HostileTest, Kind1DeepNestingBeforeAuthenticationIsAParseError) {
   expectError(m, "parse_error");
   EXPECT_TRUE(m["id"].is_null());
   // Ids that parse but are neither an integer nor a short string are not echoed.
-  for (const std::string& id : {nested(40, "[", "]"), "{\"a\": [1, 2]}", "\"" + std::string(5000, 'x') + "\"", "1.5", "true"}) {
+  const std::vector<std::string> bad_ids = {nested(40, "[", "]"), "{\"a\": [1, 2]}", "\"" + std::string(5000, 'x') + "\"", "1.5",
+                                           "true"};
+  for (const std::string& id : bad_ids) {
     r.send(R"({"id": )" + id + R"(, "method": "stats"})" "\n");
     ASSERT_TRUE(r.next(&m));
     expectError(m, "invalid_request", "id");
@@ -171,7 +175,9 @@ TEST_F(HostileTest, Kind3SlowLimitsWithoutSamplesAnswerTheFrame) {
   ASSERT_TRUE(r->call(req(2, "odometry", {{"session", sid}, {"stamp", 0.5}, {"position", {0, 0, 1}}, {"yaw", 0}}), 2).contains("result"));
   const json m = r->call(withAttachment(3, "frame.depth", depthParams(sid, 0.5), kDepth), 3);
   ASSERT_TRUE(m.contains("result") || m.contains("error")) << "no reply to the frame";
-  if (m.contains("error")) EXPECT_EQ(m["error"]["class"], "internal_error") << m.dump();
+  if (m.contains("error")) {
+    EXPECT_EQ(m["error"]["class"], "internal_error") << m.dump();
+  }
   EXPECT_TRUE(r->call(req(4, "stats", {{"session", sid}}), 4).is_object());
   expectServing(*server_, "tok-en");
 }
@@ -390,7 +396,9 @@ TEST_F(HostileTest, Kind9TrajectorySamplesAreCapped) {
   std::vector<json> before;
   const json m = r->call(req(3, "frame.points", {{"session", sid}, {"stamp", 0}, {"origin", {0, 0, 1}}, {"points", pts}}), 3, &before);
   for (const json& b : before)
-    if (b.value("method", "") == "trajectory") EXPECT_LE(b["params"]["samples"].size(), 20000u);
+    if (b.value("method", "") == "trajectory") {
+      EXPECT_LE(b["params"]["samples"].size(), 20000u);
+    }
   expectError(m, "invalid_params", "params.sample_rate_hz");
   EXPECT_EQ(m["error"]["data"]["max_samples"], 20000);
   expectServing(*server_, "tok-en");

@@ -13,6 +13,16 @@
 namespace faep::map {
 
 bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
+  std::ofstream out(path, std::ios::binary);
+  if (!out || !writeBt(out, why) || !out.flush()) {
+    if (why && why->empty()) *why = "writeBt: cannot write OctoMap file '" + path + "'";
+    return false;
+  }
+  return true;
+}
+
+bool OccupancyMap::writeBt(std::ostream& out, std::string* why) const {
+  if (why) why->clear();
   octomap::OcTree tree(config_.resolution_m);
   // The binary format keeps one bit per leaf (occupied or free), so write clamped extremes: our
   // threshold p_occ then survives the round trip whatever OctoMap's own threshold is.
@@ -34,13 +44,13 @@ bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
     }
   }
   if (outside > 0) {
-    if (why) *why = "writeBt('" + path + "'): " + std::to_string(outside) + " voxels lie outside OctoMap's range";
+    if (why) *why = "writeBt: " + std::to_string(outside) + " voxels lie outside OctoMap's range";
     return false;
   }
   tree.updateInnerOccupancy();
   tree.prune();
-  if (!tree.writeBinary(path)) {
-    if (why) *why = "writeBt: cannot write OctoMap file '" + path + "'";
+  if (!tree.writeBinary(out)) {
+    if (why) *why = "writeBt: cannot write the OctoMap stream";
     return false;
   }
   return true;

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <cstdint>
+#include <iosfwd>
 #include <limits>
 #include <string>
 #include <vector>
@@ -231,6 +232,8 @@ class OccupancyMap {
   // one onto OctoMap's lattice when mapBox().min_m is a multiple of the resolution; otherwise each
   // voxel goes to the OctoMap voxel holding its centre, and a round trip may shift voxels.
   bool writeBt(const std::string& path, std::string* why) const;
+  // The same into a stream (no file: the server answers map.get from memory).
+  bool writeBt(std::ostream& out, std::string* why) const;
 
   // Added: number of voxels in the grid, and the radius (voxels) of the inflation ball.
   size_t voxelCount() const { return log_odds_.size(); }
