@@ -187,6 +187,14 @@ PointsFrame decodePointsFrame(const json& params, const std::string& attachment,
   return f;
 }
 
+void checkStampOrder(double stamp, double last, const std::string& field) {
+  if (stamp >= last) return;
+  fail(ErrorClass::kInvalidParams,
+       field + " = " + num(stamp) + " is earlier than the session's last stamp " + num(last) +
+           " (stamps must not decrease)",
+       {{"field", field}, {"value", stamp}, {"min", last}});
+}
+
 double trajectorySampleCount(double duration_s, double sample_rate_hz) {
   if (!(sample_rate_hz > 0)) return 0.0;
   if (!(duration_s >= 0) || !std::isfinite(duration_s)) return HUGE_VAL;

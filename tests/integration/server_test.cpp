@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "faep/client/client.h"
+#include "tests/integration/wire_client.h"
 
 namespace {
 
@@ -28,56 +29,7 @@ int run(const std::string& cmd) {
   return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
 }
 
-// Starts `faep serve --listen 127.0.0.1:0` and reads the bound port from its first stdout line.
-class ServerProcess {
- public:
-  explicit ServerProcess(const std::string& extra) {
-    int fds[2];
-    if (pipe(fds) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(fds[1], 1);
-      close(fds[0]);
-      const std::string cmd = "exec " + kBin + "/faep serve --listen 127.0.0.1:0 " + extra;
-      execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    close(fds[1]);
-    FILE* f = fdopen(fds[0], "r");
-    char line[256] = {0};
-    if (f && fgets(line, sizeof line, f)) {
-      const std::string s(line);
-      port_ = static_cast<uint16_t>(std::stoi(s.substr(s.rfind(':') + 1)));
-    }
-    out_ = f;
-  }
-  ~ServerProcess() { stop(); }
-  int stop() {
-    if (pid_ <= 0) return status_;
-    kill(pid_, SIGTERM);
-    int st = 0;
-    for (int i = 0; i < 100; ++i) {
-      if (waitpid(pid_, &st, WNOHANG) == pid_) {
-        pid_ = 0;
-        if (out_) fclose(out_);
-        out_ = nullptr;
-        return status_ = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, &st, 0);
-    pid_ = 0;
-    return status_ = -9;
-  }
-  uint16_t port() const { return port_; }
-
- private:
-  pid_t pid_ = -1;
-  uint16_t port_ = 0;
-  FILE* out_ = nullptr;
-  int status_ = -1;
-};
+using faep::testing::ServerProcess;
 
 // A client that writes everything it sends and receives as a transcript in recording format,
 // validated against the schemas at the end.

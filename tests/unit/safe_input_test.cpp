@@ -141,6 +141,13 @@ TEST(SafeInput, FramesAreCheckedAgainstTheMapsReach) {
   expectError([&] { decodeDepthHeader(pose, reach); }, ErrorClass::kInvalidParams, "params.pose.position");
 }
 
+TEST(SafeInput, StampsMustNotDecrease) {
+  checkStampOrder(5.0, 5.0);  // equal: odometry, then the frame of the same stamp
+  checkStampOrder(5.1, 5.0);
+  const Error e = expectError([] { checkStampOrder(4.0, 5.0); }, ErrorClass::kInvalidParams, "params.stamp");
+  EXPECT_EQ(e.data["min"], 5.0);
+}
+
 TEST(SafeInput, CameraFocalLengthsHaveARange) {
   const json c = json::parse(R"({"width": 640, "height": 480, "fx": 1e-307, "fy": 400, "cx": 320, "cy": 240})");
   const Error e = expectError([&] { getCamera(c, "params.camera"); }, ErrorClass::kInvalidParams, "params.camera.fx");

@@ -79,6 +79,10 @@ struct PointsFrame {
 };
 PointsFrame decodePointsFrame(const json& params, const std::string& attachment, const Box3& reach);
 
+// Stamps of a session must not decrease (PROTOCOL.md, "Ranges"): invalid_params on `field` when
+// stamp < last (data: field, value, min = last).
+void checkStampOrder(double stamp, double last, const std::string& field = "params.stamp");
+
 // The samples trajectoryToJson emits for this duration and rate (computed in double: no overflow).
 double trajectorySampleCount(double duration_s, double sample_rate_hz);
 // Throws invalid_params on params.sample_rate_hz when the count exceeds max_samples (data: field,
