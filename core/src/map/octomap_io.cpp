@@ -14,8 +14,13 @@ namespace faep::map {
 
 bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
   std::ofstream out(path, std::ios::binary);
-  if (!out || !writeBt(out, why) || !out.flush()) {
-    if (why && why->empty()) *why = "writeBt: cannot write OctoMap file '" + path + "'";
+  std::string sub;
+  if (out && !writeBt(out, &sub)) {
+    if (why) *why = sub + " ('" + path + "')";
+    return false;
+  }
+  if (!out || !out.flush()) {
+    if (why) *why = "writeBt: cannot write OctoMap file '" + path + "'";
     return false;
   }
   return true;
