@@ -32,6 +32,7 @@ add_subdirectory(sim)
 add_subdirectory(proto-json)
 add_subdirectory(server)
 add_subdirectory(clients)
+add_subdirectory(viewer)
 add_subdirectory(cli)
 
 if(BUILD_TESTING)

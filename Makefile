@@ -11,7 +11,7 @@ TSAN_FLAGS := -O1 -g -fsanitize=thread -fno-omit-frame-pointer
 FUZZ_SECONDS ?= 60
 SOAK_SECONDS ?= 600
 
-.PHONY: deps configure build demo test bench clean configure-asan test-asan configure-tsan test-tsan fuzz soak
+.PHONY: deps configure build build-faep demo demo-view test bench clean configure-asan test-asan configure-tsan test-tsan fuzz soak
 
 deps:
 	@scripts/install-deps
@@ -22,8 +22,17 @@ configure: deps
 build: configure
 	@cmake --build $(BUILD_DIR) -j $(JOBS)
 
-demo: build
-	@$(FAEP) explore --scene office --planner classic --seed 1 --out out/demo
+# Only the faep executable (what demo and demo-view run).
+build-faep: configure
+	@cmake --build $(BUILD_DIR) -j $(JOBS) --target faep
+
+demo: build-faep
+	@$(FAEP) explore --scene office --planner faep --seed 1 --out out/demo
+	@echo "report: out/demo/report.json  (page: out/demo/report.html)"
+
+# The same flight, paced in real time, watched live: open http://127.0.0.1:7448/ in a browser.
+demo-view: build-faep
+	@$(FAEP) explore --scene office --planner faep --seed 1 --out out/demo --view 127.0.0.1:7448 --linger-s 3600
 	@echo "report: out/demo/report.json  (page: out/demo/report.html)"
 
 test: build

@@ -1,10 +1,12 @@
 // `faep explore`: one simulated exploration, in process, with its report files.
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <iostream>
 
 #include "commands.h"
+#include "explore_view.h"
 #include "faep/proto/config_json.h"
 #include "report_files.h"
 #include "run_setup.h"
@@ -14,12 +16,17 @@ namespace {
 
 struct ExploreArgs {
   std::string scene = "office";
-  std::string planner = "classic";
+  std::string planner = "faep";
   uint64_t seed = 1;
   std::string out = "out/explore";
   double time_limit_s = 600.0;
   std::string compute_time = "measured";
   std::string config;
+  bool view = false;
+  std::string view_address = "127.0.0.1:7448";
+  double speed = -1.0;  // unset: 1 with --view, else 0 (as fast as possible)
+  double linger_s = 0.0;
+  int wait_pages = 0;
 };
 
 void runExplore(const ExploreArgs& args) {
@@ -35,14 +42,24 @@ void runExplore(const ExploreArgs& args) {
   sim::Explorer explorer(scene, config, options);
   std::string why;
   if (!explorer.init(&why)) throw CommandError(why);
+  const double speed = args.speed >= 0 ? args.speed : (args.view ? 1.0 : 0.0);
+  ExploreViewer viewer(args.view ? args.view_address : "", speed);
+  viewer.start(scene, explorer, args.planner, args.view ? args.wait_pages : 0);
+  explorer.setStepCallback([&viewer](const sim::StepView& v) { viewer.onStep(v); });
+  // On a terminal one line rewritten in place; otherwise (logs, CI) a line every 5 s of wall time.
   const bool tty = isatty(fileno(stderr));
+  auto last_line = std::chrono::steady_clock::now();
   sim::RunReport report = explorer.run([&](const sim::ProgressSample& p) {
-    if (!tty) return;
-    std::fprintf(stderr, "\r[%s/%s] t=%6.1f s  explored %7.1f m3  coverage %5.1f %%  frontiers %3d ", scene.name.c_str(),
-                 args.planner.c_str(), p.t_s, p.explored_volume_m3, 100.0 * p.coverage_ratio, p.frontiers);
+    const auto now = std::chrono::steady_clock::now();
+    if (!tty && now - last_line < std::chrono::seconds(5)) return;
+    last_line = now;
+    std::fprintf(stderr, "%s[%s/%s] t=%6.1f s  explored %7.1f m3  coverage %5.1f %%  frontiers %3d %s", tty ? "\r" : "",
+                 scene.name.c_str(), args.planner.c_str(), p.t_s, p.explored_volume_m3, 100.0 * p.coverage_ratio,
+                 p.frontiers, tty ? "" : "\n");
     std::fflush(stderr);
   });
   if (tty) std::fprintf(stderr, "\n");
+  viewer.finish(explorer, report, args.view ? args.linger_s : 0.0);
   report.planner = args.planner;  // the ablation name, when one was given
   writeRunFiles(args.out, report, explorer.map(), proto::configToJson(config).dump());
   std::printf("%s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions; report: %s/report.json\n",
@@ -64,7 +81,21 @@ void setupExplore(CLI::App& app) {
                   "Planning latency charged in simulated time: measured, zero or seconds")
       ->capture_default_str();
   sub->add_option("--config", args->config, "JSON file with a partial configuration override (see faep config --dump)");
-  sub->callback([args] { runExplore(*args); });
+  auto* view = sub->add_option("--view", args->view_address,
+                               "Serve the live viewer page at ADDR (default 127.0.0.1:7448; port 0 = any)")
+                   ->expected(0, 1);
+  sub->add_option("--speed", args->speed, "Pace the run: simulated seconds per wall second (default 1 with --view, "
+                  "else as fast as possible; 0 = as fast as possible)")
+      ->check(CLI::Range(0.0, 1000.0));
+  sub->add_option("--linger-s", args->linger_s, "With --view: keep serving the final state this long after the run (s)")
+      ->check(CLI::Range(0.0, 86400.0));
+  sub->add_option("--wait-pages", args->wait_pages, "With --view: start flying once this many pages watch")
+      ->check(CLI::Range(0, 64));
+  sub->callback([args, view] {
+    args->view = view->count() > 0;
+    if (args->view && args->view_address.empty()) args->view_address = "127.0.0.1:7448";
+    runExplore(*args);
+  });
 }
 
 }  // namespace

@@ -3,7 +3,7 @@ file(GLOB FAEP_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*_t
 foreach(src ${FAEP_UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto GTest::gtest_main GTest::gmock faep_warnings)
+  target_link_libraries(${name} PRIVATE faep::core faep::sim faep::proto faep::viewer GTest::gtest_main GTest::gmock faep_warnings)
   target_include_directories(${name} SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
   target_link_libraries(${name} PRIVATE ${OCTOMAP_LIBRARIES})
   target_compile_definitions(${name} PRIVATE
@@ -45,3 +45,9 @@ set_tests_properties(python_client_unittest PROPERTIES
 add_test(NAME deploy_service_unit_check
   COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-service-unit ${CMAKE_BINARY_DIR}/bin/faep)
 set_tests_properties(deploy_service_unit_check PROPERTIES SKIP_RETURN_CODE 77)
+# The live viewer and the report page in a real browser (Debian's chromium, headless, driven over
+# the DevTools protocol by tests/browser/cdp.py); skipped (77) only when chromium is not installed.
+add_test(NAME browser_live_viewer
+  COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/live_viewer_test.py
+          --faep ${CMAKE_BINARY_DIR}/bin/faep --artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
+set_tests_properties(browser_live_viewer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)

@@ -176,6 +176,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
 
     // 4. The replanning policy.
     const StepResult r = session_->step(t);
+    if (on_step_) on_step_(StepView{t, *session_, r, T_W_C, report.progress.back()});
     if (r.planned && r.plan.status == planner::PlanStatus::kOk && !r.dropped_late) {
       vehicle.setPending(r.plan.trajectory, r.activation_s);
       requestAhead(step);  // the frames after the switch change

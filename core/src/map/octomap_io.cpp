@@ -5,12 +5,42 @@
 // lands in the OctoMap voxel that contains its centre.
 #include <octomap/OcTree.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "faep/map/occupancy_map.h"
 
 namespace faep::map {
+namespace {
+
+// liboctomap's writeBinary/readBinary print debug progress (" done.") with fprintf(stderr); this
+// points file descriptor 2 at /dev/null while it lives.
+class QuietStderr {
+ public:
+  QuietStderr() {
+    std::fflush(stderr);
+    saved_ = ::dup(2);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    if (saved_ >= 0 && null_fd >= 0) ::dup2(null_fd, 2);
+    if (null_fd >= 0) ::close(null_fd);
+  }
+  ~QuietStderr() {
+    std::fflush(stderr);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+    }
+  }
+
+ private:
+  int saved_ = -1;
+};
+
+}  // namespace
 
 bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
   octomap::OcTree tree(config_.resolution_m);
@@ -39,7 +69,12 @@ bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
   }
   tree.updateInnerOccupancy();
   tree.prune();
-  if (!tree.writeBinary(path)) {
+  bool written = false;
+  {
+    const QuietStderr quiet;
+    written = tree.writeBinary(path);
+  }
+  if (!written) {
     if (why) *why = "writeBt: cannot write OctoMap file '" + path + "'";
     return false;
   }
@@ -59,7 +94,12 @@ bool readBtIntoMap(const std::string& path, OccupancyMap* map, std::string* why)
     }
   }
   octomap::OcTree tree(map->resolution());
-  if (!tree.readBinary(path)) {
+  bool read = false;
+  {
+    const QuietStderr quiet;
+    read = tree.readBinary(path);
+  }
+  if (!read) {
     if (why) *why = "readBtIntoMap: '" + path + "' is not a valid OctoMap binary tree (.bt) file";
     return false;
   }

@@ -83,6 +83,17 @@ bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const Veh
   return false;
 }
 
+void TourExplorationPlanner::recordPlanView(const tour::TourDecision& d) {
+  plan_view_.tour_W.clear();
+  for (const uint64_t uid : d.order)
+    if (const frontier::Frontier* f = finder_.find(uid); f != nullptr && !f->viewpoints.empty())
+      plan_view_.tour_W.push_back(f->viewpoints.front().p_W);
+  plan_view_.refined = d.refined;
+  plan_view_.next = d.next;
+  plan_view_.target_uid = d.target_uid;
+  ++plan_view_.plan_id;
+}
+
 PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const VehicleState& state,
                                         const Trajectory* current) {
   PlanResult result;
@@ -142,6 +153,7 @@ PlanResult TourExplorationPlanner::plan(const map::OccupancyMap& map, const Vehi
     result.message = d.message;
     return result;
   }
+  recordPlanView(d);
   req.goal_W = d.next.p_W;
   req.goal_yaw_rad = d.next.yaw_rad;
   req.two_stage_heading = config_.heading_two_stage;

@@ -203,6 +203,10 @@ class OccupancyMap {
     return v != kUnknownLogOdds && v < occ_fx_;
   }
   bool isKnownLinear(size_t linear) const { return log_odds_[linear] != kUnknownLogOdds; }
+  bool isOccupiedLinear(size_t linear) const {
+    const int16_t v = log_odds_[linear];
+    return v != kUnknownLogOdds && v >= occ_fx_;
+  }
   bool isFreeUninflatedLinear(size_t linear) const { return inflation_count_[linear] == 0 && isFreeLinear(linear); }
   // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;

@@ -143,6 +143,16 @@ struct VehicleState {
 enum class PlanStatus { kOk, kNoFrontier, kNoPath, kFailed };
 const char* toString(PlanStatus s);
 
+// What the last successful tour plan decided, for viewers: the global tour (the best viewpoint of
+// each cluster in visiting order), the refined local viewpoints and the chosen next viewpoint.
+struct PlanView {
+  uint64_t plan_id = 0;  // counts the plans that filled this view
+  std::vector<Vec3> tour_W;
+  std::vector<frontier::Viewpoint> refined;
+  frontier::Viewpoint next;
+  uint64_t target_uid = 0;
+};
+
 struct PlanResult {
   PlanStatus status = PlanStatus::kFailed;
   std::string message;
@@ -175,6 +185,8 @@ class ExplorationPlanner {
   virtual bool dropLatePlans() const { return false; }
   virtual int frontierCount() const = 0;
   virtual const frontier::FrontierFinder& frontiers() const = 0;
+  // The last tour decision (planners without a tour: null).
+  virtual const PlanView* lastPlanView() const { return nullptr; }
 };
 
 // Planner names known to makePlanner().

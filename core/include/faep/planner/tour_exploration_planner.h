@@ -31,11 +31,13 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   bool dropLatePlans() const override { return adaptive_start_; }
   int frontierCount() const override { return static_cast<int>(finder_.frontiers().size()); }
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
+  const PlanView* lastPlanView() const override { return plan_view_.plan_id > 0 ? &plan_view_ : nullptr; }
   const tour::TourPlanner& tour() const { return tour_; }
   const PlannerConfig& config() const { return config_; }
 
  private:
   double startOffsetS() const;
+  void recordPlanView(const tour::TourDecision& d);
   // Brings the frontier structure up to date with the map changes since the last plan.
   void refreshFrontiers(const map::OccupancyMap& map, StageTimes* stage_ms);
 
@@ -47,6 +49,7 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   Box3 pending_box_W_ = Box3::Empty();  // map changes not yet seen by the frontier structure
   uint64_t target_uid_ = 0;
   double last_planning_time_s_ = 0.0;
+  PlanView plan_view_;
 };
 
 }  // namespace faep::planner

@@ -111,6 +111,18 @@ struct RunReport {
 // Called with each progress sample while the run goes (for a live progress line).
 using ProgressCallback = std::function<void(const ProgressSample&)>;
 
+struct StepResult;
+// What a step observer sees after each simulated frame (for live viewers): the session after the
+// frame and policy step, the camera pose of the frame and the last progress sample.
+struct StepView {
+  double t_s = 0.0;
+  const PlanningSession& session;
+  const StepResult& step;
+  const Pose& T_W_C;
+  const ProgressSample& progress;
+};
+using StepCallback = std::function<void(const StepView&)>;
+
 class Explorer {
  public:
   Explorer(const Scene& scene, const RunConfig& config, const RunOptions& options);
@@ -118,7 +130,11 @@ class Explorer {
   // False with a message when the configuration or planner name is invalid.
   bool init(std::string* why);
   RunReport run(const ProgressCallback& on_progress = nullptr);
+  // Called after every frame of run() (default: none).
+  void setStepCallback(StepCallback on_step) { on_step_ = std::move(on_step); }
   const map::OccupancyMap& map() const;
+  // The planning side after init() (its planner and trajectory, for the report's final view).
+  const PlanningSession& session() const { return *session_; }
 
  private:
   double coverageRatio() const;
@@ -127,6 +143,7 @@ class Explorer {
   RunConfig config_;
   RunOptions options_;
   std::unique_ptr<PlanningSession> session_;
+  StepCallback on_step_;
   // Observable voxels: how many, and the linear map indices of those inside the map (sorted, so
   // the coverage count reads the map in order; a voxel outside the map is never known).
   size_t observable_count_ = 0;

@@ -122,6 +122,8 @@ class PlanningSession {
   const planner::ExplorationPlanner& planner() const { return *planner_; }
   const PlanningSessionConfig& config() const { return config_; }
   const StageTimingLog& timings() const { return timings_; }
+  // The trajectory about to be flown (pending) or being flown; null when none.
+  const planner::Trajectory* trajectory() const { return pending_ ? pending_.get() : current_.get(); }
   int replans() const { return replans_; }
   int planFailures() const { return plan_failures_; }
   int latePlans() const { return late_plans_; }
