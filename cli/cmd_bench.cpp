@@ -92,6 +92,7 @@ class ProgressLine {
   void started(const std::string& label) {
     std::lock_guard<std::mutex> lock(mu_);
     running_.push_back(label);
+    if (!tty_) std::fprintf(stderr, "[%zu/%zu] %s: started\n", done_, total_, label.c_str());
     draw();
   }
   void finished(const std::string& label, const JobResult& r) {
@@ -113,8 +114,10 @@ class ProgressLine {
   }
 
  private:
+  // The bar of the runs in progress, rewritten in place on a terminal; none once all are done, so
+  // the last line printed is a finished run's (ended by its newline).
   void draw() {
-    if (!tty_) return;
+    if (!tty_ || done_ == total_) return;
     const int width = 30;
     const int filled = total_ ? static_cast<int>(width * done_ / total_) : width;
     std::string running;

@@ -9,6 +9,7 @@
 #include "explore_view.h"
 #include "faep/proto/config_json.h"
 #include "report_files.h"
+#include "report_view.h"
 #include "run_setup.h"
 
 namespace faep::cli {
@@ -61,7 +62,8 @@ void runExplore(const ExploreArgs& args) {
   if (tty) std::fprintf(stderr, "\n");
   viewer.finish(explorer, report, args.view ? args.linger_s : 0.0);
   report.planner = args.planner;  // the ablation name, when one was given
-  writeRunFiles(args.out, report, explorer.map(), proto::configToJson(config).dump());
+  const ReportExtras extras = reportExtras(explorer, report, args.planner, scene.name, viewer.planStageMs());
+  writeRunFiles(args.out, report, explorer.map(), proto::configToJson(config).dump(), &extras);
   std::printf("%s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions; report: %s/report.json\n",
               scene.name.c_str(), report.termination.c_str(), report.exploration_time_s, report.flight_distance_m,
               report.coverage_ratio, report.collisions, args.out.c_str());

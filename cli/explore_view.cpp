@@ -61,6 +61,7 @@ void ExploreViewer::publish(const sim::PlanningSession& session, double t_s, con
 
 void ExploreViewer::onStep(const sim::StepView& v) {
   const auto now = std::chrono::steady_clock::now();
+  if (v.step.planned) plan_stage_ms_.emplace_back(v.t_s, v.step.plan.stage_ms);
   if (model_) {
     // A frame changes the map only within sensor range of the camera.
     const Vec3 c = v.T_W_C.translation();

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "faep/sim/explorer.h"
 #include "faep/sim/scene.h"
@@ -27,6 +29,8 @@ class ExploreViewer {
   void onStep(const sim::StepView& view);
   // Publishes the final state, serves it for linger_s more seconds, stops the server.
   void finish(const sim::Explorer& explorer, const sim::RunReport& report, double linger_s);
+  // The stage timings of every plan with its time (for report.html).
+  const std::vector<std::pair<double, StageTimes>>& planStageMs() const { return plan_stage_ms_; }
 
  private:
   void publish(const sim::PlanningSession& session, double t_s, const sim::ProgressSample& progress,
@@ -43,6 +47,7 @@ class ExploreViewer {
   bool new_plan_ = false;
   std::chrono::steady_clock::time_point wall0_, last_publish_;
   bool started_ = false;
+  std::vector<std::pair<double, StageTimes>> plan_stage_ms_;
 };
 
 }  // namespace faep::cli

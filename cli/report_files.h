@@ -12,8 +12,10 @@ namespace faep::cli {
 // '2' = some occupied voxel, '1' = some known free voxel, '0' = unknown; *nx by *ny characters.
 std::string topDownGrid(const map::OccupancyMap& map, int* nx, int* ny);
 
+struct ReportExtras;
 // Writes every file of the run into dir (created if needed). Throws CommandError on I/O failure.
+// extras (may be null) adds the final frontiers, viewpoints, stage timings and 3D view to report.html.
 void writeRunFiles(const std::string& dir, const sim::RunReport& report, const map::OccupancyMap& map,
-                   const std::string& config_json);
+                   const std::string& config_json, const ReportExtras* extras = nullptr);
 
 }  // namespace faep::cli

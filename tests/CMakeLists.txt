@@ -51,3 +51,7 @@ add_test(NAME browser_live_viewer
   COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/live_viewer_test.py
           --faep ${CMAKE_BINARY_DIR}/bin/faep --artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
 set_tests_properties(browser_live_viewer PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+add_test(NAME browser_report_page
+  COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/report_page_test.py
+          --faep ${CMAKE_BINARY_DIR}/bin/faep --artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
+set_tests_properties(browser_report_page PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)

@@ -118,7 +118,7 @@ class Page:
         self.cmd("Emulation.setDeviceMetricsOverride",
                  {"width": browser.width, "height": browser.height, "deviceScaleFactor": 1, "mobile": False})
 
-    def cmd(self, method, params=None, timeout=30):
+    def cmd(self, method, params=None, timeout=120):
         return self.b.send(method, params, session=self.session, timeout=timeout)
 
     def navigate(self, url):
@@ -159,9 +159,11 @@ class Page:
         return out
 
     def screenshot(self, path, clip=None):
+        """PNG of the viewport, or of clip = {x, y, width, height} in page coordinates (may lie below it)."""
         params = {"format": "png"}
         if clip:
             params["clip"] = dict(clip, scale=1)
+            params["captureBeyondViewport"] = True
         data = base64.b64decode(self.cmd("Page.captureScreenshot", params)["data"])
         with open(path, "wb") as f:
             f.write(data)
