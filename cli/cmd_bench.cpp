@@ -388,7 +388,9 @@ void writeSummaryAndPage(const std::string& out, const std::vector<Group>& group
                      std::round(r->report.progress[i].explored_volume_m3 * 10) / 10});
       if (!r->report.progress.empty())
         c.push_back({r->report.progress.back().t_s, r->report.progress.back().explored_volume_m3});
-      curves.push_back({{"seed", r->report.seed}, {"points", c}});
+      // The run's own report, relative to index.html (runs are in out/runs/LABEL).
+      const std::string rel = r->dir.rfind(out + "/", 0) == 0 ? r->dir.substr(out.size() + 1) : r->dir;
+      curves.push_back({{"seed", r->report.seed}, {"points", c}, {"href", rel + "/report.html"}});
     }
     const JobResult* first = g.runs.front();
     json path = json::array();
@@ -428,26 +430,32 @@ td,th{padding:2px 8px;border-bottom:1px solid #ddd;text-align:right}th:first-chi
 canvas{border:1px solid #ccc;margin:4px 0}.row{display:flex;gap:1.2em;flex-wrap:wrap}.legend span{margin-right:1em}
 pre{background:#f6f6f6;padding:8px;overflow:auto;font-size:12px}</style></head><body>
 <h1>faep bench</h1><p id="args"></p>
-<h2>Table I</h2><pre id="table"></pre><div id="scenes"></div>
+<h2>Table I</h2><table id="table"></table><div id="scenes"></div>
 <script>
 const D = )HTML"
        << json({{"scenes", page_scenes}, {"args", summary["args"]}}).dump() << ";\nconst TABLE = " << json(table_md).dump()
        << ";\n"
        << R"HTML(
 const COLORS = ['#c0392b', '#2980b9', '#27ae60', '#8e44ad', '#d35400', '#16a085', '#7f8c8d', '#2c3e50', '#f39c12'];
-document.getElementById('args').textContent = JSON.stringify(D.args);
-document.getElementById('table').textContent = TABLE;
+document.getElementById('args').innerHTML = Object.entries(D.args).map(([k, v]) =>
+  `<b>${k}</b> ${Array.isArray(v) ? v.join(', ') : v}`).join(' &nbsp; ');
+// Table I from table.md: its pipe rows become table rows (the first is the header, the |---| row is skipped).
+const rows = TABLE.split('\n').filter(l => l.trim().startsWith('|') && !/^\|[\s\-:|]+\|$/.test(l.trim()));
+document.getElementById('table').innerHTML = rows.map((l, i) => '<tr>' + l.trim().slice(1, -1).split('|')
+  .map(c => i === 0 ? `<th>${c.trim()}</th>` : `<td>${c.trim()}</td>`).join('') + '</tr>').join('');
 const root = document.getElementById('scenes');
 for (const [scene, S] of Object.entries(D.scenes)) {
   const sec = document.createElement('div');
   sec.innerHTML = `<h2>${scene}</h2><h3>Explored volume over time (every run; cf. the paper's Fig. 6)</h3>
-    <div class="legend"></div><canvas class="vol" width="900" height="320"></canvas>
+    <div class="legend"></div><div class="runs"></div><canvas class="vol" width="900" height="320"></canvas>
     <h3>Flown paths (first seed of each method; cf. Fig. 5)</h3><div class="row paths"></div>
     <h3>Stage timings per method (ms: mean / p95 / max over all runs)</h3><table class="stages"></table>`;
   root.appendChild(sec);
   const M = S.methods;
   sec.querySelector('.legend').innerHTML = M.map((m, i) =>
     `<span style="color:${COLORS[i % COLORS.length]}">&#9632; ${m.method} (avg ${m.time.toFixed(1)} s, ${m.dist.toFixed(1)} m, ${m.vol.toFixed(1)} m³)</span>`).join('');
+  sec.querySelector('.runs').innerHTML = 'Run reports: ' + M.map(m => m.method + ' ' +
+    m.curves.map(cv => `<a href="${cv.href}">seed ${cv.seed}</a>`).join(' ')).join(' · ');
   // Volume curves.
   const c = sec.querySelector('.vol'), ctx = c.getContext('2d');
   let tmax = 1, vmax = 1;
