@@ -141,10 +141,10 @@
     n += plot($('speed'), [{ name: 'speed', color: '#1f77b4', pts: M.map(m => [m[0], m[1]]) }],
       { xlabel: 't (s)', ylabel: 'speed (m/s)', limits: L.max_vel_mps ? [{ name: 'max_vel ' + L.max_vel_mps, y: L.max_vel_mps }] : [] });
     n += plot($('acc'), [{ name: 'acceleration', color: '#2ca02c', pts: M.map(m => [m[0], m[2]]) }],
-      { xlabel: 't (s)', ylabel: 'acceleration (m/s²)', ymax: L.max_acc_mps2 ? 3 * L.max_acc_mps2 : undefined,
+      { xlabel: 't (s)', ylabel: 'acceleration (m/s²), frame to frame from the flown velocity', ymax: L.max_acc_mps2 ? 3 * L.max_acc_mps2 : undefined,
         limits: L.max_acc_mps2 ? [{ name: 'max_acc ' + L.max_acc_mps2 + ' (axis cut at 3x)', y: L.max_acc_mps2 }] : [] });
     n += plot($('yawrate'), [{ name: 'yaw rate', color: '#9467bd', pts: M.map(m => [m[0], Math.abs(m[3])]) }],
-      { xlabel: 't (s)', ylabel: '|yaw rate| (rad/s)',
+      { xlabel: 't (s)', ylabel: '|yaw rate| (rad/s), frame to frame from the flown yaw (report.json: the commanded rate)',
         limits: L.yaw_rate_max_radps ? [{ name: 'max ' + L.yaw_rate_max_radps, y: L.yaw_rate_max_radps }] : [] });
     const names = ['total', 'global', 'esdf', 'trajectory', 'heading'].filter(k => D.stages.some(s => s[1][k] !== undefined));
     if (D.stages.length)
