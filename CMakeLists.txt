@@ -9,6 +9,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(FAEP_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 option(FAEP_FUZZ "Build the libFuzzer targets (clang; make fuzz)" OFF)
+option(FAEP_ROS "Build the ROS 1 bridge (clients/ros) when roscpp is installed" ON)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(octomap REQUIRED)

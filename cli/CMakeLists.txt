@@ -3,3 +3,8 @@ file(GLOB FAEP_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(faep ${FAEP_CLI_SOURCES})
 target_compile_definitions(faep PRIVATE FAEP_VERSION="${PROJECT_VERSION}")
 target_link_libraries(faep PRIVATE faep::core faep::sim faep::proto faep::server faep::client CLI11::CLI11 faep_warnings Threads::Threads)
+# `faep replay --bag` reads ROS bags when the ROS bridge is built (clients/ros).
+if(TARGET faep_ros_io)
+  target_link_libraries(faep PRIVATE faep::ros_io)
+  target_compile_definitions(faep PRIVATE FAEP_WITH_ROSBAG=1)
+endif()

@@ -1,5 +1,6 @@
 // `faep replay FILE`: replays a session recording (faep serve --record) into a running server or
 // an in-process one, and checks that the trajectories coming back match the recorded ones.
+// `faep replay --bag FILE`: plans on a ROS bag's depth + odometry (replay_bag.cpp).
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -9,6 +10,7 @@
 #include "faep/client/client.h"
 #include "faep/proto/messages.h"
 #include "faep/server/server.h"
+#include "replay_bag.h"
 
 namespace faep::cli {
 namespace {
@@ -19,7 +21,9 @@ struct ReplayArgs {
   std::string file;
   std::string connect;  // empty: in-process server
   double tolerance = 1e-9;
+  BagReplayArgs bag;  // --bag
 };
+
 
 // Compares two JSON values, numbers within tol (relative to max(1, |a|)); says where they differ.
 bool sameJson(const json& a, const json& b, double tol, const std::string& where, std::string* diff) {
@@ -93,34 +97,13 @@ void runReplay(const ReplayArgs& args) {
   if (inputs.empty() || inputs[0].value("method", "") != "session.create")
     throw CommandError(args.file + ": a recording starts with session.create");
 
-  std::unique_ptr<server::Server> local;
-  std::thread local_thread;
-  std::string host = "127.0.0.1";
-  uint16_t port = 0;
-  if (args.connect.empty()) {
-    server::ServerOptions o;
-    o.port = 0;
-    local = std::make_unique<server::Server>(o);
-    std::string why;
-    if (!local->start(&why)) throw CommandError(why);
-    port = local->port();
-    local_thread = std::thread([&] { local->run(); });
-  } else if (!client::parseHostPort(args.connect, &host, &port)) {
-    throw CommandError("--connect: expected HOST:PORT");
-  }
-  auto finish = [&] {
-    if (local) {
-      local->stop();
-      local_thread.join();
-    }
-  };
-
   std::vector<json> got_traj;
   std::string why, sid;
   bool ok = true;
-  try {
+  {
+    ReplayServer srv(args.connect, "");
     client::Client cl;
-    if (!cl.connect(host, port, &why)) throw CommandError(why);
+    if (!cl.connect(srv.host, srv.port, &why)) throw CommandError(why);
     auto collect = [&] {
       while (!cl.pending().empty()) {
         const auto m = std::move(cl.pending().front());
@@ -148,11 +131,7 @@ void runReplay(const ReplayArgs& args) {
     json stats;
     cl.callOk("stats", {{"session", sid}}, &stats, &why);  // flushes the last notifications
     collect();
-  } catch (...) {
-    finish();
-    throw;
   }
-  finish();
   std::string diff;
   if (got_traj.size() != recorded_traj.size()) {
     ok = false;
@@ -167,11 +146,26 @@ void runReplay(const ReplayArgs& args) {
 
 void setupReplay(CLI::App& app) {
   auto args = std::make_shared<ReplayArgs>();
-  auto* sub = app.add_subcommand("replay", "Replay a session recording and check the trajectories match");
-  sub->add_option("file", args->file, "Recording (session-<id>.ndjson from faep serve --record)")->required();
+  auto* sub = app.add_subcommand("replay", "Replay a session recording and check the trajectories match, "
+                                           "or plan on a ROS bag (--bag)");
+  sub->add_option("file", args->file, "Recording (session-<id>.ndjson from faep serve --record)");
   sub->add_option("--connect", args->connect, "Server HOST:PORT (default: an in-process server)");
   sub->add_option("--tolerance", args->tolerance, "Relative tolerance on numbers")->capture_default_str();
-  sub->callback([args] { runReplay(*args); });
+  sub->add_option("--bag", args->bag.bag, "ROS bag to plan on (depth + odometry; read directly, no roscore)");
+  sub->add_option("--depth-topic", args->bag.depth_topic, "--bag: sensor_msgs/Image depth topic")->capture_default_str();
+  sub->add_option("--odom-topic", args->bag.odom_topic, "--bag: nav_msgs/Odometry topic")->capture_default_str();
+  sub->add_option("--info-topic", args->bag.info_topic, "--bag: sensor_msgs/CameraInfo topic (default: sim.camera)");
+  sub->add_option("--exploration-box", args->bag.box, "--bag: xmin ymin zmin xmax ymax zmax (m)")->expected(6);
+  sub->add_option("--planner", args->bag.planner, "--bag: planner of the session")->capture_default_str();
+  sub->add_option("--config", args->bag.config, "--bag: JSON configuration override (faep config --dump)");
+  sub->add_option("--compute-time", args->bag.compute_time, "--bag: zero, measured or seconds")->capture_default_str();
+  sub->add_option("--sample-rate-hz", args->bag.sample_rate_hz, "--bag: trajectory sample rate")->capture_default_str();
+  sub->add_option("--record", args->bag.record, "--bag, in-process server: record the session into DIR");
+  sub->callback([args] {
+    if (!args->bag.bag.empty()) return runBagReplay(args->bag, args->connect);
+    if (args->file.empty()) throw CommandError("replay: give a recording FILE or --bag FILE");
+    runReplay(*args);
+  });
 }
 
 }  // namespace

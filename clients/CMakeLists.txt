@@ -7,3 +7,5 @@ target_compile_features(faep_client PUBLIC cxx_std_17)
 target_link_libraries(faep_client
   PUBLIC nlohmann_json::nlohmann_json
   PRIVATE Boost::boost Threads::Threads faep_warnings)
+# The ROS 1 bridge and simulator nodes (when ROS is installed; clients/ros/README.md).
+add_subdirectory(ros)

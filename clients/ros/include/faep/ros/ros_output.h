@@ -1,0 +1,46 @@
+// faep/1 replies -> ROS messages: the `trajectory` notification as MultiDOFJointTrajectory and
+// Path, setpoints sampled from it, the octomap of `map.get` as a cloud of occupied voxels, and the
+// RViz markers (frontier clusters and viewpoints of `frontiers.get`, trajectory, camera frustum).
+#pragma once
+
+#include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <nav_msgs/Path.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <trajectory_msgs/MultiDOFJointTrajectory.h>
+#include <visualization_msgs/MarkerArray.h>
+
+namespace faep::rosbridge {
+
+using json = nlohmann::json;
+
+// The samples of a `trajectory` notification: header.stamp = start_stamp, one point per sample
+// (transform = position + yaw, velocities/accelerations linear + yaw rate about z).
+trajectory_msgs::MultiDOFJointTrajectory trajectoryMsg(const json& traj, const std::string& frame_id);
+nav_msgs::Path pathMsg(const json& traj, const std::string& frame_id);
+
+// The trajectory's state at t (linear between samples; clamped to the ends).
+struct Setpoint {
+  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
+  double yaw = 0.0, yaw_rate = 0.0;
+};
+Setpoint sampleTrajectory(const json& traj, double t);
+void setpointMsgs(const Setpoint& s, double stamp, const std::string& frame_id, geometry_msgs::PoseStamped* pose,
+                  geometry_msgs::TwistStamped* twist);
+
+// Occupied leaves of an OctoMap binary tree (map.get's attachment) as an x, y, z float cloud.
+bool occupiedCloud(const std::string& bt, const std::string& frame_id, double stamp, sensor_msgs::PointCloud2* out,
+                   std::string* why);
+
+// Frontier clusters (boxes + means), their viewpoints (arrows along yaw), the trajectory (line)
+// and the camera frustum at T_W_C (lines, max_range_m deep).
+visualization_msgs::MarkerArray frontierMarkers(const json& frontiers, const std::string& frame_id, double stamp);
+visualization_msgs::Marker trajectoryMarker(const json& traj, const std::string& frame_id, double stamp);
+visualization_msgs::Marker frustumMarker(const json& camera, const Eigen::Isometry3d& T_W_C, double max_range_m,
+                                         const std::string& frame_id, double stamp);
+
+}  // namespace faep::rosbridge

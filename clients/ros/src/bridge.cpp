@@ -1,0 +1,461 @@
+// faep_ros_bridge (bridge.h): input checks and stamp sync via FrameAssembler, one faep/1 session,
+// the outputs of ros_output.h, diagnostics and the lockstep frame results the simulator waits on.
+#include "bridge.h"
+
+#include <chrono>
+#include <fstream>
+
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/TwistStamped.h>
+#include <nav_msgs/Path.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <trajectory_msgs/MultiDOFJointTrajectory.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include "faep/ros/ros_output.h"
+
+namespace faep::rosbridge {
+namespace {
+
+double wallNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+diagnostic_msgs::KeyValue kv(const std::string& k, const std::string& v) {
+  diagnostic_msgs::KeyValue x;
+  x.key = k;
+  x.value = v;
+  return x;
+}
+std::string str(const json& j) { return j.is_string() ? j.get<std::string>() : j.dump(); }
+
+}  // namespace
+
+Bridge::Bridge(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh) {
+  pnh_.param<std::string>("server", server_, "127.0.0.1:7447");
+  pnh_.param<std::string>("token", token_, "");
+  pnh_.param<std::string>("planner", planner_, "faep");
+  bool sim_time = false;
+  nh_.param("/use_sim_time", sim_time, false);
+  pnh_.param<std::string>("mode", mode_, sim_time ? "lockstep" : "live");
+  pnh_.param<std::string>("compute_time", compute_time_, "zero");
+  pnh_.param<std::string>("frame_id", frame_id_, "world");
+  pnh_.param("sample_rate_hz", sample_rate_hz_, 20.0);
+  pnh_.param("setpoint_rate_hz", setpoint_rate_hz_, 50.0);
+  pnh_.param("query_period_s", query_period_s_, 1.0);
+  pnh_.param("frustum_range_m", max_range_m_, 4.5);
+  pnh_.param("autostart", autostart_, true);
+  explore_wanted_ = autostart_;
+  pnh_.param<std::string>("depth_topic", depth_topic_, "/pcl_render_node/depth");
+  pnh_.param<std::string>("camera_info_topic", info_topic_, "/pcl_render_node/camera_info");
+  pnh_.param<std::string>("odom_topic", odom_topic_, "/state_ukf/odom");
+  pnh_.param<std::string>("cloud_topic", cloud_topic_, "");
+  std::string config_text, config_file;
+  pnh_.param<std::string>("config", config_text, "");
+  pnh_.param<std::string>("config_file", config_file, "");
+  if (!config_file.empty()) {
+    std::ifstream in(config_file);
+    config_override_ = json::parse(in, nullptr, false);
+    if (config_override_.is_discarded()) ROS_FATAL("~config_file %s: not JSON", config_file.c_str());
+  } else if (!config_text.empty()) {
+    config_override_ = json::parse(config_text, nullptr, false);
+    if (config_override_.is_discarded()) ROS_FATAL("~config: not JSON: %s", config_text.c_str());
+  }
+  if (config_override_.is_discarded()) config_override_ = json::object();
+  bool twist_in_world = true;
+  pnh_.param("twist_in_world", twist_in_world, true);
+  AssemblerOptions ao;
+  ao.twist_in_world = twist_in_world;
+  assembler_ = FrameAssembler(ao);
+  std::vector<double> b2c;
+  if (pnh_.getParam("body_to_camera", b2c)) {  // x y z qw qx qy qz
+    if (b2c.size() != 7) {
+      ROS_FATAL("~body_to_camera: %zu numbers (expected 7: x y z qw qx qy qz)", b2c.size());
+    } else {
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.linear() = Eigen::Quaterniond(b2c[3], b2c[4], b2c[5], b2c[6]).normalized().toRotationMatrix();
+      T.translation() = Eigen::Vector3d(b2c[0], b2c[1], b2c[2]);
+      assembler_.setBodyToCamera(T);
+    }
+  }
+  tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+  tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+}
+
+bool Bridge::init() {
+  std::string host, why;
+  uint16_t port = 0;
+  if (!client::parseHostPort(server_, &host, &port)) {
+    ROS_FATAL("~server: '%s' (expected HOST:PORT)", server_.c_str());
+    return false;
+  }
+  if (!client_.connect(host, port, &why, token_)) {
+    ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
+    return false;
+  }
+  // Latched: RViz and late subscribers see the last trajectory, path and map.
+  traj_pub_ = nh_.advertise<trajectory_msgs::MultiDOFJointTrajectory>("/planning/trajectory", 10, true);
+  path_pub_ = nh_.advertise<nav_msgs::Path>("/planning/path", 10, true);
+  pose_pub_ = nh_.advertise<geometry_msgs::PoseStamped>("/planning/setpoint/pose", 10);
+  twist_pub_ = nh_.advertise<geometry_msgs::TwistStamped>("/planning/setpoint/twist", 10);
+  map_pub_ = nh_.advertise<sensor_msgs::PointCloud2>("/faep/map", 1, true);
+  marker_pub_ = nh_.advertise<visualization_msgs::MarkerArray>("/faep/markers", 10, true);
+  diag_pub_ = nh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
+  result_pub_ = nh_.advertise<diagnostic_msgs::DiagnosticArray>("/faep/frame_result", 100);
+  start_srv_ = pnh_.advertiseService("start", &Bridge::onStart, this);
+  stop_srv_ = pnh_.advertiseService("stop", &Bridge::onStop, this);
+  const uint32_t q = 1000;  // nothing dropped silently: frames wait here while a plan runs
+  image_sub_ = nh_.subscribe(depth_topic_, q, &Bridge::onImage, this, ::ros::TransportHints().tcpNoDelay());
+  info_sub_ = nh_.subscribe(info_topic_, q, &Bridge::onCameraInfo, this, ::ros::TransportHints().tcpNoDelay());
+  odom_sub_ = nh_.subscribe(odom_topic_, q, &Bridge::onOdometry, this, ::ros::TransportHints().tcpNoDelay());
+  if (!cloud_topic_.empty()) cloud_sub_ = nh_.subscribe(cloud_topic_, q, &Bridge::onCloud, this);
+  setpoint_timer_ = nh_.createTimer(::ros::Duration(1.0 / std::max(1.0, setpoint_rate_hz_)), &Bridge::onSetpointTimer, this);
+  diag_timer_ = nh_.createWallTimer(::ros::WallDuration(1.0), &Bridge::onDiagnosticsTimer, this);
+  ROS_INFO("faep_ros_bridge: %s session on %s (planner %s); depth %s, camera_info %s, odometry %s", mode_.c_str(),
+           server_.c_str(), planner_.c_str(), depth_topic_.c_str(), info_topic_.c_str(), odom_topic_.c_str());
+  return true;
+}
+
+void Bridge::reject(const std::string& topic, const InputIssue& issue) {
+  ++rejected_[topic + " " + issue.field];
+  ROS_WARN("%s: %s: %s (skipped; %d so far)", topic.c_str(), issue.field.c_str(), issue.message.c_str(),
+           rejected_[topic + " " + issue.field]);
+}
+
+void Bridge::onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg) {
+  InputIssue issue;
+  if (!assembler_.addCameraInfo(*msg, &issue)) return reject(info_topic_, issue);
+  process();
+}
+
+void Bridge::onOdometry(const nav_msgs::OdometryConstPtr& msg) {
+  InputIssue issue;
+  if (!assembler_.addOdometry(*msg, &issue)) return reject(odom_topic_, issue);
+  odom_child_frame_ = msg->child_frame_id;
+  process();
+}
+
+void Bridge::onImage(const sensor_msgs::ImageConstPtr& msg) {
+  const double received = wallNow();
+  InputIssue issue;
+  if (!assembler_.addImage(msg, received, &issue)) return reject(depth_topic_, issue);
+  if (!assembler_.hasBodyToCamera() && !ensureBodyToCamera(odom_child_frame_, msg->header.frame_id)) return;
+  process();
+}
+
+void Bridge::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
+  std::string why;
+  if (!ensureSession(&why)) return;
+  std::string bytes;
+  bytes.reserve(msg->width * msg->height * 12);
+  try {
+    sensor_msgs::PointCloud2ConstIterator<float> x(*msg, "x"), y(*msg, "y"), z(*msg, "z");
+    for (; x != x.end(); ++x, ++y, ++z) {
+      if (!std::isfinite(*x) || !std::isfinite(*y) || !std::isfinite(*z)) continue;
+      const float p[3] = {*x, *y, *z};
+      bytes.append(reinterpret_cast<const char*>(p), 12);
+    }
+  } catch (const std::exception& e) {
+    return reject(cloud_topic_, {"fields", std::string("no float x, y, z fields: ") + e.what()});
+  }
+  const Eigen::Vector3d last_origin = last_T_W_C_.translation();  // the sensor at its last frame
+  json params = {{"session", session_},
+                 {"stamp", msg->header.stamp.toSec()},
+                 {"origin", {last_origin.x(), last_origin.y(), last_origin.z()}}};
+  client::Message reply;
+  if (request("frame.points", params, bytes, &reply, nullptr) && reply.isError())
+    reject(cloud_topic_, {reply.msg["error"]["data"].value("field", "data"), reply.msg["error"].value("message", "")});
+}
+
+bool Bridge::ensureBodyToCamera(const std::string& body_frame, const std::string& camera_frame) {
+  if (body_frame.empty() || camera_frame.empty()) return false;
+  std::string err;
+  if (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), ::ros::Duration(0.5), &err)) {
+    ROS_WARN_THROTTLE(5, "tf %s -> %s not available (%s); set ~body_to_camera when there is no tf", body_frame.c_str(),
+                      camera_frame.c_str(), err.c_str());
+    return false;
+  }
+  const auto tf = tf_buffer_->lookupTransform(body_frame, camera_frame, ::ros::Time(0));
+  const auto& r = tf.transform.rotation;
+  const auto& p = tf.transform.translation;
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::Quaterniond(r.w, r.x, r.y, r.z).normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(p.x, p.y, p.z);
+  assembler_.setBodyToCamera(T);
+  ROS_INFO("body_to_camera from tf %s -> %s", body_frame.c_str(), camera_frame.c_str());
+  return true;
+}
+
+bool Bridge::ensureSession(std::string* why) {
+  if (!session_.empty()) return true;
+  if (!assembler_.hasCamera() || !assembler_.hasBodyToCamera()) {
+    *why = "waiting for CameraInfo and body_to_camera";
+    return false;
+  }
+  std::vector<double> lo, hi;
+  if (!(pnh_.getParam("exploration_box_min", lo) || nh_.getParam("/faep/exploration_box_min", lo)) ||
+      !(pnh_.getParam("exploration_box_max", hi) || nh_.getParam("/faep/exploration_box_max", hi)) || lo.size() != 3 ||
+      hi.size() != 3) {
+    *why = "~exploration_box_min / ~exploration_box_max: 3 numbers each are needed";
+    ROS_ERROR_THROTTLE(5, "%s", why->c_str());
+    return false;
+  }
+  json create = {{"planner", planner_},
+                 {"mode", mode_},
+                 {"exploration_box", {{"min", lo}, {"max", hi}}},
+                 {"camera", assembler_.camera()},
+                 {"body_to_camera", poseJson(assembler_.bodyToCamera())},
+                 {"config", config_override_},
+                 {"sample_rate_hz", sample_rate_hz_}};
+  if (mode_ == "lockstep") {
+    char* end = nullptr;
+    const double s = std::strtod(compute_time_.c_str(), &end);
+    create["compute_time"] = (end && *end == '\0' && end != compute_time_.c_str()) ? json(s) : json(compute_time_);
+  }
+  client::Message reply;
+  if (!request("session.create", create, "", &reply, nullptr)) return false;
+  if (reply.isError()) {
+    ROS_FATAL("session.create: %s", reply.msg["error"].dump().c_str());
+    *why = reply.msg["error"].value("message", "");
+    ::ros::shutdown();
+    return false;
+  }
+  session_ = reply.msg["result"]["session"];
+  ROS_INFO("faep session %s created (%s, %s)", session_.c_str(), mode_.c_str(), planner_.c_str());
+  if (explore_wanted_) {
+    if (request("explore.start", {{"session", session_}}, "", &reply, nullptr) && !reply.isError()) state_ = "exploring";
+  }
+  return true;
+}
+
+void Bridge::process() {
+  std::string why;
+  if (!ensureSession(&why)) return;
+  for (const ReadyFrame& f : assembler_.takeReady()) sendFrame(f);
+}
+
+bool Bridge::request(const std::string& method, const json& params, const std::string& attachment,
+                     client::Message* reply, double* sent_wall_s) {
+  const std::string id = "ros-" + std::to_string(next_request_++);
+  json msg = {{"id", id}, {"method", method}, {"params", params}};
+  if (!attachment.empty()) msg["attachment_bytes"] = attachment.size();
+  std::string why, line = msg.dump();
+  line += '\n';
+  if (!client_.sendRaw(line, &why) || (!attachment.empty() && !client_.sendRaw(attachment, &why))) {
+    ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
+    ::ros::shutdown();
+    return false;
+  }
+  if (sent_wall_s) *sent_wall_s = wallNow();
+  for (;;) {
+    client::Message m;
+    if (!client_.next(&m, &why)) {
+      ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
+      ::ros::shutdown();
+      return false;
+    }
+    if (m.msg.contains("id") && m.msg["id"] == id) {
+      *reply = std::move(m);
+      return true;
+    }
+    handleNotification(m);
+  }
+}
+
+void Bridge::handleNotification(const client::Message& m) {
+  const std::string method = m.msg.value("method", "");
+  if (method == "trajectory") {
+    const json& p = m.msg["params"];
+    pending_traj_ = p;
+    pending_activation_ = p.value("activation_stamp", p.value("start_stamp", 0.0));
+    ++trajectories_;
+    publishTrajectory(p);
+  } else if (method == "status") {
+    last_status_ = m.msg["params"];
+    if (last_status_.value("state", "") == "finished" && !last_status_["termination"].is_null()) {
+      state_ = "finished";
+      termination_ = last_status_["termination"];
+    }
+  } else if (method == "shutdown") {
+    ROS_FATAL("faep server is shutting down: %s", m.msg["params"].dump().c_str());
+    ::ros::shutdown();
+  } else if (m.isError()) {
+    ROS_WARN("faep server: %s", m.msg["error"].dump().c_str());
+  }
+}
+
+void Bridge::sendFrame(const ReadyFrame& f) {
+  if (state_ == "finished") {
+    assembler_.count("frames_after_finish");
+    return;
+  }
+  std::string why;
+  if (!client_.notify("odometry", odometryParams(session_, f.odom), &why)) {
+    ROS_FATAL("faep server: %s", why.c_str());
+    ::ros::shutdown();
+    return;
+  }
+  client::Message reply;
+  double sent = 0.0;
+  if (!request("frame.depth", frameParams(session_, f), f.bytes, &reply, &sent)) return;
+  bridge_ms_.add(1e3 * (sent - f.received_wall_s));
+  if (mode_ == "live") latency_ms_.add(1e3 * (sent - f.stamp));
+  last_T_W_C_ = f.T_W_C;
+  ++frames_sent_;
+  diagnostic_msgs::DiagnosticArray result;
+  result.header.stamp = ::ros::Time(f.stamp);
+  diagnostic_msgs::DiagnosticStatus st;
+  st.name = "faep_ros_bridge: frame";
+  st.hardware_id = session_;
+  if (reply.isError()) {
+    const json& e = reply.msg["error"];
+    reject(depth_topic_, {e["data"].value("field", "params"), e.value("class", "") + ": " + e.value("message", "")});
+    st.level = diagnostic_msgs::DiagnosticStatus::WARN;
+    st.message = e.value("message", "");
+  } else {
+    last_reply_ = reply.msg["result"];
+    const json& plan = last_reply_["plan"];
+    if (!plan.is_null()) last_plan_ = plan;
+    st.values.push_back(kv("trajectory_id", plan.is_null() || plan["trajectory_id"].is_null() ? "-1" : plan["trajectory_id"].dump()));
+    st.values.push_back(kv("activation_stamp", plan.is_null() || plan["activation_stamp"].is_null() ? "" : plan["activation_stamp"].dump()));
+    st.values.push_back(kv("plan_status", plan.is_null() ? "" : str(plan["status"])));
+    if (!last_reply_["termination"].is_null()) {
+      state_ = "finished";
+      termination_ = last_reply_["termination"];
+    }
+    st.values.push_back(kv("termination", termination_));
+  }
+  result.status.push_back(st);
+  result_pub_.publish(result);
+  if (f.stamp - last_query_stamp_ >= query_period_s_ || state_ == "finished") {
+    last_query_stamp_ = f.stamp;
+    publishQueries(f.stamp);
+  }
+  if (f.stamp - last_diag_stamp_ >= 1.0 || state_ == "finished") {
+    last_diag_stamp_ = f.stamp;
+    publishDiagnostics(f.stamp);
+  }
+}
+
+void Bridge::publishTrajectory(const json& traj) {
+  traj_pub_.publish(trajectoryMsg(traj, frame_id_));
+  path_pub_.publish(pathMsg(traj, frame_id_));
+}
+
+void Bridge::publishQueries(double stamp) {
+  client::Message reply;
+  if (map_pub_.getNumSubscribers() > 0 && request("map.get", {{"session", session_}}, "", &reply, nullptr) &&
+      !reply.isError()) {
+    sensor_msgs::PointCloud2 cloud;
+    std::string why;
+    if (occupiedCloud(reply.attachment, frame_id_, stamp, &cloud, &why)) map_pub_.publish(cloud);
+    else ROS_WARN("%s", why.c_str());
+  }
+  if (marker_pub_.getNumSubscribers() == 0) return;
+  visualization_msgs::MarkerArray markers;
+  if (request("frontiers.get", {{"session", session_}}, "", &reply, nullptr) && !reply.isError())
+    markers = frontierMarkers(reply.msg["result"], frame_id_, stamp);
+  const json& traj = current_traj_.is_null() ? pending_traj_ : current_traj_;
+  if (!traj.is_null()) markers.markers.push_back(trajectoryMarker(traj, frame_id_, stamp));
+  if (assembler_.hasCamera()) markers.markers.push_back(frustumMarker(assembler_.camera(), last_T_W_C_, max_range_m_, frame_id_, stamp));
+  marker_pub_.publish(markers);
+}
+
+void Bridge::publishDiagnostics(double stamp) {
+  diagnostic_msgs::DiagnosticArray arr;
+  arr.header.stamp = ::ros::Time(stamp);
+  diagnostic_msgs::DiagnosticStatus st;
+  st.name = "faep_ros_bridge";
+  st.hardware_id = server_;
+  st.level = rejected_.empty() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN;
+  st.message = state_ + (termination_.empty() ? "" : " (" + termination_ + ")");
+  st.values.push_back(kv("session", session_));
+  st.values.push_back(kv("mode", mode_));
+  st.values.push_back(kv("state", state_));
+  st.values.push_back(kv("termination", termination_));
+  st.values.push_back(kv("explored_volume_m3", last_reply_.contains("explored_volume_m3") ? last_reply_["explored_volume_m3"].dump() : "0"));
+  st.values.push_back(kv("frontier_count", last_reply_.contains("frontier_count") ? last_reply_["frontier_count"].dump() : "0"));
+  st.values.push_back(kv("frames_sent", std::to_string(frames_sent_)));
+  st.values.push_back(kv("frames_waiting", std::to_string(assembler_.pendingFrames())));
+  st.values.push_back(kv("trajectories", std::to_string(trajectories_)));
+  if (last_reply_.contains("stage_ms"))
+    for (auto it = last_reply_["stage_ms"].begin(); it != last_reply_["stage_ms"].end(); ++it)
+      st.values.push_back(kv("stage_ms." + it.key(), it.value().dump()));
+  if (last_plan_.is_object() && last_plan_.contains("stage_ms"))
+    for (auto it = last_plan_["stage_ms"].begin(); it != last_plan_["stage_ms"].end(); ++it)
+      st.values.push_back(kv("plan_stage_ms." + it.key(), it.value().dump()));
+  for (const auto& [k, n] : assembler_.counters()) st.values.push_back(kv("skipped." + k, std::to_string(n)));
+  int total = 0;
+  for (const auto& [k, n] : rejected_) {
+    st.values.push_back(kv("rejected " + k, std::to_string(n)));
+    total += n;
+  }
+  st.values.push_back(kv("rejected_total", std::to_string(total)));
+  st.values.push_back(kv("bridge_ms_mean", std::to_string(bridge_ms_.mean())));
+  st.values.push_back(kv("bridge_ms_max", std::to_string(bridge_ms_.max)));
+  st.values.push_back(kv("latency_ms_mean", std::to_string(latency_ms_.mean())));
+  st.values.push_back(kv("latency_ms_max", std::to_string(latency_ms_.max)));
+  st.values.push_back(kv("latency_count", std::to_string(latency_ms_.count)));
+  arr.status.push_back(st);
+  diag_pub_.publish(arr);
+}
+
+void Bridge::onDiagnosticsTimer(const ::ros::WallTimerEvent&) {
+  publishDiagnostics(::ros::Time::now().toSec());
+}
+
+void Bridge::onSetpointTimer(const ::ros::TimerEvent&) {
+  const double t = ::ros::Time::now().toSec();
+  if (!pending_traj_.is_null() && t >= pending_activation_) {
+    current_traj_ = pending_traj_;
+    pending_traj_ = nullptr;
+  }
+  if (current_traj_.is_null()) return;
+  geometry_msgs::PoseStamped pose;
+  geometry_msgs::TwistStamped twist;
+  setpointMsgs(sampleTrajectory(current_traj_, t), t, frame_id_, &pose, &twist);
+  pose_pub_.publish(pose);
+  twist_pub_.publish(twist);
+}
+
+bool Bridge::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  explore_wanted_ = true;
+  std::string why;
+  if (!ensureSession(&why)) {
+    res.success = true;
+    res.message = "exploration starts once the session exists (" + why + ")";
+    return true;
+  }
+  client::Message reply;
+  if (!request("explore.start", {{"session", session_}}, "", &reply, nullptr)) return false;
+  res.success = !reply.isError();
+  res.message = reply.isError() ? reply.msg["error"].value("message", "") : "exploring";
+  if (res.success) state_ = "exploring";
+  return true;
+}
+
+bool Bridge::onStop(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  explore_wanted_ = false;
+  if (session_.empty()) {
+    res.success = true;
+    res.message = "no session yet";
+    return true;
+  }
+  client::Message reply;
+  if (!request("explore.stop", {{"session", session_}}, "", &reply, nullptr)) return false;
+  res.success = !reply.isError();
+  res.message = reply.isError() ? reply.msg["error"].value("message", "") : "idle";
+  if (res.success) state_ = "idle";
+  return true;
+}
+
+}  // namespace faep::rosbridge
+
+int main(int argc, char** argv) {
+  ::ros::init(argc, argv, "faep_ros_bridge");
+  ::ros::NodeHandle nh, pnh("~");
+  faep::rosbridge::Bridge bridge(nh, pnh);
+  if (!bridge.init()) return 1;
+  ::ros::spin();
+  return 0;
+}
