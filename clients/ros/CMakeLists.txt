@@ -5,7 +5,7 @@
 if(BUILD_TESTING)
   foreach(t ros_loop ros_bag ros_topics ros_bad_input)
     add_test(NAME ${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)
-    set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800 RUN_SERIAL TRUE
+    set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
       ENVIRONMENT "FAEP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONUNBUFFERED=1")
   endforeach()
 endif()
@@ -55,3 +55,11 @@ target_link_libraries(faep_ros_bridge PRIVATE faep::ros_io faep::client ${OCTOMA
 # The simulator node: faep's scenes, renderer and vehicle.
 add_executable(faep_ros_sim src/sim_node.cpp)
 target_link_libraries(faep_ros_sim PRIVATE faep::sim faep::proto PkgConfig::FAEP_ROSCPP faep_warnings)
+
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  add_executable(frame_assembler_test tests/frame_assembler_test.cpp)
+  target_link_libraries(frame_assembler_test PRIVATE faep::ros_io GTest::gtest_main faep_warnings)
+  gtest_discover_tests(frame_assembler_test DISCOVERY_TIMEOUT 60)
+endif()

@@ -149,7 +149,7 @@ int main(int argc, char** argv) {
   tf2_ros::StaticTransformBroadcaster static_tf;
 
   const double dt = 1.0 / config.sim.camera_rate_hz;
-  const double offset = lockstep ? 0.0 : ::ros::WallTime::now().toSec();  // stamps = offset + sim time
+  double offset = lockstep ? 0.0 : ::ros::WallTime::now().toSec();  // stamps = offset + sim time (set again at the start)
   sim::RunReport report;
   sim::SimulatedVehicle vehicle(scene.truth, config.sim, scene.start_position_W, scene.start_yaw_rad, dt, &report);
   FrameResult result;
@@ -225,19 +225,23 @@ int main(int argc, char** argv) {
   report.termination = "time_limit";
   double t = 0.0;
   const auto wall0 = std::chrono::steady_clock::now();
+  if (!lockstep) offset = ::ros::WallTime::now().toSec();
   for (int step = 0; ::ros::ok(); ++step) {
     t = step * dt;
     if (t > time_limit_s) {
       t = time_limit_s;
       break;
     }
-    if (!lockstep)
-      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(t)));
     ::ros::spinOnce();
     vehicle.advance(t);
     const planner::VehicleState& s = vehicle.state();
     const ::ros::Time stamp(offset + t);
+    const Pose T_W_C = sensing::cameraPoseFromBody(s.p_W, s.yaw_rad, T_B_C);
+    const sensing::DepthImage depth = renderer.render(T_W_C, config.sensing.pixel_skip);
+    // Live: rendered ahead, published at its stamp (so stamp -> server measures the transport).
+    if (!lockstep)
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(t)));
     if (lockstep) {
       rosgraph_msgs::Clock c;
       c.clock = stamp;
@@ -261,8 +265,6 @@ int main(int argc, char** argv) {
     odom.twist.twist.angular.z = s.yaw_rate_radps;  // world frame, as FUEL's simulator
     odom_pub.publish(odom);
 
-    const Pose T_W_C = sensing::cameraPoseFromBody(s.p_W, s.yaw_rad, T_B_C);
-    const sensing::DepthImage depth = renderer.render(T_W_C, config.sensing.pixel_skip);
     sensor_msgs::CameraInfo info;
     info.header.stamp = stamp;
     info.header.frame_id = camera_frame;
