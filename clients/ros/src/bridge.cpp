@@ -29,6 +29,30 @@ diagnostic_msgs::KeyValue kv(const std::string& k, const std::string& v) {
 }
 std::string str(const json& j) { return j.is_string() ? j.get<std::string>() : j.dump(); }
 
+// A list parameter of numbers, integers or not ([0, 0, 1] and [0.0, 0.0, 1.0] alike), or the
+// string "[0, 0, 1]" (what roscpp makes of `_name:=[0,0,1]` on the command line).
+bool getNumbers(const ::ros::NodeHandle& nh, const std::string& name, std::vector<double>* out) {
+  XmlRpc::XmlRpcValue v;
+  if (!nh.getParam(name, v)) return false;
+  out->clear();
+  if (v.getType() == XmlRpc::XmlRpcValue::TypeString) {
+    const json j = json::parse(static_cast<std::string>(v), nullptr, false);
+    if (!j.is_array()) return false;
+    for (const json& x : j) {
+      if (!x.is_number()) return false;
+      out->push_back(x.get<double>());
+    }
+    return true;
+  }
+  if (v.getType() != XmlRpc::XmlRpcValue::TypeArray) return false;
+  for (int i = 0; i < v.size(); ++i) {
+    if (v[i].getType() == XmlRpc::XmlRpcValue::TypeInt) out->push_back(static_cast<int>(v[i]));
+    else if (v[i].getType() == XmlRpc::XmlRpcValue::TypeDouble) out->push_back(static_cast<double>(v[i]));
+    else return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 Bridge::Bridge(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh) : nh_(nh), pnh_(pnh) {
@@ -68,7 +92,7 @@ Bridge::Bridge(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh) : nh_(nh), pnh_(pn
   ao.twist_in_world = twist_in_world;
   assembler_ = FrameAssembler(ao);
   std::vector<double> b2c;
-  if (pnh_.getParam("body_to_camera", b2c)) {  // x y z qw qx qy qz
+  if (getNumbers(pnh_, "body_to_camera", &b2c)) {  // x y z qw qx qy qz
     if (b2c.size() != 7) {
       ROS_FATAL("~body_to_camera: %zu numbers (expected 7: x y z qw qx qy qz)", b2c.size());
     } else {
@@ -139,7 +163,7 @@ void Bridge::onImage(const sensor_msgs::ImageConstPtr& msg) {
   const double received = wallNow();
   InputIssue issue;
   if (!assembler_.addImage(msg, received, &issue)) return reject(depth_topic_, issue);
-  if (!assembler_.hasBodyToCamera() && !ensureBodyToCamera(odom_child_frame_, msg->header.frame_id)) return;
+  camera_frame_ = msg->header.frame_id;
   process();
 }
 
@@ -193,8 +217,8 @@ bool Bridge::ensureSession(std::string* why) {
     return false;
   }
   std::vector<double> lo, hi;
-  if (!(pnh_.getParam("exploration_box_min", lo) || nh_.getParam("/faep/exploration_box_min", lo)) ||
-      !(pnh_.getParam("exploration_box_max", hi) || nh_.getParam("/faep/exploration_box_max", hi)) || lo.size() != 3 ||
+  if (!(getNumbers(pnh_, "exploration_box_min", &lo) || getNumbers(nh_, "/faep/exploration_box_min", &lo)) ||
+      !(getNumbers(pnh_, "exploration_box_max", &hi) || getNumbers(nh_, "/faep/exploration_box_max", &hi)) || lo.size() != 3 ||
       hi.size() != 3) {
     *why = "~exploration_box_min / ~exploration_box_max: 3 numbers each are needed";
     ROS_ERROR_THROTTLE(5, "%s", why->c_str());
@@ -230,6 +254,8 @@ bool Bridge::ensureSession(std::string* why) {
 
 void Bridge::process() {
   std::string why;
+  // The extrinsic once both frames are known (image and odometry may come in either order).
+  if (!assembler_.hasBodyToCamera() && !ensureBodyToCamera(odom_child_frame_, camera_frame_)) return;
   if (!ensureSession(&why)) return;
   for (const ReadyFrame& f : assembler_.takeReady()) sendFrame(f);
 }

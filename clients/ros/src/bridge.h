@@ -67,7 +67,7 @@ class Bridge {
   json pending_traj_ = nullptr;
   double pending_activation_ = 0.0;
   Eigen::Isometry3d last_T_W_C_ = Eigen::Isometry3d::Identity();
-  std::string odom_child_frame_;
+  std::string odom_child_frame_, camera_frame_;  // from the messages: tf lookup of body_to_camera
   int frames_sent_ = 0, trajectories_ = 0;
   std::map<std::string, int> rejected_;  // "<topic> <field>" -> count
   struct Latency {

@@ -12,7 +12,7 @@ bool finite3(double a, double b, double c) { return std::isfinite(a) && std::isf
 
 std::string num(double v) {
   std::ostringstream s;
-  s.precision(10);
+  s.precision(15);
   s << v;
   return s.str();
 }

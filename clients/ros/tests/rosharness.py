@@ -59,9 +59,9 @@ class Ros:
                                              timeout=10).returncode == 0, 30, "roscore")
         self.run(["rosparam", "set", "/use_sim_time", "true" if sim_time else "false"])
 
-    def start(self, name, cmd, log=None):
-        out = open(os.path.join(self.tmp, name + ".log"), "w") if log is None else log
-        p = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    def start(self, name, cmd):
+        with open(os.path.join(self.tmp, name + ".log"), "w") as out:
+            p = subprocess.Popen(cmd, env=self.env, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
         self.procs.append((name, p))
         return p
 

@@ -17,7 +17,9 @@ class RosBadInputTest(unittest.TestCase):
         ros = h.Ros(sim_time=False)
         try:
             server = ros.serve()
-            ros.bridge(server, planner="classic", exploration_box_min="[-4,-4,0]", exploration_box_max="[4,4,2]",
+            # Not exploring (~autostart false): frames are integrated, the session never finishes.
+            ros.bridge(server, planner="classic", autostart="false", exploration_box_min="[-4,-4,0]",
+                       exploration_box_max="[4,4,2]",
                        body_to_camera="[0,0,0,0.5,-0.5,0.5,-0.5]")
             os.environ.update({k: ros.env[k] for k in ("ROS_MASTER_URI", "ROS_IP", "ROS_HOSTNAME", "ROS_HOME",
                                                         "ROS_LOG_DIR")})
@@ -85,7 +87,11 @@ class RosBadInputTest(unittest.TestCase):
                     return False
                 values = {v.key: v.value for v in diags[-1].values}
                 return all(values.get("rejected " + k) == "1" for k in expected) and values.get("frames_sent") == "2"
-            ros.wait_for(counted, 20, "the rejections in /diagnostics")
+            try:
+                ros.wait_for(counted, 20, "the rejections in /diagnostics")
+            except AssertionError as e:
+                values = {v.key: v.value for v in diags[-1].values} if diags else {}
+                raise AssertionError("%s: %s\n%s" % (e, values, ros.log("faep_ros_bridge")[-3000:]))
             for key in expected:
                 topic, field = key.split(" ")
                 self.assertTrue(any(w.name.endswith("faep_ros_bridge") and topic in w.msg and field in w.msg

@@ -10,7 +10,7 @@ import unittest
 import rosharness as h
 
 SCENE = os.environ.get("FAEP_ROS_SCENE", "office")
-PLANNER = os.environ.get("FAEP_ROS_PLANNER", "classic")
+PLANNER = os.environ.get("FAEP_ROS_PLANNER", "faep")
 
 
 class RosLoopTest(unittest.TestCase):
