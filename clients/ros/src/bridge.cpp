@@ -69,6 +69,7 @@ Bridge::Bridge(::ros::NodeHandle& nh, ::ros::NodeHandle& pnh) : nh_(nh), pnh_(pn
   pnh_.param("query_period_s", query_period_s_, 1.0);
   pnh_.param("frustum_range_m", max_range_m_, 4.5);
   pnh_.param("autostart", autostart_, true);
+  pnh_.param("max_frames_in_flight", max_frames_in_flight_, 2);
   explore_wanted_ = autostart_;
   pnh_.param<std::string>("depth_topic", depth_topic_, "/pcl_render_node/depth");
   pnh_.param<std::string>("camera_info_topic", info_topic_, "/pcl_render_node/camera_info");
@@ -260,8 +261,8 @@ void Bridge::process() {
   for (const ReadyFrame& f : assembler_.takeReady()) sendFrame(f);
 }
 
-bool Bridge::request(const std::string& method, const json& params, const std::string& attachment,
-                     client::Message* reply, double* sent_wall_s) {
+std::string Bridge::sendRequest(const std::string& method, const json& params, const std::string& attachment,
+                                double* sent_wall_s) {
   const std::string id = "ros-" + std::to_string(next_request_++);
   json msg = {{"id", id}, {"method", method}, {"params", params}};
   if (!attachment.empty()) msg["attachment_bytes"] = attachment.size();
@@ -270,11 +271,21 @@ bool Bridge::request(const std::string& method, const json& params, const std::s
   if (!client_.sendRaw(line, &why) || (!attachment.empty() && !client_.sendRaw(attachment, &why))) {
     ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
     ::ros::shutdown();
-    return false;
+    return "";
   }
   if (sent_wall_s) *sent_wall_s = wallNow();
+  return id;
+}
+
+bool Bridge::waitReply(const std::string& id, client::Message* reply) {
+  struct Depth {  // nested waits must not send requests of their own (see handleFrameReply)
+    int& d;
+    explicit Depth(int& x) : d(++x) {}
+    ~Depth() { --d; }
+  } depth(wait_depth_);
   for (;;) {
     client::Message m;
+    std::string why;
     if (!client_.next(&m, &why)) {
       ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
       ::ros::shutdown();
@@ -284,8 +295,22 @@ bool Bridge::request(const std::string& method, const json& params, const std::s
       *reply = std::move(m);
       return true;
     }
-    handleNotification(m);
+    const auto inflight = m.msg.contains("id") && m.msg["id"].is_string() ? frames_in_flight_.find(m.msg["id"].get<std::string>())
+                                                                         : frames_in_flight_.end();
+    if (inflight != frames_in_flight_.end()) {  // an earlier live frame's reply
+      const double stamp = inflight->second;
+      frames_in_flight_.erase(inflight);
+      handleFrameReply(stamp, m);
+    } else {
+      handleNotification(m);
+    }
   }
+}
+
+bool Bridge::request(const std::string& method, const json& params, const std::string& attachment,
+                     client::Message* reply, double* sent_wall_s) {
+  const std::string id = sendRequest(method, params, attachment, sent_wall_s);
+  return !id.empty() && waitReply(id, reply);
 }
 
 void Bridge::handleNotification(const client::Message& m) {
@@ -321,15 +346,35 @@ void Bridge::sendFrame(const ReadyFrame& f) {
     ::ros::shutdown();
     return;
   }
-  client::Message reply;
   double sent = 0.0;
-  if (!request("frame.depth", frameParams(session_, f), f.bytes, &reply, &sent)) return;
+  const std::string id = sendRequest("frame.depth", frameParams(session_, f), f.bytes, &sent);
+  if (id.empty()) return;
   bridge_ms_.add(1e3 * (sent - f.received_wall_s));
   if (mode_ == "live") latency_ms_.add(1e3 * (sent - f.stamp));
   last_T_W_C_ = f.T_W_C;
   ++frames_sent_;
+  client::Message reply;
+  if (mode_ != "live") {  // lockstep: the reply (and its plan) before anything else
+    if (waitReply(id, &reply)) handleFrameReply(f.stamp, reply);
+    return;
+  }
+  // Live: up to max_frames_in_flight_ frames sent before their replies are read, so a frame is
+  // not held back while the server fuses the previous one.
+  frames_in_flight_[id] = f.stamp;
+  while (static_cast<int>(frames_in_flight_.size()) > max_frames_in_flight_) {
+    const auto oldest = std::min_element(frames_in_flight_.begin(), frames_in_flight_.end(),
+                                         [](const auto& a, const auto& b) { return a.second < b.second; });
+    const std::string oldest_id = oldest->first;
+    const double stamp = oldest->second;
+    frames_in_flight_.erase(oldest);
+    if (!waitReply(oldest_id, &reply)) return;
+    handleFrameReply(stamp, reply);
+  }
+}
+
+void Bridge::handleFrameReply(double stamp, const client::Message& reply) {
   diagnostic_msgs::DiagnosticArray result;
-  result.header.stamp = ::ros::Time(f.stamp);
+  result.header.stamp = ::ros::Time(stamp);
   diagnostic_msgs::DiagnosticStatus st;
   st.name = "faep_ros_bridge: frame";
   st.hardware_id = session_;
@@ -353,13 +398,14 @@ void Bridge::sendFrame(const ReadyFrame& f) {
   }
   result.status.push_back(st);
   result_pub_.publish(result);
-  if (f.stamp - last_query_stamp_ >= query_period_s_ || state_ == "finished") {
-    last_query_stamp_ = f.stamp;
-    publishQueries(f.stamp);
+  // Not from inside another request's wait: its reply would be taken for someone else's.
+  if (wait_depth_ == 0 && (stamp - last_query_stamp_ >= query_period_s_ || state_ == "finished")) {
+    last_query_stamp_ = stamp;
+    publishQueries(stamp);
   }
-  if (f.stamp - last_diag_stamp_ >= 1.0 || state_ == "finished") {
-    last_diag_stamp_ = f.stamp;
-    publishDiagnostics(f.stamp);
+  if (stamp - last_diag_stamp_ >= 1.0 || state_ == "finished") {
+    last_diag_stamp_ = stamp;
+    publishDiagnostics(stamp);
   }
 }
 

@@ -46,6 +46,12 @@ class Bridge {
   // Sends a request (string id) and waits for its reply; notifications meanwhile are handled.
   bool request(const std::string& method, const json& params, const std::string& attachment, client::Message* reply,
                double* sent_wall_s);
+  // The two halves of request(); waitReply also handles the replies of live frames in flight.
+  std::string sendRequest(const std::string& method, const json& params, const std::string& attachment,
+                          double* sent_wall_s);
+  bool waitReply(const std::string& id, client::Message* reply);
+  // A frame's reply: /faep/frame_result, termination, the periodic queries and diagnostics.
+  void handleFrameReply(double stamp, const client::Message& reply);
   void handleNotification(const client::Message& m);
   void publishTrajectory(const json& traj);
   void publishQueries(double stamp);
@@ -68,7 +74,9 @@ class Bridge {
   double pending_activation_ = 0.0;
   Eigen::Isometry3d last_T_W_C_ = Eigen::Isometry3d::Identity();
   std::string odom_child_frame_, camera_frame_;  // from the messages: tf lookup of body_to_camera
-  int frames_sent_ = 0, trajectories_ = 0;
+  int frames_sent_ = 0, trajectories_ = 0, max_frames_in_flight_ = 2;
+  std::map<std::string, double> frames_in_flight_;  // live: request id -> frame stamp
+  int wait_depth_ = 0;
   std::map<std::string, int> rejected_;  // "<topic> <field>" -> count
   struct Latency {
     double sum = 0, max = 0;
