@@ -52,7 +52,8 @@ class RosBagTest(unittest.TestCase):
             ros.bridge(server2, name="bridge_play", planner="classic")
             ros.wait_for(lambda: "/bridge_play" in ros.run(["rosnode", "list"]).stdout, 30, "bridge_play")
             time.sleep(1.0)
-            ros.run(["rosbag", "play", "--clock", "-q", bag], timeout=300)
+            # --wait-for-subscribers: the first frames must not go out before the bridge is connected.
+            ros.run(["rosbag", "play", "--clock", "-q", "--wait-for-subscribers", "-d", "1", bag], timeout=300)
             wait_stable(play_rec, 3, 120)
             played = h.recorded_trajectories(play_rec)
         finally:
