@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <boost/make_shared.hpp>
+
 #include <cmath>
 
 namespace faep::rosbridge {
