@@ -5,7 +5,7 @@
 #include <thread>
 
 #include "commands.h"
-#include "faep/sim/planning_session.h"
+#include "faep/service/planning_session.h"
 
 namespace faep::cli {
 
@@ -23,7 +23,7 @@ void ExploreViewer::start(const sim::Scene& scene, const sim::Explorer& explorer
   viewer::ServerOptions options;
   std::string why;
   if (!viewer::parseAddress(address_, &options.address, &options.port, &why)) throw CommandError(why);
-  const sim::PlanningSession& session = explorer.session();
+  const service::PlanningSession& session = explorer.session();
   viewer::SessionInfo info;
   info.session_id = "explore";
   info.scene = scene.name;
@@ -43,7 +43,7 @@ void ExploreViewer::start(const sim::Scene& scene, const sim::Explorer& explorer
   wall0_ = last_publish_ = std::chrono::steady_clock::now();
 }
 
-void ExploreViewer::publish(const sim::PlanningSession& session, double t_s, const sim::ProgressSample& progress,
+void ExploreViewer::publish(const service::PlanningSession& session, double t_s, const sim::ProgressSample& progress,
                             const std::string& termination) {
   viewer::LiveNumbers live;
   live.t_s = t_s;

@@ -33,7 +33,7 @@ class ExploreViewer {
   const std::vector<std::pair<double, StageTimes>>& planStageMs() const { return plan_stage_ms_; }
 
  private:
-  void publish(const sim::PlanningSession& session, double t_s, const sim::ProgressSample& progress,
+  void publish(const service::PlanningSession& session, double t_s, const sim::ProgressSample& progress,
                const std::string& termination);
 
   std::string address_;

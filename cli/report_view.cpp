@@ -6,7 +6,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "faep/sim/planning_session.h"
+#include "faep/service/planning_session.h"
 #include "faep/viewer/viewer_hub.h"
 #include "faep/viewer/viewer_model.h"
 #include "faep/viewer/web_assets.h"
@@ -60,7 +60,7 @@ ReportExtras reportExtras(const sim::Explorer& explorer, const sim::RunReport& r
                           const std::string& scene_name, std::vector<std::pair<double, StageTimes>> plan_stage_ms) {
   ReportExtras x;
   x.plan_stage_ms = std::move(plan_stage_ms);
-  const sim::PlanningSession& session = explorer.session();
+  const service::PlanningSession& session = explorer.session();
   const planner::ExplorationPlanner& planner = session.planner();
   for (const frontier::Frontier& f : planner.frontiers().frontiers()) {
     std::vector<double> xy;

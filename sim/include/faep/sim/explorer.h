@@ -84,7 +84,7 @@ struct StepResult;
 // frame and policy step, the camera pose of the frame and the last progress sample.
 struct StepView {
   double t_s = 0.0;
-  const PlanningSession& session;
+  const service::PlanningSession& session;
   const StepResult& step;
   const Pose& T_W_C;
   const ProgressSample& progress;
@@ -102,7 +102,7 @@ class Explorer {
   void setStepCallback(StepCallback on_step) { on_step_ = std::move(on_step); }
   const map::OccupancyMap& map() const;
   // The planning side after init() (its planner and trajectory, for the report's final view).
-  const PlanningSession& session() const { return *session_; }
+  const service::PlanningSession& session() const { return *session_; }
 
  private:
   double coverageRatio() const;
