@@ -39,7 +39,7 @@ OracleRunResult runOracle(const sim::Scene& scene, const sim::RunConfig& config,
              {"target_coverage", tour->target_coverage},
              {"cover_estimate", tour->cover_estimate},
              {"tour_plan_wall_s", tour->plan_wall_s}};
-  writeRunFiles(dir, r.report, explorer.map(), proto::configToJson(config).dump(), r.extra);
+  writeRunFiles(dir, r.report, explorer.map(), proto::configToJson(config).dump(), nullptr, r.extra);
   r.grid = topDownGrid(explorer.map(), &r.nx, &r.ny);
   r.res = explorer.map().resolution();
   r.box = explorer.map().explorationBox();

@@ -17,6 +17,7 @@
 
 namespace faep::service {
 class PlanningSession;
+struct StepResult;
 }  // namespace faep::service
 
 namespace faep::sim {
@@ -79,13 +80,12 @@ struct RunReport {
 // Called with each progress sample while the run goes (for a live progress line).
 using ProgressCallback = std::function<void(const ProgressSample&)>;
 
-struct StepResult;
 // What a step observer sees after each simulated frame (for live viewers): the session after the
 // frame and policy step, the camera pose of the frame and the last progress sample.
 struct StepView {
   double t_s = 0.0;
   const service::PlanningSession& session;
-  const StepResult& step;
+  const service::StepResult& step;
   const Pose& T_W_C;
   const ProgressSample& progress;
 };
