@@ -7,6 +7,7 @@
 
 #include "commands.h"
 #include "faep/tour/atsp.h"
+#include "option_checks.h"
 
 namespace {
 
@@ -55,11 +56,15 @@ void setupAtsp(CLI::App& app) {
   auto opts = std::make_shared<AtspOptions>();
   auto* sub = app.add_subcommand("atsp", "Solve a TSPLIB ATSP (FULL_MATRIX) instance; prints JSON {n, cost, tour, ms}");
   sub->add_option("file", opts->file, "TSPLIB file (TYPE ATSP/TSP, EDGE_WEIGHT_FORMAT FULL_MATRIX)")->required();
-  sub->add_option("--time-limit-ms", opts->time_limit_ms, "heuristic wall-clock budget in ms (<= 0: iteration caps only)")
-      ->capture_default_str();
-  sub->add_option("--seed", opts->seed, "random seed of the heuristic")->capture_default_str();
+  sub->add_option("--time-limit-ms", opts->time_limit_ms, "heuristic wall-clock budget in ms (0: iteration caps only)")
+      ->capture_default_str()
+      ->check(faep::cli::numberIn(0, 600000));
+  sub->add_option("--seed", opts->seed, "random seed of the heuristic")
+      ->capture_default_str()
+      ->check(faep::cli::integerIn(0, faep::cli::kMaxSeed));
   sub->add_option("--max-iterations", opts->max_iterations, "cap on local-search kicks (0 = automatic)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(faep::cli::integerIn(0, 2147483647));
   sub->add_flag("--open", opts->open, "open path from node 0 instead of a closed tour");
   sub->callback([opts] { runAtsp(*opts); });
 }

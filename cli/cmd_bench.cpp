@@ -21,6 +21,7 @@
 #include "commands.h"
 #include "faep/common/statistics.h"
 #include "faep/proto/config_json.h"
+#include "option_checks.h"
 #include "report_files.h"
 #include "run_setup.h"
 
@@ -493,8 +494,6 @@ for (const [scene, S] of Object.entries(D.scenes)) {
 }
 
 void runBench(const BenchArgs& args) {
-  if (args.seeds < 1) throw CommandError("--seeds must be >= 1");
-  if (args.jobs < 1) throw CommandError("--jobs must be >= 1");
   const sim::RunConfig config = loadRunConfig(args.config);
   {
     sim::RunOptions probe;
@@ -523,6 +522,7 @@ void runBench(const BenchArgs& args) {
       skipped.push_back(s + " (not found)");
       continue;
     }
+    if (!is_builtin) loadSceneOrThrow(s, config, 1);  // a bad name or file is bad input (exit 2), not failed runs
     scenes.push_back(s);
   }
   if (scenes.empty()) throw CommandError("no scene to run (all skipped)");
@@ -615,10 +615,14 @@ void setupBench(CLI::App& app) {
                   "Comma-separated planners (classic, fuel, faep, nbvp, aeplanner) or ablations (faep-no-sequence, "
                   "faep-no-heading, faep-no-guided, faep-no-dynamic-start)")
       ->capture_default_str();
-  sub->add_option("--seeds", args->seeds, "Seeds 1..N per scene and planner")->capture_default_str();
-  sub->add_option("--jobs", args->jobs, "Runs in parallel (threads)")->capture_default_str();
+  sub->add_option("--seeds", args->seeds, "Seeds 1..N per scene and planner")
+      ->capture_default_str()
+      ->check(integerIn(1, 1000));
+  sub->add_option("--jobs", args->jobs, "Runs in parallel (threads)")->capture_default_str()->check(integerIn(1, 256));
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();
-  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit per run (s)")->capture_default_str();
+  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit per run (s)")
+      ->capture_default_str()
+      ->check(numberIn(0, kMaxSimTimeS, true));
   sub->add_option("--compute-time", args->compute_time,
                   "Planning latency charged in simulated time: measured, zero or seconds")
       ->capture_default_str();

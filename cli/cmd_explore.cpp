@@ -6,6 +6,7 @@
 
 #include "commands.h"
 #include "faep/proto/config_json.h"
+#include "option_checks.h"
 #include "report_files.h"
 #include "run_setup.h"
 
@@ -57,9 +58,13 @@ void setupExplore(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--planner", args->planner, "Planner: classic, fuel, faep, nbvp, aeplanner, or an ablation: faep-no-sequence, "
                   "faep-no-heading, faep-no-guided, faep-no-dynamic-start")->capture_default_str();
-  sub->add_option("--seed", args->seed, "Seed of the procedural scene and the planner")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the procedural scene and the planner")
+      ->capture_default_str()
+      ->check(integerIn(0, kMaxSeed));
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();
-  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")->capture_default_str();
+  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")
+      ->capture_default_str()
+      ->check(numberIn(0, kMaxSimTimeS, true));
   sub->add_option("--compute-time", args->compute_time,
                   "Planning latency charged in simulated time: measured, zero or seconds")
       ->capture_default_str();

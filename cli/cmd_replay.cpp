@@ -9,6 +9,7 @@
 #include "faep/client/client.h"
 #include "faep/proto/messages.h"
 #include "faep/server/server.h"
+#include "option_checks.h"
 
 namespace faep::cli {
 namespace {
@@ -102,11 +103,11 @@ void runReplay(const ReplayArgs& args) {
     o.port = 0;
     local = std::make_unique<server::Server>(o);
     std::string why;
-    if (!local->start(&why)) throw CommandError(why);
+    if (!local->start(&why)) throw CommandError(why, kExitFailure);
     port = local->port();
     local_thread = std::thread([&] { local->run(); });
-  } else if (!client::parseHostPort(args.connect, &host, &port)) {
-    throw CommandError("--connect: expected HOST:PORT");
+  } else {
+    parseAddress("--connect", args.connect, 1, &host, &port);
   }
   auto finish = [&] {
     if (local) {
@@ -120,7 +121,7 @@ void runReplay(const ReplayArgs& args) {
   bool ok = true;
   try {
     client::Client cl;
-    if (!cl.connect(host, port, &why)) throw CommandError(why);
+    if (!cl.connect(host, port, &why)) throw CommandError(why, kExitFailure);
     auto collect = [&] {
       while (!cl.pending().empty()) {
         const auto m = std::move(cl.pending().front());
@@ -135,13 +136,13 @@ void runReplay(const ReplayArgs& args) {
       const std::string method = msg.value("method", "");
       if (msg.contains("id")) {
         client::Message reply;
-        if (!cl.call(method, params, &reply, &why, attachments[i])) throw CommandError(why);
+        if (!cl.call(method, params, &reply, &why, attachments[i])) throw CommandError(why, kExitFailure);
         if (i == 0) {
-          if (reply.isError()) throw CommandError("session.create: " + reply.msg["error"].dump());
+          if (reply.isError()) throw CommandError("session.create: " + reply.msg["error"].dump(), kExitFailure);
           sid = reply.msg["result"]["session"];
         }
       } else if (!cl.notify(method, params, &why, attachments[i])) {
-        throw CommandError(why);
+        throw CommandError(why, kExitFailure);
       }
       collect();
     }
@@ -162,7 +163,7 @@ void runReplay(const ReplayArgs& args) {
     ok = sameJson(recorded_traj[i], got_traj[i], args.tolerance, "trajectory[" + std::to_string(i) + "]", &diff);
   std::printf("replay %s: %zu messages, %zu recorded trajectories, %zu replayed: %s\n", args.file.c_str(), inputs.size(),
               recorded_traj.size(), got_traj.size(), ok ? "match" : ("MISMATCH " + diff).c_str());
-  if (!ok) throw CommandError("replayed trajectories differ from the recording: " + diff, 1);
+  if (!ok) throw CommandError("replayed trajectories differ from the recording: " + diff, kExitFailure);
 }
 
 void setupReplay(CLI::App& app) {
@@ -170,7 +171,9 @@ void setupReplay(CLI::App& app) {
   auto* sub = app.add_subcommand("replay", "Replay a session recording and check the trajectories match");
   sub->add_option("file", args->file, "Recording (session-<id>.ndjson from faep serve --record)")->required();
   sub->add_option("--connect", args->connect, "Server HOST:PORT (default: an in-process server)");
-  sub->add_option("--tolerance", args->tolerance, "Relative tolerance on numbers")->capture_default_str();
+  sub->add_option("--tolerance", args->tolerance, "Relative tolerance on numbers")
+      ->capture_default_str()
+      ->check(numberIn(0, 1));
   sub->callback([args] { runReplay(*args); });
 }
 

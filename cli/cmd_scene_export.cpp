@@ -5,6 +5,7 @@
 
 #include "commands.h"
 #include "faep/proto/messages.h"
+#include "option_checks.h"
 #include "run_setup.h"
 
 namespace faep::cli {
@@ -41,7 +42,9 @@ void setupSceneExport(CLI::App& app) {
   auto args = std::make_shared<SceneExportArgs>();
   auto* sub = app.add_subcommand("scene-export", "Write a scene's ground-truth voxels (header line + raw bytes)");
   sub->add_option("--scene", args->scene, "Built-in scene or scene path")->capture_default_str();
-  sub->add_option("--seed", args->seed, "Seed of the procedural scene")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the procedural scene")
+      ->capture_default_str()
+      ->check(integerIn(0, kMaxSeed));
   sub->add_option("--out", args->out, "Output file")->required();
   sub->callback([args] { runSceneExport(*args); });
 }

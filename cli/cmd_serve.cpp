@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "commands.h"
-#include "faep/client/client.h"
 #include "faep/server/server.h"
+#include "option_checks.h"
 
 namespace faep::cli {
 namespace {
@@ -100,16 +100,7 @@ std::string resolveToken(const ServeArgs& args) {
 
 void runServe(const ServeArgs& args) {
   server::ServerOptions o;
-  if (args.listen.empty()) throw CommandError("--listen: empty");
-  if (!client::parseHostPort(args.listen, &o.host, &o.port))
-    throw CommandError("--listen " + args.listen + ": expected HOST:PORT, e.g. 127.0.0.1:7447");
-  if (args.max_sessions < 1) throw CommandError("--max-sessions must be >= 1");
-  if (args.max_connections < 1) throw CommandError("--max-connections must be >= 1");
-  if (args.max_map_voxels < 1) throw CommandError("--max-map-voxels must be >= 1");
-  if (!(args.idle_timeout_s >= 0)) throw CommandError("--idle-timeout-s must be >= 0 (0: never)");
-  if (!(args.max_request_rate_hz >= 0)) throw CommandError("--max-request-rate must be >= 0 (0: unlimited)");
-  if (args.max_outgoing_bytes < 1024) throw CommandError("--max-outgoing-bytes must be >= 1024");
-  if (!(args.snapshot_interval_s > 0)) throw CommandError("--snapshot-interval-s must be > 0");
+  parseAddress("--listen", args.listen, 0, &o.host, &o.port);  // the numeric options: ranges in setupServe
   o.max_sessions = args.max_sessions;
   o.record_dir = args.record;
   o.max_line_bytes = args.max_line_bytes;
@@ -141,7 +132,7 @@ void runServe(const ServeArgs& args) {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   server::Server srv(o);
   std::string why;
-  if (!srv.start(&why)) throw CommandError(why);
+  if (!srv.start(&why)) throw CommandError(why, kExitFailure);  // e.g. the port is taken
   // The first stdout line names the bound port (tests listen on port 0).
   std::printf("listening %s:%u\n", o.host.c_str(), static_cast<unsigned>(srv.port()));
   std::fflush(stdout);
@@ -168,32 +159,44 @@ void setupServe(CLI::App& app) {
                   "Read options from FILE (key = value per line, option names without --; the command line wins)");
   sub->add_option("--listen", args->listen, "HOST:PORT to listen on (port 0: ephemeral, printed on stdout)")
       ->capture_default_str();
-  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")->capture_default_str();
-  sub->add_option("--max-connections", args->max_connections, "Concurrent connections")->capture_default_str();
+  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")
+      ->capture_default_str()
+      ->check(integerIn(1, 100000));
+  sub->add_option("--max-connections", args->max_connections, "Concurrent connections")
+      ->capture_default_str()
+      ->check(integerIn(1, 100000));
   sub->add_option("--max-map-voxels", args->max_map_voxels,
                   "Largest session map: (exploration box + margin) / resolution^3 voxels")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1, 1ull << 40));
   sub->add_option("--idle-timeout-s", args->idle_timeout_s,
                   "Close a connection silent for this long; expire detached sessions after it (0: never)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 1e6));
   sub->add_option("--max-request-rate", args->max_request_rate_hz,
                   "Messages per second per connection; more get `rate_limited` (0: unlimited)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 1e9));
   sub->add_option("--max-outgoing-bytes", args->max_outgoing_bytes,
                   "Outgoing queue per connection: past it status lines and superseded trajectories are dropped, "
                   "past twice it the connection is closed")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1024, 1ull << 40));
   sub->add_option("--record", args->record, "Write each session's messages to DIR/session-<id>.ndjson");
-  sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")->capture_default_str();
+  sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")
+      ->capture_default_str()
+      ->check(integerIn(256, 1ull << 30));
   sub->add_option("--max-attachment-bytes", args->max_attachment_bytes, "Largest accepted attachment")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1024, 1ull << 32));
   sub->add_option("--token-file", args->token_file, "Require the token in this file (first line) in the client hello");
   sub->add_option("--token", args->token, "Require this token (prefer --token-file or FAEP_TOKEN: argv is public)");
   sub->add_flag("--insecure", args->insecure, "Allow a non-loopback --listen address without a token");
   sub->add_option("--state-dir", args->state_dir,
                   "Crash-safe sessions: snapshot them here and restore them on start (session.resume)");
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 86400, true));
   sub->callback([args, sub] {
     if (!args->config.empty()) applyConfigFile(args->config, sub);
     runServe(*args);

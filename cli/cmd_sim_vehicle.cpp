@@ -7,6 +7,7 @@
 // frame replies carry no plan; the end of the exploration comes as a `finished` status.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "faep/proto/messages.h"
 #include "faep/sim/depth_renderer.h"
 #include "faep/sim/vehicle.h"
+#include "option_checks.h"
 #include "report_files.h"
 #include "run_setup.h"
 
@@ -50,14 +52,20 @@ void runSimVehicle(const SimVehicleArgs& args) {
   options.seed = args.seed;
   options.time_limit_s = args.time_limit_s;
   parseComputeTime(args.compute_time, &options);
-  if (!(options.time_limit_s > 0)) throw CommandError("--time-limit-s must be > 0");
-  const sim::Scene scene = loadSceneOrThrow(args.scene, config, args.seed);
-
+  const auto known = planner::plannerNames();
+  if (std::find(known.begin(), known.end(), args.planner) == known.end()) {
+    std::string names;
+    for (const auto& n : known) names += (names.empty() ? "" : ", ") + n;
+    throw CommandError("--planner '" + args.planner + "': unknown planner; known: " + names);
+  }
   std::string host, why;
   uint16_t port = 0;
-  if (!client::parseHostPort(args.connect, &host, &port)) throw CommandError("--connect: expected HOST:PORT");
+  parseAddress("--connect", args.connect, 1, &host, &port);
+  const sim::Scene scene = loadSceneOrThrow(args.scene, config, args.seed);
+
+  // From here on a failure is the server's or the connection's (exit 1), not the command line's.
   client::Client cl;
-  if (!cl.connect(host, port, &why, args.token)) throw CommandError(why);
+  if (!cl.connect(host, port, &why, args.token)) throw CommandError(why, kExitFailure);
 
   json create = {{"config", proto::configToJson(config)},
                  {"planner", args.planner},
@@ -70,9 +78,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
   if (options.compute_time == sim::ComputeTimeMode::kMeasured) create["compute_time"] = "measured";
   if (options.compute_time == sim::ComputeTimeMode::kFixed) create["compute_time"] = options.compute_time_fixed_s;
   json created;
-  if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why);
+  if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why, kExitFailure);
   const std::string sid = created["session"];
-  if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
+  if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why, kExitFailure);
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
   map::OccupancyMap mirror(config.map, scene.exploration_box);
@@ -130,7 +138,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
       if (m.msg.value("method", "") == "trajectory") {
         std::string w;
         auto traj = proto::trajectoryFromJson(m.msg["params"], &w);
-        if (!traj) throw CommandError("trajectory notification: " + w);
+        if (!traj) throw CommandError("trajectory notification: " + w, kExitFailure);
         received[m.msg["params"]["id"].get<int64_t>()] = traj;
         if (live) {
           vehicle.setPending(traj, m.msg["params"]["activation_stamp"].get<double>());
@@ -142,7 +150,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
         report.termination_detail = p["termination_detail"].is_string() ? p["termination_detail"].get<std::string>() : "";
         live_finished = true;
       } else if (m.isError()) {
-        throw CommandError("server error: " + m.msg["error"].dump());
+        throw CommandError("server error: " + m.msg["error"].dump(), kExitFailure);
       }
     }
   };
@@ -151,11 +159,11 @@ void runSimVehicle(const SimVehicleArgs& args) {
   // over; the frame in flight is sent again.
   int reconnects = 0;
   auto reconnect = [&](const std::string& lost) {
-    if (!(args.reconnect_s > 0)) throw CommandError(lost);
+    if (!(args.reconnect_s > 0)) throw CommandError(lost, kExitFailure);
     std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
     client::ResumedSession res;
     std::string w;
-    if (!cl.reconnectAndResume(host, port, args.token, sid, args.reconnect_s, &res, &w)) throw CommandError(w);
+    if (!cl.reconnectAndResume(host, port, args.token, sid, args.reconnect_s, &res, &w)) throw CommandError(w, kExitFailure);
     ++reconnects;
     std::fprintf(stderr,
                  "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
@@ -198,7 +206,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     client::Message reply;
     const std::string depth_bytes(depth.data.begin(), depth.data.end());
     while (!cl.notify("odometry", odom, &why) || !cl.call("frame.depth", fp, &reply, &why, depth_bytes)) reconnect(why);
-    if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump());
+    if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump(), kExitFailure);
     mirror.integrateDepth(depth, config.sim.camera, T_W_C, config.sensing);
     ++report.frames_integrated;
     drainNotifications();
@@ -222,7 +230,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     const std::string status = plan["status"];
     if (!plan["trajectory_id"].is_null()) {
       auto it = received.find(plan["trajectory_id"].get<int64_t>());
-      if (it == received.end()) throw CommandError("reply names a trajectory that was never sent");
+      if (it == received.end()) throw CommandError("reply names a trajectory that was never sent", kExitFailure);
       vehicle.setPending(it->second, plan["activation_stamp"].get<double>());
       ++report.replans;
       continue;
@@ -243,7 +251,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   json stats;
   if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) {
     reconnect(why);
-    if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why);
+    if (!cl.callOk("stats", {{"session", sid}}, &stats, &why)) throw CommandError(why, kExitFailure);
   }
   if (live) report.plan_failures = stats["plan_failures"].get<int>();
   report.exploration_time_s = t;
@@ -269,17 +277,24 @@ void setupSimVehicle(CLI::App& app) {
   sub->add_option("--connect", args->connect, "Server HOST:PORT")->capture_default_str();
   sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene path")->capture_default_str();
   sub->add_option("--planner", args->planner, "Planner of the remote session")->capture_default_str();
-  sub->add_option("--seed", args->seed, "Seed of the procedural scene")->capture_default_str();
+  sub->add_option("--seed", args->seed, "Seed of the procedural scene")
+      ->capture_default_str()
+      ->check(integerIn(0, kMaxSeed));
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();
-  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")->capture_default_str();
+  sub->add_option("--time-limit-s", args->time_limit_s, "Simulated time limit (s)")
+      ->capture_default_str()
+      ->check(numberIn(0, kMaxSimTimeS, true));
   sub->add_option("--compute-time", args->compute_time, "Planning latency charged: measured, zero or seconds")
       ->capture_default_str();
   sub->add_option("--config", args->config, "JSON configuration override (see faep config --dump)");
-  sub->add_option("--mode", args->mode, "Session mode: lockstep or live (flies in real time)")->capture_default_str();
+  sub->add_option("--mode", args->mode, "Session mode: lockstep or live (flies in real time)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"lockstep", "live"}));
   sub->add_option("--token", args->token, "Token for the server's hello");
   sub->add_option("--reconnect-s", args->reconnect_s,
                   "After a lost connection, reconnect and session.resume for up to this long (0: fail)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 3600));
   sub->callback([args] { runSimVehicle(*args); });
 }
 

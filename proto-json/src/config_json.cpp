@@ -399,6 +399,13 @@ json reportToJson(const sim::RunReport& r) {
   for (const auto& [name, s] : r.stage_ms)
     stages[name] = {{"mean", s.mean_ms}, {"p95", s.p95_ms}, {"max", s.max_ms}, {"count", s.count}};
   j["stage_ms"] = stages;
+  // Wall-clock budgets (ATSP time limit, optimiser time limit): planning calls in which one ran
+  // past its limit, and the most it ran past (ms), from the "budget_overrun.<name>" stages.
+  json overruns = {{"atsp", {{"count", 0}, {"max_ms", 0.0}}}, {"bspline_opt", {{"count", 0}, {"max_ms", 0.0}}}};
+  const std::string prefix = "budget_overrun.";
+  for (const auto& [name, s] : r.stage_ms)
+    if (name.rfind(prefix, 0) == 0) overruns[name.substr(prefix.size())] = {{"count", s.count}, {"max_ms", s.max_ms}};
+  j["budget_overruns"] = overruns;
   j["max_speed_mps"] = r.max_speed_mps;
   j["max_acc_mps2"] = r.max_acc_mps2;
   j["max_yaw_rate_radps"] = r.max_yaw_rate_radps;

@@ -166,3 +166,37 @@ TEST(ConfigCli, DumpIsJsonWithAllSections) {
 }
 
 }  // namespace
+
+namespace {
+
+// report.json's budget_overruns (README of bench/results/2026-12-17-time-limits): with budgets too
+// small to keep (0.001 ms for the ATSP, 1 us for the optimiser) every call runs past them and
+// the report counts them; with the defaults nothing is over (the tour's ATSP has no time limit).
+TEST(ExploreCli, ReportCountsBudgetOverruns) {
+  const fs::path out = tempDir("budgets"), tight = tempDir("budgets_tight");
+  const std::string common = "explore --scene maze --planner faep --seed 1 --compute-time zero --time-limit-s 8 --out ";
+  RunResult r = run(common + out.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json b = readJson(out / "report.json")["budget_overruns"];
+  EXPECT_EQ(b["atsp"]["count"].get<int>(), 0) << b.dump();
+  EXPECT_EQ(b["atsp"]["max_ms"].get<double>(), 0.0) << b.dump();
+  EXPECT_TRUE(b["bspline_opt"]["count"].is_number_integer()) << b.dump();
+  fs::create_directories(tight);
+  const fs::path cfg = tight / "tight.json";
+  std::ofstream(cfg) << R"({"tour": {"atsp": {"time_limit_ms": 0.001, "exact_max_nodes": 0}},
+                           "motion": {"optimizer": {"max_time_s": 1e-6}}})";
+  r = run(common + (tight / "run").string() + " --config " + cfg.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json report = readJson(tight / "run" / "report.json");
+  const json t = report["budget_overruns"];
+  EXPECT_GT(t["atsp"]["count"].get<int>(), 0) << t.dump();
+  EXPECT_GT(t["atsp"]["max_ms"].get<double>(), 0.0) << t.dump();
+  EXPECT_GT(t["bspline_opt"]["count"].get<int>(), 0) << t.dump();
+  EXPECT_GT(t["bspline_opt"]["max_ms"].get<double>(), 0.0) << t.dump();
+  // The same figures as the stage entries they come from.
+  EXPECT_EQ(t["atsp"]["count"], report["stage_ms"]["budget_overrun.atsp"]["count"]);
+  fs::remove_all(out);
+  fs::remove_all(tight);
+}
+
+}  // namespace

@@ -195,6 +195,33 @@ TEST(Atsp, SameSeedSameTour) {
   EXPECT_EQ(a.iterations, 3000);
 }
 
+// A time limit that passes inside the first local-search descent (1500 nodes: building the
+// candidate lists alone outlasts 0.01 ms) ends the search there with a valid tour, no worse than the
+// nearest-neighbour tour the descent starts from.
+TEST(Atsp, TimeLimitInsideTheFirstDescentStillGivesAValidTour) {
+  const int n = 1500;
+  const Eigen::MatrixXd c = randomMatrix(n, 5, 1000);
+  AtspConfig cfg;
+  cfg.exact_max_nodes = 0;
+  cfg.time_limit_ms = 0.01;
+  const AtspResult r = solveAtsp(c, AtspMode::kClosedTour, cfg);
+  ASSERT_TRUE(r.ok) << r.message;
+  expectValidTour(r.tour, n);
+  EXPECT_EQ(r.iterations, 0);
+  EXPECT_NE(r.message.find("stopped by time limit"), std::string::npos) << r.message;
+  std::vector<int> nn{0};
+  std::vector<char> used(n, 0);
+  used[0] = 1;
+  for (int step = 1; step < n; ++step) {
+    int best = -1;
+    for (int j = 0; j < n; ++j)
+      if (!used[j] && (best < 0 || c(nn.back(), j) < c(nn.back(), best))) best = j;
+    used[best] = 1;
+    nn.push_back(best);
+  }
+  EXPECT_LE(r.cost, atspTourCost(c, nn, AtspMode::kClosedTour));
+}
+
 // Known optima from TSPLIB's solution list.
 struct TsplibCase {
   const char* file;

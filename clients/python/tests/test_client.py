@@ -89,15 +89,37 @@ class ClientTest(unittest.TestCase):
                 s.send_odometry(0.0, (math.nan, 0, 1), 0.0, wait=True)
             self.assertEqual(s.send_odometry(0.0, (0, 0, 1), 0.0, wait=True)["stamp"], 0.0)
 
-    def test_example_explores_maze(self):
+    def scene_file(self):
         gt = os.path.join(self.tmp.name, "maze.gt")
-        subprocess.run([FAEP, "scene-export", "--scene", "maze", "--out", gt], check=True, stdout=subprocess.DEVNULL)
-        import explore_maze
+        if not os.path.exists(gt):
+            subprocess.run([FAEP, "scene-export", "--scene", "maze", "--out", gt], check=True, stdout=subprocess.DEVNULL)
+        return gt
+
+    def test_example_explores_maze_to_no_frontier(self):
+        """examples/explore_maze.py as a user runs it: it ends by itself and says what it did."""
         bt = os.path.join(self.tmp.name, "maze.bt")
-        rc = explore_maze.main(["--connect", "127.0.0.1:%d" % self.port, "--scene-file", gt, "--time-limit-s", "8",
-                                "--save-map", bt])
-        self.assertEqual(rc, 0)
+        run = subprocess.run([sys.executable, os.path.join(HERE, "..", "examples", "explore_maze.py"), "--connect",
+                              "127.0.0.1:%d" % self.port, "--scene-file", self.scene_file(), "--save-map", bt],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=500)
+        self.assertEqual(run.returncode, 0, run.stdout)
+        last = run.stdout.strip().splitlines()[-1]
+        self.assertTrue(last.startswith("no_frontier after "), run.stdout)
+        self.assertIn("saved to " + bt, last)
+        self.assertIn("t=   0.0 s", run.stdout)  # progress lines
         self.assertGreater(os.path.getsize(bt), 100)
+
+    def test_readme_example_flies_to_no_frontier(self):
+        """The ten-line example of clients/python/README.md, as written but for the port and file."""
+        with open(os.path.join(HERE, "..", "README.md")) as f:
+            readme = f.read()
+        code = readme.split("```python\n", 1)[1].split("```", 1)[0]
+        self.assertIn('Client("127.0.0.1", 7447)', code)
+        code = code.replace('Client("127.0.0.1", 7447)', 'Client("127.0.0.1", %d)' % self.port)
+        code = code.replace('"/tmp/maze.gt"', repr(self.scene_file()))
+        run = subprocess.run([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                             timeout=500, env=dict(os.environ, PYTHONPATH=os.path.join(HERE, "..")))
+        self.assertEqual(run.returncode, 0, run.stdout)
+        self.assertTrue(run.stdout.startswith("no_frontier after "), run.stdout)
 
 
 class ResumeTest(unittest.TestCase):

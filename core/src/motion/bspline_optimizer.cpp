@@ -8,6 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "faep/common/timing.h"
+
 namespace faep::motion {
 
 bool BsplineOptimizerConfig::IsValid(std::string* why) const {
@@ -336,7 +338,19 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
       opt.set_upper_bounds(ub);
     }
     double f = 0;
+    const Stopwatch round_clock;
+    // Runs after the NLopt call however it ends: a round past its time limit is an overrun.
+    struct OverrunCheck {
+      const Stopwatch& clock;
+      double limit_ms;
+      OptimizerResult& res;
+      ~OverrunCheck() {
+        const double over = clock.elapsedMs() - limit_ms;
+        if (over > 0) ++res.time_limit_overruns, res.max_overrun_ms = std::max(res.max_overrun_ms, over);
+      }
+    };
     try {
+      const OverrunCheck check{round_clock, 1000.0 * c.max_time_s, res};
       const nlopt::result r = opt.optimize(x, f);
       nlopt_note = "nlopt result " + std::to_string(static_cast<int>(r));
     } catch (const nlopt::roundoff_limited&) {

@@ -161,9 +161,14 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     // again with the initial time allocation (the clearance term then has the time it needs).
     motion::BsplineOptimizerConfig fixed_time = config.optimizer;
     fixed_time.min_time = false;
+    const motion::OptimizerResult first = std::move(opt);
     opt = motion::BsplineOptimizer(fixed_time).optimize(env, initial, start, goal, Vec3::Zero(), time_lb_s);
+    opt.time_limit_overruns += first.time_limit_overruns;
+    opt.max_overrun_ms = std::max(opt.max_overrun_ms, first.max_overrun_ms);
   }
   out.stage_ms["trajectory.optimize"] = sw_part.elapsedMs();
+  // Budget overruns: the most this call's optimiser ran past its time limit (report.json budget_overruns).
+  if (opt.time_limit_overruns > 0) out.stage_ms["budget_overrun.bspline_opt"] = opt.max_overrun_ms;
   out.stage_ms["trajectory"] = sw.elapsedMs();
   if (!opt.ok()) {
     out.status = MotionStatus::kOptimizerFailed;

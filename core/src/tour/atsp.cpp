@@ -141,16 +141,25 @@ class LocalSearch {
   double cost() const { return cost_; }
 
   // Descends to a local optimum, starting from the queued nodes (all nodes if none queued).
-  void optimize() {
+  // Returns false, leaving a valid tour, when out_of_time() said so (asked every 16 nodes, so a
+  // long descent on a large instance ends within its time limit).
+  template <class OutOfTime>
+  bool optimize(const OutOfTime& out_of_time) {
     if (queue_.empty())
       for (int v : t_) push(v);
-    while (!queue_.empty()) {
+    for (int popped = 0; !queue_.empty(); ++popped) {
+      if ((popped & 15) == 15 && out_of_time()) {
+        for (int v : queue_) queued_[v] = 0;
+        queue_.clear();
+        return false;
+      }
       const int a = queue_.front();
       queue_.pop_front();
       queued_[a] = 0;
       while (tryOrOpt(a) || tryExchange(a)) {
       }
     }
+    return true;
   }
 
   // Random segment exchange with both segments at most 50 nodes long (a "double bridge" that
@@ -339,20 +348,20 @@ HeuristicOutcome iteratedLocalSearch(const Eigen::MatrixXd& c, const AtspConfig&
       std::uniform_int_distribution<int> pick(0, n - 1);
       ls.setTour(nearestNeighbour(c, pick(rng), 0.2, rng));
     }
-    ls.optimize();
+    if (!ls.optimize(out_of_time)) out.stopped_by_time = true;
     ls.resync();
     std::vector<int> cur = ls.tour();
     double cur_cost = ls.cost();
     if (cur_cost < best) best = cur_cost, out.tour = cur;
     int since_improvement = 0;
-    while (since_improvement < stall && out.iterations < max_iter) {
+    while (!out.stopped_by_time && since_improvement < stall && out.iterations < max_iter) {
       if (out_of_time()) {
         out.stopped_by_time = true;
         break;
       }
       ++out.iterations;
       ls.kick(rng);
-      ls.optimize();
+      if (!ls.optimize(out_of_time)) out.stopped_by_time = true;  // the trial below is still a valid tour
       const double trial = ls.cost();
       const double tol = 1e-9 * std::max(1.0, std::abs(cur_cost));
       if (trial <= cur_cost + tol) {

@@ -232,6 +232,9 @@ TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::Fro
     sw.restart();
     const AtspResult r = solveAtsp(m, AtspMode::kOpenPathFromFirst, config_.atsp);
     d.stage_ms["tour"] = sw.elapsedMs();
+    // Budget overruns (report.json budget_overruns): how far the solver ran past its time limit.
+    if (config_.atsp.time_limit_ms > 0 && r.elapsed_ms > config_.atsp.time_limit_ms)
+      d.stage_ms["budget_overrun.atsp"] = r.elapsed_ms - config_.atsp.time_limit_ms;
     if (!r.ok) {
       d.message = "ATSP failed: " + r.message;
       return d;

@@ -81,6 +81,10 @@ struct OptimizerResult {
   UniformBspline spline;
   int evaluations = 0;
   int rounds = 0;
+  // Rounds whose NLopt call ran past max_time_s, and the most one ran past it (ms): the report's
+  // budget overruns (NLopt checks its clock after each evaluation).
+  int time_limit_overruns = 0;
+  double max_overrun_ms = 0.0;
   double cost_initial = 0.0;
   double cost_final = 0.0;
   // Product of the knot-span scale factors applied.
