@@ -99,8 +99,9 @@ class ExitStatus : public ::testing::Test {
 
 TEST_F(ExitStatus, TopLevel) {
   expectExit("", 2, {"subcommand"});
-  expectExit("teleport", 2, {"teleport"});
-  expectExit("--bogus", 2, {"--bogus"});
+  expectExit("teleport", 2, {"subcommand"});
+  expectExit("--bogus", 2, {"subcommand"});
+  expectExit("config --dump --bogus", 2, {"--bogus"});
   expectExit("--version", 0);
   expectExit("--help", 0, {"explore", "scene-export"});
 }
@@ -179,7 +180,7 @@ TEST_F(ExitStatus, SimVehicle) {
   expectExit("sim-vehicle --mode fast", 2, {"--mode", "fast"});
   expectExit("sim-vehicle --reconnect-s -1", 2, {"--reconnect-s", "[0, 3600]"});
   expectExit("sim-vehicle --connect 127.0.0.1:0" + ok, 2, {"--connect", "[1, 65535]"});
-  expectExit("sim-vehicle --planner magic" + ok, 2, {"--planner", "magic"});
+  expectExit("sim-vehicle --planner magic --scene maze --out " + tmp("sv"), 2, {"--planner", "magic"});
   int free_port = 0;
   {
     Serve gone;  // a port that was just free: nothing listens there once it stopped
@@ -218,7 +219,7 @@ TEST_F(ExitStatus, Replay) {
 }
 
 TEST_F(ExitStatus, SceneExport) {
-  expectExit("scene-export --bogus", 2, {"--bogus"});
+  expectExit("scene-export --out " + tmp("m.gt") + " --bogus", 2, {"--bogus"});
   expectExit("scene-export --scene maze", 2, {"--out"});
   expectExit("scene-export --seed -1 --out " + tmp("m.gt"), 2, {"--seed", "-1"});
   expectExit("scene-export --scene atlantis --out " + tmp("m.gt"), 2, {"atlantis"});
