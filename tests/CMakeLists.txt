@@ -34,12 +34,13 @@ add_test(NAME protocol_examples_validate
 add_test(NAME protocol_recording_validate
   COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/validate_messages.py
           --recording ${CMAKE_CURRENT_SOURCE_DIR}/data/recordings/maze_4s.ndjson)
-# The Python client's own tests (they start faep serve themselves and run the maze example).
+# The Python client's own tests (they start faep serve themselves; the README's example and
+# examples/explore_maze.py each fly the maze to no_frontier).
 add_test(NAME python_client_unittest
   COMMAND ${FAEP_PYTHON} -m unittest discover -s ${CMAKE_SOURCE_DIR}/clients/python/tests -v)
 set_tests_properties(python_client_unittest PROPERTIES
   ENVIRONMENT "FAEP_BIN=${CMAKE_BINARY_DIR}/bin/faep;PYTHONPATH=${CMAKE_SOURCE_DIR}/clients/python"
-  TIMEOUT 600)
+  TIMEOUT 900)
 # deploy/faep.service checked by systemd-analyze (verify and the hardening score); skipped when
 # systemd-analyze is not installed.
 add_test(NAME deploy_service_unit_check
