@@ -21,6 +21,7 @@
 #include "commands.h"
 #include "faep/common/statistics.h"
 #include "faep/proto/config_json.h"
+#include "faep/proto/report_json.h"
 #include "option_checks.h"
 #include "report_files.h"
 #include "run_setup.h"
