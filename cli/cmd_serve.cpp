@@ -34,6 +34,8 @@ struct ServeArgs {
   std::string state_dir;
   double snapshot_interval_s = 1.0;
   std::string config;
+  std::string log_level = "info";
+  std::string log_format = "text";
 };
 
 // `--config FILE`: lines `key = value` (TOML-like; # comments, optional quotes), keys are the
@@ -114,6 +116,8 @@ void runServe(const ServeArgs& args) {
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
   o.server_version = FAEP_VERSION;
+  o.log_level = args.log_level;
+  o.log_format = args.log_format;
   boost::system::error_code ec;
   const auto addr = boost::asio::ip::make_address(o.host, ec);
   if (ec) throw CommandError("--listen " + args.listen + ": bad address: " + ec.message());
@@ -122,7 +126,7 @@ void runServe(const ServeArgs& args) {
       throw CommandError("refusing to listen on " + o.host +
                          " (not a loopback address) without a token: give --token-file FILE or set FAEP_TOKEN, "
                          "or pass --insecure to serve anyone who can reach the port");
-    std::fprintf(stderr, "faep serve: WARNING: --insecure: listening on %s without a token\n", o.host.c_str());
+    // server.started says so (a warn line: not loopback, no token).
   }
   // SIGINT / SIGTERM go to one waiting thread (blocked everywhere else), which stops the server.
   sigset_t set;
@@ -136,20 +140,15 @@ void runServe(const ServeArgs& args) {
   // The first stdout line names the bound port (tests listen on port 0).
   std::printf("listening %s:%u\n", o.host.c_str(), static_cast<unsigned>(srv.port()));
   std::fflush(stdout);
-  if (!o.state_dir.empty())
-    std::fprintf(stderr, "faep serve: state dir %s, %d session(s) restored, snapshots every %.3g s\n", o.state_dir.c_str(),
-                 srv.restoredSessions(), o.snapshot_interval_s);
   std::thread signals([&srv, set] {
     int sig = 0;
     sigwait(&set, &sig);
-    std::fprintf(stderr, "faep serve: signal %d, stopping\n", sig);
-    srv.stop();
+    srv.stop(sig == SIGINT ? "SIGINT" : "SIGTERM");
   });
   srv.run();
   // Wake the signal thread if run() ended for another reason.
   pthread_kill(signals.native_handle(), SIGTERM);
-  signals.join();
-  std::fprintf(stderr, "faep serve: stopped\n");
+  signals.join();  // run() logged server.stopped
 }
 
 void setupServe(CLI::App& app) {
@@ -197,6 +196,13 @@ void setupServe(CLI::App& app) {
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
       ->capture_default_str()
       ->check(numberIn(0, 86400, true));
+  sub->add_option("--log-level", args->log_level,
+                  "Event log on stderr: error, warn, info (one line per connection/session event), debug (+ per message)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"error", "warn", "info", "debug"}));
+  sub->add_option("--log-format", args->log_format, "Event log format: text or json (JSON lines, for log collectors)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"text", "json"}));
   sub->callback([args, sub] {
     if (!args->config.empty()) applyConfigFile(args->config, sub);
     runServe(*args);

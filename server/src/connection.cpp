@@ -25,7 +25,11 @@ Connection::Connection(std::shared_ptr<Server::Impl> server, tcp::socket socket)
       retry_timer_(socket_.get_executor()),
       idle_timer_(socket_.get_executor()) {
   tokens_ = std::max(1.0, server_->options.max_request_rate_hz);
-  last_refill_ = std::chrono::steady_clock::now();
+  last_refill_ = opened_ = std::chrono::steady_clock::now();
+  id_ = server_->next_connection++;
+  boost::system::error_code ec;
+  const auto ep = socket_.remote_endpoint(ec);
+  peer_ = ec ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
 }
 
 void Connection::start(bool over_limit) {
@@ -35,6 +39,10 @@ void Connection::start(bool over_limit) {
 
 void Connection::startOnStrand(bool over_limit) {
   if (over_limit) {
+    refused_ = true;
+    server_->log.log(LogLevel::kWarn, "connection.refused",
+                     {{"connection", id_}, {"peer", peer_}, {"reason", "connection_limit"},
+                      {"max_connections", server_->options.max_connections}});
     sendAndClose(proto::makeError(ErrorClass::kConnectionLimit,
                                   "the server already serves " + std::to_string(server_->options.max_connections) +
                                       " connections (--max-connections); try again later",
@@ -59,6 +67,7 @@ void Connection::startOnStrand(bool over_limit) {
                     {"max_map_voxels", server_->options.max_map_voxels},
                     {"idle_timeout_s", server_->options.idle_timeout_s},
                     {"max_request_rate_hz", server_->options.max_request_rate_hz}}}}}};
+  server_->log.log(LogLevel::kInfo, "connection.accepted", {{"connection", id_}, {"peer", peer_}});
   send(hello);
   read();
 }
@@ -67,6 +76,7 @@ void Connection::send(json msg, std::string attachment, bool droppable, const st
   if (record_for && record_for->recorder) record_for->recorder->write("out", msg, attachment);
   Outgoing o;
   o.droppable = droppable;
+  if (msg.contains("error") && msg["error"].is_object()) o.error_class = msg["error"].value("class", "unknown");
   if (msg.contains("method") && msg["method"] == "trajectory") {
     o.trajectory = true;
     o.session = msg["params"].value("session", "");
@@ -78,8 +88,11 @@ void Connection::send(json msg, std::string attachment, bool droppable, const st
 
 void Connection::sendAndClose(const proto::Error& e) {
   auto self = shared_from_this();
-  asio::post(strand_, [self, data = frame(errorReply(nullptr, e), "")]() mutable {
-    self->enqueue(Outgoing::plain(std::move(data)));
+  asio::post(strand_, [self, data = frame(errorReply(nullptr, e), ""), cls = std::string(proto::errorClassName(e.cls))]() mutable {
+    Outgoing o = Outgoing::plain(std::move(data));
+    o.error_class = cls;
+    if (self->close_reason_.empty()) self->close_reason_ = "error " + cls;
+    self->enqueue(std::move(o));
     self->close_after_write_ = true;
     if (!self->writing_) self->close();
   });
@@ -88,6 +101,7 @@ void Connection::sendAndClose(const proto::Error& e) {
 void Connection::closeFromServer() {
   auto self = shared_from_this();
   asio::post(strand_, [self] {
+    self->close_reason_ = "server stopping";
     self->enqueue(Outgoing::plain(frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, "")));
     self->close_after_write_ = true;
     if (!self->writing_) self->close();
@@ -100,6 +114,10 @@ void Connection::closeFromServer() {
 // the bound the client is not reading at all and the connection is closed (`overloaded`).
 void Connection::enqueue(Outgoing o) {
   if (closed_) return;
+  if (!o.error_class.empty()) {
+    ++errors_[o.error_class];
+    server_->log.log(LogLevel::kDebug, "error.sent", {{"connection", id_}, {"class", o.error_class}});
+  }
   const size_t limit = server_->options.max_outgoing_bytes;
   if (out_bytes_ + o.data.size() > limit) {
     // The front line may be on the wire already: never drop it.
@@ -122,6 +140,7 @@ void Connection::enqueue(Outgoing o) {
     return;
   }
   if (out_bytes_ + o.data.size() > 2 * limit) {
+    close_reason_ = "overloaded: the client does not read (--max-outgoing-bytes)";
     closed_ = true;  // a client that does not read; nothing more can be delivered in order
     boost::system::error_code ec;
     socket_.close(ec);
@@ -146,6 +165,7 @@ void Connection::armIdleTimer() {
                                   {"params", {{"reason", "idle for " + std::to_string(self->server_->options.idle_timeout_s) +
                                                              " s (--idle-timeout-s)"}}}},
                                  "")));
+    self->close_reason_ = "idle timeout (--idle-timeout-s)";
     self->close_after_write_ = true;
     if (!self->writing_) self->close();
   }));
@@ -176,6 +196,7 @@ void Connection::writeNext() {
                       self->out_bytes_ -= self->outq_.front().data.size();
                       self->outq_.pop_front();
                       if (ec) {
+                        if (self->close_reason_.empty()) self->close_reason_ = "write failed: " + ec.message();
                         self->close();
                         return;
                       }
@@ -198,6 +219,8 @@ void Connection::read() {
   socket_.async_read_some(asio::buffer(buf_), asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t n) {
                             if (ec) {
                               // EOF or reset; a client vanishing mid-attachment loses that message only.
+                              if (self->close_reason_.empty())
+                                self->close_reason_ = ec == boost::asio::error::eof ? "client closed" : "read failed: " + ec.message();
                               self->close();
                               return;
                             }
@@ -216,6 +239,15 @@ void Connection::read() {
 void Connection::onEvent(FramerEvent& e) {
   switch (e.kind) {
     case FramerEvent::Kind::kMessage:
+      ++messages_;
+      if (server_->log.enabled(LogLevel::kDebug)) {  // per-message lines: debug only
+        const json& m = e.message.msg;
+        server_->log.log(LogLevel::kDebug, "message",
+                         {{"connection", id_}, {"method", m.contains("method") ? m["method"] : json()},
+                          {"session", m.contains("params") && m["params"].is_object() && m["params"].contains("session")
+                                          ? m["params"]["session"] : json()},
+                          {"attachment_bytes", e.message.attachment.size()}});
+      }
       if (!takeToken()) {
         const json& m = e.message.msg;
         const json id = m.contains("id") && (m["id"].is_number_integer() || m["id"].is_string()) ? m["id"] : json();
@@ -254,11 +286,23 @@ void Connection::cleanup() {
   for (const auto& s : sessions_) {
     if (server_->stopping) continue;
     if (!server_->options.state_dir.empty()) server_->detachSession(s);
-    else server_->closeSession(s->id);
+    else server_->closeSession(s->id, "connection closed: " + close_reason_);
   }
   sessions_.clear();
-  std::lock_guard<std::mutex> lock(server_->mu);
-  server_->connections.erase(shared_from_this());
+  proto::json errors = proto::json::object();
+  {
+    std::lock_guard<std::mutex> lock(server_->mu);
+    server_->connections.erase(shared_from_this());
+    for (const auto& [cls, n] : errors_) {
+      errors[cls] = n;
+      server_->error_counts[cls] += n;
+    }
+  }
+  if (refused_) return;  // logged as connection.refused
+  server_->log.log(LogLevel::kInfo, "connection.closed",
+                   {{"connection", id_}, {"peer", peer_}, {"reason", close_reason_.empty() ? "closed" : close_reason_},
+                    {"duration_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - opened_).count()},
+                    {"messages", messages_}, {"errors", errors}});
 }
 
 void Connection::reply(const std::shared_ptr<Session>& s, const json& id, bool has_id, json result, std::string att) {

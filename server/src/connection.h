@@ -7,6 +7,7 @@
 #include <boost/asio.hpp>
 #include <chrono>
 #include <deque>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -44,6 +45,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool authenticated() const { return authenticated_; }
   void setAuthenticated() { authenticated_ = true; }
   uint64_t dropped() const { return dropped_; }
+  uint64_t id() const { return id_; }
 
  private:
   struct Outgoing {
@@ -51,6 +53,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
     bool droppable = false;   // status: a newer one follows
     bool trajectory = false;  // superseded by a newer trajectory of the same session
     std::string session;
+    std::string error_class;  // an error line: its class (counted for the log)
     static Outgoing plain(std::string d) {
       Outgoing o;
       o.data = std::move(d);
@@ -81,6 +84,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
   size_t out_bytes_ = 0;
   bool writing_ = false, closed_ = false, cleaned_ = false, close_after_write_ = false, authenticated_ = false;
   uint64_t dropped_ = 0;
+  // For the log: connection number, peer address, why it closed, messages read, errors by class.
+  uint64_t id_ = 0;
+  std::string peer_, close_reason_;
+  std::chrono::steady_clock::time_point opened_;
+  uint64_t messages_ = 0;
+  bool refused_ = false;
+  std::map<std::string, uint64_t> errors_;
   std::vector<std::shared_ptr<Session>> sessions_;
 };
 

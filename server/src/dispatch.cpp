@@ -79,6 +79,8 @@ void onCreate(Connection& c, const Request& req) {
   c.sessions().push_back(s);
   s->startWorker();
   if (s->ingest) s->startPlanner();
+  c.server().log.log(LogLevel::kInfo, "session.created",
+                     {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}, {"planner", s->planner_name}});
   c.reply(s, id, has_id,
           {{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
@@ -108,6 +110,7 @@ void onResume(Connection& c, const Request& req) {
   }
   s->owner = c.weak_from_this();
   c.sessions().push_back(s);
+  c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
   auto self = c.shared_from_this();
   s->post([self, s, id, has_id] {
     std::lock_guard<std::mutex> lock(s->shared_mu);

@@ -40,7 +40,12 @@ void Server::Impl::accept() {
   });
 }
 
-void Server::Impl::closeSession(const std::string& id) {
+proto::json Server::Impl::sessionFigures(const Session& s) {
+  return {{"session", s.id},         {"mode", s.mode},       {"planner", s.planner_name}, {"frames", s.frames.load()},
+          {"replans", s.replans.load()}, {"stamp", s.last_stamp}};
+}
+
+void Server::Impl::closeSession(const std::string& id, const std::string& reason) {
   std::shared_ptr<Session> s;
   {
     std::lock_guard<std::mutex> lock(mu);
@@ -50,6 +55,11 @@ void Server::Impl::closeSession(const std::string& id) {
     sessions.erase(it);
   }
   s->shutdown();
+  proto::json f = sessionFigures(*s);  // the worker has stopped: its fields are quiet
+  f["reason"] = reason;
+  f["state"] = s->finished ? "finished" : s->exploring ? "exploring" : "idle";
+  f["termination"] = s->finished ? proto::json(s->termination) : proto::json();
+  log.log(LogLevel::kInfo, "session.closed", f);
 }
 
 void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
@@ -58,6 +68,7 @@ void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
   s->detached = true;
   s->detached_since = std::chrono::steady_clock::now();
   s->owner.reset();
+  log.log(LogLevel::kInfo, "session.detached", {{"session", s->id}, {"reason", "connection gone; kept for session.resume"}});
 }
 
 void Server::Impl::tick() {
@@ -70,10 +81,7 @@ void Server::Impl::tick() {
       if (s->detached && std::chrono::duration<double>(now - s->detached_since).count() > options.idle_timeout_s)
         expired.push_back(id);
   }
-  for (const auto& id : expired) {
-    std::fprintf(stderr, "faep serve: detached session %s expired (--idle-timeout-s)\n", id.c_str());
-    closeSession(id);
-  }
+  for (const auto& id : expired) closeSession(id, "detached longer than --idle-timeout-s");
   auto self = shared_from_this();
   tick_timer.expires_after(std::chrono::seconds(1));
   tick_timer.async_wait([self](boost::system::error_code ec) {
@@ -119,6 +127,13 @@ bool Server::start(std::string* why) {
   }
   impl_->accept();
   impl_->tick();
+  const bool loopback = asio::ip::make_address(impl_->options.host).is_loopback();
+  impl_->log.log(loopback || !impl_->options.token.empty() ? LogLevel::kInfo : LogLevel::kWarn, "server.started",
+                 {{"host", impl_->options.host}, {"state_dir", impl_->options.state_dir},
+                  {"snapshot_interval_s", impl_->options.snapshot_interval_s},
+                  {"insecure", !loopback && impl_->options.token.empty()}, {"port", port()}, {"max_sessions", impl_->options.max_sessions},
+                  {"max_connections", impl_->options.max_connections}, {"restored_sessions", impl_->restored},
+                  {"token_required", !impl_->options.token.empty()}, {"version", impl_->options.server_version}});
   return true;
 }
 
@@ -132,10 +147,19 @@ void Server::run() {
   std::thread second([this] { impl_->io.run(); });  // two I/O threads; connections are strands
   impl_->io.run();
   second.join();
+  proto::json errors = proto::json::object();
+  size_t sessions = 0;
+  {
+    std::lock_guard<std::mutex> lock(impl_->mu);
+    for (const auto& [cls, n] : impl_->error_counts) errors[cls] = n;
+    sessions = impl_->sessions.size();
+  }
+  impl_->log.log(LogLevel::kInfo, "server.stopped", {{"sessions_left", sessions}, {"errors", errors}});
 }
 
-void Server::stop() {
+void Server::stop(const std::string& reason) {
   if (impl_->stopping.exchange(true)) return;
+  impl_->log.log(LogLevel::kInfo, "server.stopping", {{"reason", reason}});
   auto impl = impl_;
   asio::post(impl->io, [impl] {
     boost::system::error_code ec;

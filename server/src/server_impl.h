@@ -12,6 +12,7 @@
 #include <string>
 
 #include "faep/server/server.h"
+#include "log.h"
 
 namespace faep::server {
 
@@ -19,14 +20,18 @@ class Connection;
 class Session;
 
 struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
-  explicit Impl(const ServerOptions& o) : options(o), acceptor(io), tick_timer(io) {}
+  explicit Impl(const ServerOptions& o) : options(o), log(levelOf(o), formatOf(o)), acceptor(io), tick_timer(io) {}
   ServerOptions options;
+  Logger log;
   boost::asio::io_context io;
   boost::asio::ip::tcp::acceptor acceptor;
   std::mutex mu;
   std::map<std::string, std::shared_ptr<Session>> sessions;
   std::set<std::shared_ptr<Connection>> connections;
   uint64_t next_session = 1;
+  std::atomic<uint64_t> next_connection{1};
+  // Error replies by class over the closed connections (under mu), for the server.stopped line.
+  std::map<std::string, uint64_t> error_counts;
   std::atomic<bool> stopping{false};
   std::atomic<uint64_t> dropped_total{0};
   int restored = 0;
@@ -34,12 +39,26 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
 
   void accept();
-  void closeSession(const std::string& id);
+  // reason: why, for the session.closed log line.
+  void closeSession(const std::string& id, const std::string& reason);
   void detachSession(const std::shared_ptr<Session>& s);
   // Once a second: detached sessions older than idle_timeout_s are closed.
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
   bool restoreSnapshots(std::string* why);
+  // session.finished / session.closed figures of s (its worker or planner thread, or s quiet).
+  static proto::json sessionFigures(const Session& s);
+
+  static LogLevel levelOf(const ServerOptions& o) {
+    LogLevel l = LogLevel::kInfo;
+    parseLogLevel(o.log_level, &l);
+    return l;
+  }
+  static LogFormat formatOf(const ServerOptions& o) {
+    LogFormat f = LogFormat::kText;
+    parseLogFormat(o.log_format, &f);
+    return f;
+  }
 };
 
 }  // namespace faep::server

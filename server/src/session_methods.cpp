@@ -26,7 +26,7 @@ void onClose(Connection& c, const std::shared_ptr<Session>& s, const Request& re
   const bool has_id = req.has_id;
   c.sessions().erase(std::remove(c.sessions().begin(), c.sessions().end(), s), c.sessions().end());
   c.reply(s, id, has_id, {{"session", s->id}, {"closed", true}});
-  c.server().closeSession(s->id);
+  c.server().closeSession(s->id, "session.close");
 }
 
 void onOdometry(Connection& c, const std::shared_ptr<Session>& s, const Request& req) {

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "server_impl.h"
 #include "wire.h"
 
 namespace faep::server {
@@ -13,13 +14,23 @@ using proto::json;
 
 namespace {
 
-// The exploration of s ended with r's termination (callers hold what guards these fields).
-void markFinished(Session* s, const service::StepResult& r) {
+// The exploration of s ended with r's termination (callers hold what guards these fields; the
+// caller's thread owns s->planning). Logged as session.finished with the session's figures.
+void markFinished(Connection& c, Session* s, const service::StepResult& r, double stamp) {
   s->finished = true;
   s->exploring = false;
   s->exploring_flag = false;
   s->termination = r.termination;
   s->termination_detail = r.termination_detail;
+  const service::PolicySnapshot p = s->planning->policySnapshot();
+  proto::json f = Server::Impl::sessionFigures(*s);
+  f["stamp"] = stamp;
+  f["termination"] = r.termination;
+  f["termination_detail"] = r.termination_detail;
+  f["explored_volume_m3"] = s->planning->map().exploredVolumeM3();
+  f["plan_failures"] = p.plan_failures;
+  f["late_plans"] = p.late_plans;
+  c.server().log.log(LogLevel::kInfo, "session.finished", f);
 }
 
 }  // namespace
@@ -94,7 +105,7 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
   }
   std::lock_guard<std::mutex> lock(s->shared_mu);
   if (!r.termination.empty()) {
-    markFinished(s.get(), r);
+    markFinished(c, s.get(), r, stamp);
   }
   if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(c, s, stamp, nullptr, &r);
 }
@@ -128,7 +139,7 @@ void afterFrame(Connection& c, const std::shared_ptr<Session>& s, double stamp, 
       result["plan"] = plan;
     }
     if (!r.termination.empty()) {
-      markFinished(s.get(), r);
+      markFinished(c, s.get(), r, stamp);
       result["termination"] = r.termination;
     }
     if (r.planned || !r.termination.empty() || stamp >= s->next_status_stamp) sendStatus(c, s, stamp, &u, &r);

@@ -107,12 +107,13 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
       s->startWorker();
       if (s->ingest) s->startPlanner();
       ++restored;
-      std::fprintf(stderr, "faep serve: restored session %s (%d frames, %.1f m3 explored) from %s\n", id.c_str(),
-                   s->frames.load(), s->planning->map().exploredVolumeM3(), f.c_str());
+      log.log(LogLevel::kInfo, "session.restored",
+              {{"session", id}, {"frames", s->frames.load()}, {"explored_volume_m3", s->planning->map().exploredVolumeM3()},
+               {"file", f}});
     } catch (const proto::ProtocolError& e) {
-      std::fprintf(stderr, "faep serve: skipping snapshot %s: %s\n", f.c_str(), e.error.message.c_str());
+      log.log(LogLevel::kWarn, "snapshot.skipped", {{"file", f}, {"reason", e.error.message}});
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "faep serve: skipping snapshot %s: %s\n", f.c_str(), e.what());
+      log.log(LogLevel::kWarn, "snapshot.skipped", {{"file", f}, {"reason", e.what()}});
     }
   }
   return true;

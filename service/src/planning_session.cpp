@@ -47,6 +47,12 @@ PlanningSession::PlanningSession(const PlanningSessionConfig& config) : config_(
 
 bool PlanningSession::init(std::string* why) {
   if (!config_.IsValid(why)) return false;
+  // Deterministic compute-time modes: every planner budget stops by a count, not the wall clock
+  // (optimiser: max_evaluations; ATSP: its iteration caps), so load cannot change the run.
+  if (config_.compute_time != ComputeTimeMode::kMeasured) {
+    config_.planner.motion.optimizer.wall_clock_limit = false;
+    config_.planner.tour.atsp.time_limit_ms = 0;
+  }
   map_ = std::make_unique<map::OccupancyMap>(config_.map, config_.exploration_box);
   const auto fov = sensing::FovModel::FromCamera(config_.camera, config_.sensing.max_range_m);
   planner_ = planner::makePlanner(config_.planner_name, config_.planner, fov, why);

@@ -321,3 +321,28 @@ TEST(Optimizer, MinimumTimeIsFasterWithinTheLimits) {
   ASSERT_TRUE(bounded.ok()) << bounded.message;
   EXPECT_GE(bounded.spline.durationS(), 5.0 - 1e-9);
 }
+
+TEST(Optimizer, WithoutTheWallClockLimitTheResultDoesNotDependOnMaxTime) {
+  // The deterministic setting (wall_clock_limit off): max_evaluations alone stops each round, so a
+  // limit of 1e-9 s (always hit with the clock on) and one of 1e6 s give the same spline.
+  const BoxWorld env = wallWorld();
+  BoundaryState start;
+  start.p_W = Vec3(2.6, -3, 1);
+  start.v_W = Vec3(0, 1, 0);
+  auto run = [&](bool wall_clock, double max_time_s) {
+    BsplineOptimizerConfig cfg;
+    cfg.wall_clock_limit = wall_clock;
+    cfg.max_time_s = max_time_s;
+    return BsplineOptimizer(cfg).optimize(env, straightAlongY(2.6), start, Vec3(2.6, 3, 1), Vec3(0, 1, 0));
+  };
+  const OptimizerResult tiny = run(false, 1e-9), huge = run(false, 1e6);
+  ASSERT_EQ(tiny.status, OptimizerStatus::kSuccess) << tiny.message;
+  EXPECT_EQ(tiny.evaluations, huge.evaluations);
+  EXPECT_EQ(tiny.spline.controlPoints(), huge.spline.controlPoints());
+  EXPECT_EQ(tiny.spline.knotSpanS(), huge.spline.knotSpanS());
+  EXPECT_EQ(tiny.time_limit_overruns, 0);
+  // With the clock on, 1e-9 s stops NLopt after its first evaluation: fewer evaluations.
+  const OptimizerResult clocked = run(true, 1e-9);
+  EXPECT_LT(clocked.evaluations, huge.evaluations);
+  EXPECT_GT(clocked.time_limit_overruns, 0);
+}

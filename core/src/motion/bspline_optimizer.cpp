@@ -321,7 +321,7 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     data.opt = &opt;
     opt.set_min_objective(objective, &data);
     opt.set_maxeval(c.max_evaluations);
-    opt.set_maxtime(c.max_time_s);
+    if (c.wall_clock_limit) opt.set_maxtime(c.max_time_s);  // else max_evaluations alone (deterministic)
     opt.set_xtol_rel(c.xtol_rel);
     opt.set_vector_storage(static_cast<unsigned>(c.lbfgs_memory));
     std::vector<double> x(n);
@@ -346,11 +346,11 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
       OptimizerResult& res;
       ~OverrunCheck() {
         const double over = clock.elapsedMs() - limit_ms;
-        if (over > 0) ++res.time_limit_overruns, res.max_overrun_ms = std::max(res.max_overrun_ms, over);
+        if (over > 0 && limit_ms > 0) ++res.time_limit_overruns, res.max_overrun_ms = std::max(res.max_overrun_ms, over);
       }
     };
     try {
-      const OverrunCheck check{round_clock, 1000.0 * c.max_time_s, res};
+      const OverrunCheck check{round_clock, c.wall_clock_limit ? 1000.0 * c.max_time_s : 0.0, res};
       const nlopt::result r = opt.optimize(x, f);
       nlopt_note = "nlopt result " + std::to_string(static_cast<int>(r));
     } catch (const nlopt::roundoff_limited&) {

@@ -46,8 +46,12 @@ struct BsplineOptimizerConfig {
   double min_knot_span_s = 0.01;
   double max_knot_span_s = 5.0;
   // NLopt budget: evaluations decide (deterministic); the time limit is only a safety net.
+  // max_time_s applies only while wall_clock_limit is on: the deterministic compute-time modes
+  // (`--compute-time zero` or seconds) turn it off, so max_evaluations alone stops a round and a
+  // loaded host gives the same result; `measured` keeps the limit, as a real vehicle would.
   int max_evaluations = 2000;
   double max_time_s = 0.1;
+  bool wall_clock_limit = true;
   double xtol_rel = 1e-5;
   // L-BFGS memory (correction pairs). NLopt's default heuristic stores up to ~2^17 / n of them, so
   // each iteration costs O(iterations x n) and a long optimisation grows quadratically; 10 is the

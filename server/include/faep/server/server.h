@@ -46,6 +46,10 @@ struct ServerOptions {
   std::string state_dir;
   double snapshot_interval_s = 1.0;
   std::string server_version = "0.1.0";
+  // Event log on stderr (server/src/log.h): "error" | "warn" | "info" | "debug" (per-message lines),
+  // format "text" | "json" (JSON lines).
+  std::string log_level = "info";
+  std::string log_format = "text";
 };
 
 class Server {
@@ -66,7 +70,8 @@ class Server {
   void run();
   // Graceful stop from any thread: closes the listener, every connection and session, then run()
   // returns.
-  void stop();
+  // reason (e.g. "SIGTERM") goes into the server.stopping log line.
+  void stop(const std::string& reason = "stop()");
 
   // Implementation detail (public so that the connection code can name it).
   struct Impl;
