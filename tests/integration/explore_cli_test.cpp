@@ -185,7 +185,16 @@ TEST(ExploreCli, ReportCountsBudgetOverruns) {
   const fs::path cfg = tight / "tight.json";
   std::ofstream(cfg) << R"({"tour": {"atsp": {"time_limit_ms": 0.001, "exact_max_nodes": 0}},
                            "motion": {"optimizer": {"max_time_s": 1e-6}}})";
-  r = run(common + (tight / "run").string() + " --config " + cfg.string());
+  // Deterministic mode (zero): the wall-clock limits do not apply, nothing overruns.
+  r = run(common + (tight / "zero").string() + " --config " + cfg.string());
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const json z = readJson(tight / "zero" / "report.json")["budget_overruns"];
+  EXPECT_EQ(z["atsp"]["count"].get<int>(), 0) << z.dump();
+  EXPECT_EQ(z["bspline_opt"]["count"].get<int>(), 0) << z.dump();
+  // Measured mode keeps them, as a real vehicle would: the tight limits are overrun.
+  std::string measured = common;
+  measured.replace(measured.find("--compute-time zero"), 19, "--compute-time measured");
+  r = run(measured + (tight / "run").string() + " --config " + cfg.string());
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const json report = readJson(tight / "run" / "report.json");
   const json t = report["budget_overruns"];
