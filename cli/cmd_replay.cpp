@@ -11,6 +11,7 @@
 #include "faep/proto/messages.h"
 #include "faep/server/server.h"
 #include "replay_bag.h"
+#include "option_checks.h"
 
 namespace faep::cli {
 namespace {
@@ -103,7 +104,7 @@ void runReplay(const ReplayArgs& args) {
   {
     ReplayServer srv(args.connect, "");
     client::Client cl;
-    if (!cl.connect(srv.host, srv.port, &why)) throw CommandError(why);
+    if (!cl.connect(srv.host, srv.port, &why)) throw CommandError(why, kExitFailure);
     auto collect = [&] {
       while (!cl.pending().empty()) {
         const auto m = std::move(cl.pending().front());
@@ -118,13 +119,13 @@ void runReplay(const ReplayArgs& args) {
       const std::string method = msg.value("method", "");
       if (msg.contains("id")) {
         client::Message reply;
-        if (!cl.call(method, params, &reply, &why, attachments[i])) throw CommandError(why);
+        if (!cl.call(method, params, &reply, &why, attachments[i])) throw CommandError(why, kExitFailure);
         if (i == 0) {
-          if (reply.isError()) throw CommandError("session.create: " + reply.msg["error"].dump());
+          if (reply.isError()) throw CommandError("session.create: " + reply.msg["error"].dump(), kExitFailure);
           sid = reply.msg["result"]["session"];
         }
       } else if (!cl.notify(method, params, &why, attachments[i])) {
-        throw CommandError(why);
+        throw CommandError(why, kExitFailure);
       }
       collect();
     }
@@ -141,7 +142,7 @@ void runReplay(const ReplayArgs& args) {
     ok = sameJson(recorded_traj[i], got_traj[i], args.tolerance, "trajectory[" + std::to_string(i) + "]", &diff);
   std::printf("replay %s: %zu messages, %zu recorded trajectories, %zu replayed: %s\n", args.file.c_str(), inputs.size(),
               recorded_traj.size(), got_traj.size(), ok ? "match" : ("MISMATCH " + diff).c_str());
-  if (!ok) throw CommandError("replayed trajectories differ from the recording: " + diff, 1);
+  if (!ok) throw CommandError("replayed trajectories differ from the recording: " + diff, kExitFailure);
 }
 
 void setupReplay(CLI::App& app) {
@@ -150,7 +151,9 @@ void setupReplay(CLI::App& app) {
                                            "or plan on a ROS bag (--bag)");
   sub->add_option("file", args->file, "Recording (session-<id>.ndjson from faep serve --record)");
   sub->add_option("--connect", args->connect, "Server HOST:PORT (default: an in-process server)");
-  sub->add_option("--tolerance", args->tolerance, "Relative tolerance on numbers")->capture_default_str();
+  sub->add_option("--tolerance", args->tolerance, "Relative tolerance on numbers")
+      ->capture_default_str()
+      ->check(numberIn(0, 1));
   sub->add_option("--bag", args->bag.bag, "ROS bag to plan on (depth + odometry; read directly, no roscore)");
   sub->add_option("--depth-topic", args->bag.depth_topic, "--bag: sensor_msgs/Image depth topic")->capture_default_str();
   sub->add_option("--odom-topic", args->bag.odom_topic, "--bag: nav_msgs/Odometry topic")->capture_default_str();

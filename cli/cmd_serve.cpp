@@ -11,8 +11,8 @@
 #include <thread>
 
 #include "commands.h"
-#include "faep/client/client.h"
 #include "faep/server/server.h"
+#include "option_checks.h"
 
 namespace faep::cli {
 namespace {
@@ -34,6 +34,8 @@ struct ServeArgs {
   std::string state_dir;
   double snapshot_interval_s = 1.0;
   std::string config;
+  std::string log_level = "info";
+  std::string log_format = "text";
 };
 
 // `--config FILE`: lines `key = value` (TOML-like; # comments, optional quotes), keys are the
@@ -102,16 +104,7 @@ std::string resolveToken(const ServeArgs& args) {
 
 void runServe(const ServeArgs& args) {
   server::ServerOptions o;
-  if (args.listen.empty()) throw CommandError("--listen: empty");
-  if (!client::parseHostPort(args.listen, &o.host, &o.port))
-    throw CommandError("--listen " + args.listen + ": expected HOST:PORT, e.g. 127.0.0.1:7447");
-  if (args.max_sessions < 1) throw CommandError("--max-sessions must be >= 1");
-  if (args.max_connections < 1) throw CommandError("--max-connections must be >= 1");
-  if (args.max_map_voxels < 1) throw CommandError("--max-map-voxels must be >= 1");
-  if (!(args.idle_timeout_s >= 0)) throw CommandError("--idle-timeout-s must be >= 0 (0: never)");
-  if (!(args.max_request_rate_hz >= 0)) throw CommandError("--max-request-rate must be >= 0 (0: unlimited)");
-  if (args.max_outgoing_bytes < 1024) throw CommandError("--max-outgoing-bytes must be >= 1024");
-  if (!(args.snapshot_interval_s > 0)) throw CommandError("--snapshot-interval-s must be > 0");
+  parseAddress("--listen", args.listen, 0, &o.host, &o.port);  // the numeric options: ranges in setupServe
   o.max_sessions = args.max_sessions;
   o.record_dir = args.record;
   o.max_line_bytes = args.max_line_bytes;
@@ -125,6 +118,8 @@ void runServe(const ServeArgs& args) {
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
   o.server_version = FAEP_VERSION;
+  o.log_level = args.log_level;
+  o.log_format = args.log_format;
   boost::system::error_code ec;
   const auto addr = boost::asio::ip::make_address(o.host, ec);
   if (ec) throw CommandError("--listen " + args.listen + ": bad address: " + ec.message());
@@ -133,7 +128,7 @@ void runServe(const ServeArgs& args) {
       throw CommandError("refusing to listen on " + o.host +
                          " (not a loopback address) without a token: give --token-file FILE or set FAEP_TOKEN, "
                          "or pass --insecure to serve anyone who can reach the port");
-    std::fprintf(stderr, "faep serve: WARNING: --insecure: listening on %s without a token\n", o.host.c_str());
+    // server.started says so (a warn line: not loopback, no token).
   }
   // SIGINT / SIGTERM go to one waiting thread (blocked everywhere else), which stops the server.
   sigset_t set;
@@ -143,24 +138,19 @@ void runServe(const ServeArgs& args) {
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   server::Server srv(o);
   std::string why;
-  if (!srv.start(&why)) throw CommandError(why);
+  if (!srv.start(&why)) throw CommandError(why, kExitFailure);  // e.g. the port is taken
   // The first stdout line names the bound port (tests listen on port 0).
   std::printf("listening %s:%u\n", o.host.c_str(), static_cast<unsigned>(srv.port()));
   std::fflush(stdout);
-  if (!o.state_dir.empty())
-    std::fprintf(stderr, "faep serve: state dir %s, %d session(s) restored, snapshots every %.3g s\n", o.state_dir.c_str(),
-                 srv.restoredSessions(), o.snapshot_interval_s);
   std::thread signals([&srv, set] {
     int sig = 0;
     sigwait(&set, &sig);
-    std::fprintf(stderr, "faep serve: signal %d, stopping\n", sig);
-    srv.stop();
+    srv.stop(sig == SIGINT ? "SIGINT" : "SIGTERM");
   });
   srv.run();
   // Wake the signal thread if run() ended for another reason.
   pthread_kill(signals.native_handle(), SIGTERM);
-  signals.join();
-  std::fprintf(stderr, "faep serve: stopped\n");
+  signals.join();  // run() logged server.stopped
 }
 
 void setupServe(CLI::App& app) {
@@ -170,32 +160,51 @@ void setupServe(CLI::App& app) {
                   "Read options from FILE (key = value per line, option names without --; the command line wins)");
   sub->add_option("--listen", args->listen, "HOST:PORT to listen on (port 0: ephemeral, printed on stdout)")
       ->capture_default_str();
-  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")->capture_default_str();
-  sub->add_option("--max-connections", args->max_connections, "Concurrent connections")->capture_default_str();
+  sub->add_option("--max-sessions", args->max_sessions, "Concurrent sessions (detached ones count)")
+      ->capture_default_str()
+      ->check(integerIn(1, 100000));
+  sub->add_option("--max-connections", args->max_connections, "Concurrent connections")
+      ->capture_default_str()
+      ->check(integerIn(1, 100000));
   sub->add_option("--max-map-voxels", args->max_map_voxels,
                   "Largest session map: (exploration box + margin) / resolution^3 voxels")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1, 1ull << 40));
   sub->add_option("--idle-timeout-s", args->idle_timeout_s,
                   "Close a connection silent for this long; expire detached sessions after it (0: never)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 1e6));
   sub->add_option("--max-request-rate", args->max_request_rate_hz,
                   "Messages per second per connection; more get `rate_limited` (0: unlimited)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 1e9));
   sub->add_option("--max-outgoing-bytes", args->max_outgoing_bytes,
                   "Outgoing queue per connection: past it status lines and superseded trajectories are dropped, "
                   "past twice it the connection is closed")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1024, 1ull << 40));
   sub->add_option("--record", args->record, "Write each session's messages to DIR/session-<id>.ndjson");
-  sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")->capture_default_str();
+  sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")
+      ->capture_default_str()
+      ->check(integerIn(256, 1ull << 30));
   sub->add_option("--max-attachment-bytes", args->max_attachment_bytes, "Largest accepted attachment")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(integerIn(1024, 1ull << 32));
   sub->add_option("--token-file", args->token_file, "Require the token in this file (first line) in the client hello");
   sub->add_option("--token", args->token, "Require this token (prefer --token-file or FAEP_TOKEN: argv is public)");
   sub->add_flag("--insecure", args->insecure, "Allow a non-loopback --listen address without a token");
   sub->add_option("--state-dir", args->state_dir,
                   "Crash-safe sessions: snapshot them here and restore them on start (session.resume)");
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(numberIn(0, 86400, true));
+  sub->add_option("--log-level", args->log_level,
+                  "Event log on stderr: error, warn, info (one line per connection/session event), debug (+ per message)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"error", "warn", "info", "debug"}));
+  sub->add_option("--log-format", args->log_format, "Event log format: text or json (JSON lines, for log collectors)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"text", "json"}));
   sub->callback([args, sub] {
     if (!args->config.empty()) applyConfigFile(args->config, sub);
     runServe(*args);

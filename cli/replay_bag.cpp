@@ -36,7 +36,7 @@ void runBagReplay(const BagReplayArgs& args, const std::string& connect) {
   ReplayServer srv(connect, args.record);
   client::Client cl;
   std::string why, sid;
-  if (!cl.connect(srv.host, srv.port, &why)) throw CommandError(why);
+  if (!cl.connect(srv.host, srv.port, &why)) throw CommandError(why, kExitFailure);
   int trajectories = 0, frames = 0;
   std::string termination;
   auto drain = [&] {
@@ -59,17 +59,17 @@ void runBagReplay(const BagReplayArgs& args, const std::string& connect) {
     const double s = std::strtod(args.compute_time.c_str(), &end);
     params["compute_time"] = (end != args.compute_time.c_str() && *end == '\0') ? json(s) : json(args.compute_time);
     json created;
-    if (!cl.callOk("session.create", params, &created, &why)) throw CommandError(why);
+    if (!cl.callOk("session.create", params, &created, &why)) throw CommandError(why, kExitFailure);
     sid = created["session"];
-    if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
+    if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why, kExitFailure);
   };
   rosbridge::BagTopics topics{args.depth_topic, args.odom_topic, args.info_topic};
   rosbridge::BagReadStats stats;
   const bool ok = rosbridge::readBag(args.bag, topics, &assembler, [&](const rosbridge::ReadyFrame& f) {
     if (sid.empty()) create();
-    if (!cl.notify("odometry", rosbridge::odometryParams(sid, f.odom), &why)) throw CommandError(why);
+    if (!cl.notify("odometry", rosbridge::odometryParams(sid, f.odom), &why)) throw CommandError(why, kExitFailure);
     client::Message reply;
-    if (!cl.call("frame.depth", rosbridge::frameParams(sid, f), &reply, &why, f.bytes)) throw CommandError(why);
+    if (!cl.call("frame.depth", rosbridge::frameParams(sid, f), &reply, &why, f.bytes)) throw CommandError(why, kExitFailure);
     ++frames;
     drain();
     if (reply.isError()) {

@@ -26,7 +26,7 @@ struct ReplayServer {
       o.record_dir = record_dir;
       local = std::make_unique<server::Server>(o);
       std::string why;
-      if (!local->start(&why)) throw CommandError(why);
+      if (!local->start(&why)) throw CommandError(why, kExitFailure);
       port = local->port();
       thread = std::thread([this] { local->run(); });
     } else if (!client::parseHostPort(connect, &host, &port)) {
