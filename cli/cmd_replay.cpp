@@ -166,7 +166,7 @@ void setupReplay(CLI::App& app) {
   sub->add_option("--record", args->bag.record, "--bag, in-process server: record the session into DIR");
   sub->callback([args] {
     if (!args->bag.bag.empty()) return runBagReplay(args->bag, args->connect);
-    if (args->file.empty()) throw CommandError("replay: give a recording FILE or --bag FILE");
+    if (args->file.empty()) throw CommandError("replay: no recording file given (faep replay FILE, or --bag FILE)");
     runReplay(*args);
   });
 }
