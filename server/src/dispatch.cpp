@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "faep/proto/version.h"
+#include "faep/server/secrets.h"
 #include "faep/service/recording.h"
 #include "faep/service/snapshot.h"
 #include "server_impl.h"
@@ -21,18 +22,6 @@ namespace {
 
 double unixNowS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-// Token check whose time does not depend on where the strings differ (only on their lengths).
-bool constantTimeEquals(const std::string& a, const std::string& b) {
-  volatile unsigned char diff = a.size() == b.size() ? 0 : 1;
-  const size_t n = std::max(a.size(), b.size());
-  for (size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    diff = static_cast<unsigned char>(diff | (x ^ y));
-  }
-  return diff == 0;
 }
 
 void onHello(Connection& c, const Request& req) {
