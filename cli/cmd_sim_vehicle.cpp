@@ -72,6 +72,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   json created;
   if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why);
   const std::string sid = created["session"];
+  const std::string secret = created.value("secret", "");  // for session.resume after a lost connection
   if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why);
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
@@ -155,7 +156,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
     client::ResumedSession res;
     std::string w;
-    if (!cl.reconnectAndResume(host, port, args.token, sid, args.reconnect_s, &res, &w)) throw CommandError(w);
+    if (!cl.reconnectAndResume(host, port, args.token, sid, secret, args.reconnect_s, &res, &w)) throw CommandError(w);
     ++reconnects;
     std::fprintf(stderr,
                  "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "

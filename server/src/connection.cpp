@@ -94,6 +94,14 @@ void Connection::closeFromServer() {
   });
 }
 
+void Connection::forgetSession(const std::shared_ptr<Session>& s) {
+  auto self = shared_from_this();
+  asio::post(strand_, [self, s] {
+    auto& v = self->sessions_;
+    v.erase(std::remove(v.begin(), v.end(), s), v.end());
+  });
+}
+
 // Slow-client policy: past max_outgoing_bytes queued, the oldest droppable lines (status) and
 // trajectories superseded by a newer one of the same session are dropped first (the newest
 // trajectory is always kept); a new status line that still does not fit is dropped; past twice

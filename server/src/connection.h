@@ -34,6 +34,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   // Thread-safe: a final error line, then close.
   void sendAndClose(const proto::Error& e);
   void closeFromServer();
+  // Thread-safe: s is no longer this connection's (it ended on a failure).
+  void forgetSession(const std::shared_ptr<Session>& s);
   // A result for a request that had an id (none without one), recorded in s's recording.
   void reply(const std::shared_ptr<Session>& s, const proto::json& id, bool has_id, proto::json result,
              std::string att = std::string());

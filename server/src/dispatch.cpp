@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "faep/proto/version.h"
+#include "faep/server/secrets.h"
 #include "faep/service/recording.h"
 #include "faep/service/snapshot.h"
 #include "server_impl.h"
@@ -21,18 +22,6 @@ namespace {
 
 double unixNowS() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
-}
-
-// Token check whose time does not depend on where the strings differ (only on their lengths).
-bool constantTimeEquals(const std::string& a, const std::string& b) {
-  volatile unsigned char diff = a.size() == b.size() ? 0 : 1;
-  const size_t n = std::max(a.size(), b.size());
-  for (size_t i = 0; i < n; ++i) {
-    const unsigned char x = i < a.size() ? static_cast<unsigned char>(a[i]) : 0;
-    const unsigned char y = i < b.size() ? static_cast<unsigned char>(b[i]) : 0;
-    diff = static_cast<unsigned char>(diff | (x ^ y));
-  }
-  return diff == 0;
 }
 
 void onHello(Connection& c, const Request& req) {
@@ -63,7 +52,9 @@ void onCreate(Connection& c, const Request& req) {
       proto::fail(ErrorClass::kSessionLimit,
                   "the server already runs " + std::to_string(c.server().sessions.size()) + " sessions (--max-sessions)",
                   {{"max_sessions", c.server().options.max_sessions}});
-    s->id = "s" + std::to_string(c.server().next_session++);
+    do s->id = randomHex128();
+    while (c.server().sessions.count(s->id));
+    s->secret = randomHex128();
     c.server().sessions[s->id] = s;
   }
   s->owner = c.weak_from_this();
@@ -77,25 +68,30 @@ void onCreate(Connection& c, const Request& req) {
     s->recorder->write("in", req.msg, "");
   }
   c.sessions().push_back(s);
+  c.server().watchFailures(s);
   s->startWorker();
   if (s->ingest) s->startPlanner();
   c.reply(s, id, has_id,
-          {{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
+          {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
 }
 
-// Takes over a detached session (restored after a restart, or left by a vanished connection).
+// Takes over a detached session (restored after a restart, or left by a vanished connection) with
+// the secret session.create returned. A wrong id and a wrong secret get the same answer.
 void onResume(Connection& c, const Request& req) {
   const json& id = req.id;
   const bool has_id = req.has_id;
   const std::string sid = proto::getString(req.params, "params", "session");
+  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
   std::shared_ptr<Session> s;
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     auto it = c.server().sessions.find(sid);
-    if (it != c.server().sessions.end()) s = it->second;
+    if (it != c.server().sessions.end() && !it->second->secret.empty() && constantTimeEquals(secret, it->second->secret))
+      s = it->second;
     if (!s)
-      proto::fail(ErrorClass::kSessionNotFound, "params.session: no session '" + sid + "' on this server",
+      proto::fail(ErrorClass::kSessionNotFound,
+                  "params.session, params.secret: no session of yours with this id and secret on this server",
                   {{"field", "params.session"}});
     if (!s->detached) {
       for (const auto& own : c.sessions())

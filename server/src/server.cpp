@@ -15,6 +15,7 @@
 #include "connection.h"
 #include "server_impl.h"
 #include "session_host.h"
+#include "wire.h"
 
 namespace faep::server {
 
@@ -58,6 +59,30 @@ void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
   s->detached = true;
   s->detached_since = std::chrono::steady_clock::now();
   s->owner.reset();
+}
+
+void Server::Impl::watchFailures(const std::shared_ptr<Session>& s) {
+  std::weak_ptr<Impl> server = shared_from_this();
+  std::weak_ptr<Session> session = s;
+  s->on_failure = [server, session](const std::string& what) {
+    auto impl = server.lock();
+    auto held = session.lock();
+    if (impl && held) impl->failSession(held, what);
+  };
+}
+
+void Server::Impl::failSession(const std::shared_ptr<Session>& s, const std::string& what) {
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    auto it = sessions.find(s->id);
+    if (it != sessions.end() && it->second == s) sessions.erase(it);
+  }
+  if (auto c = s->owner.lock()) {
+    c->send(errorReply(nullptr, proto::makeError(proto::ErrorClass::kInternalError,
+                                                 "session " + s->id + " ended: " + what + " (a server bug)",
+                                                 {{"session", s->id}})));
+    c->forgetSession(s);
+  }
 }
 
 void Server::Impl::tick() {

@@ -26,7 +26,6 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::mutex mu;
   std::map<std::string, std::shared_ptr<Session>> sessions;
   std::set<std::shared_ptr<Connection>> connections;
-  uint64_t next_session = 1;
   std::atomic<bool> stopping{false};
   std::atomic<uint64_t> dropped_total{0};
   int restored = 0;
@@ -36,6 +35,10 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   void accept();
   void closeSession(const std::string& id);
   void detachSession(const std::shared_ptr<Session>& s);
+  // s's worker or planner thread threw (what) and s stopped: drop it and tell its owner
+  // (`internal_error` naming the session). Sets s->on_failure to call this.
+  void watchFailures(const std::shared_ptr<Session>& s);
+  void failSession(const std::shared_ptr<Session>& s, const std::string& what);
   // Once a second: detached sessions older than idle_timeout_s are closed.
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.

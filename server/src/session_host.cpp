@@ -112,7 +112,22 @@ void Session::loop() {
         tasks_.pop_front();
       }
     }
-    if (task) task();
+    if (task) {
+      // On failure `task` (which holds the session) is the last thing this thread lets go of.
+      std::string failed;
+      try {
+        task();
+      } catch (const std::exception& e) {
+        failed = *e.what() ? e.what() : "exception without a message";
+      } catch (...) {
+        failed = "unknown exception";
+      }
+      if (!failed.empty()) {
+        fail("worker", failed);
+        if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
+        return;
+      }
+    }
     snapshotIfDue(*this);
   }
 }
@@ -131,13 +146,38 @@ void Session::plannerLoop() {
         job.swap(round_);
       }
     }
+    // A planner that throws is a bug: it ends this session, never the server.
     try {
       job();
     } catch (const std::exception& e) {
-      // A planner that throws is a bug; say so and keep the session (and the server) alive.
-      std::fprintf(stderr, "faep serve: session %s: planner thread: %s\n", id.c_str(), e.what());
+      fail("planner thread", e.what());
+      return;
+    } catch (...) {
+      fail("planner thread", "unknown exception");
+      return;
     }
   }
+}
+
+void Session::fail(const char* thread, const std::string& what) {
+  std::fprintf(stderr, "faep serve: session %s: %s failed: %s; session ended\n", id.c_str(), thread, what.c_str());
+  std::deque<std::function<void()>> dropped, dropped_tasks;
+  std::function<void()> dropped_round;
+  {
+    std::lock_guard<std::mutex> lock(pmu_);
+    pstop_ = true;
+    dropped.swap(ptasks_);
+    dropped_round.swap(round_);
+  }
+  pcv_.notify_one();
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+    final_snapshot_ = false;
+    dropped_tasks.swap(tasks_);
+  }
+  cv_.notify_one();
+  if (on_failure) on_failure(what);
 }
 
 }  // namespace faep::server

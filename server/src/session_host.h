@@ -35,7 +35,8 @@ class Connection;
 // the PlanningSession belongs to the planner thread and the worker fuses frames into `ingest`.
 class Session {
  public:
-  std::string id;
+  std::string id;      // 128 random bits (hex)
+  std::string secret;  // session.resume needs it; session.create returns it (128 random bits, hex)
   std::string mode;  // live | lockstep
   std::string planner_name;
   std::weak_ptr<Connection> owner;
@@ -79,6 +80,9 @@ class Session {
   std::atomic<int> frames{0};
   std::atomic<int> replans{0};
   std::atomic<bool> exploring_flag{false};
+  // Called on the session's thread when its worker or planner thread threw (what): the session is
+  // already stopped; the server drops it and tells its owner (set by whoever registers the session).
+  std::function<void(const std::string& what)> on_failure;
 
   void startWorker();
   // Live mode: the planner thread (see the top of this file).
@@ -100,6 +104,8 @@ class Session {
  private:
   void loop();
   void plannerLoop();
+  // A thread of the session threw: log it, stop both threads (no snapshot kept), call on_failure.
+  void fail(const char* thread, const std::string& what);
 
   std::mutex mu_;
   std::condition_variable cv_;

@@ -25,6 +25,7 @@ void snapshotNow(Session& s) {
       snap.policy.frames = s.ingest->frames();
     }
     snap.session = s.id;
+    snap.secret = s.secret;
     snap.create_params_json = s.create_params_json;
     snap.exploring = s.exploring;
     snap.finished = s.finished;
@@ -58,6 +59,7 @@ std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOpt
   proto::json config_json;
   auto s = buildSession(proto::json::parse(snap.create_params_json), options, &config_json);
   s->id = snap.session;
+  s->secret = snap.secret;
   s->exploring = snap.exploring;
   s->exploring_flag = s->exploring;
   s->finished = snap.finished;
@@ -99,11 +101,8 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
     try {
       auto s = restoreSession(f, options);
       const std::string& id = s->id;
-      if (id.size() > 1 && id[0] == 's') {
-        const uint64_t n = std::strtoull(id.c_str() + 1, nullptr, 10);
-        next_session = std::max(next_session, n + 1);
-      }
       sessions[id] = s;
+      watchFailures(s);
       s->startWorker();
       if (s->ingest) s->startPlanner();
       ++restored;

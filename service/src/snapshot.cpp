@@ -63,6 +63,7 @@ json headerJson(const SessionSnapshot& s) {
   const PolicySnapshot& p = s.policy;
   return {{"format", kFormat},
           {"session", s.session},
+          {"secret", s.secret},
           {"create_params", json::parse(s.create_params_json)},
           {"exploring", s.exploring},
           {"finished", s.finished},
@@ -85,6 +86,7 @@ SessionSnapshot fromHeaderJson(const json& h) {
   SessionSnapshot s;
   s.create_params_json = h.at("create_params").dump();
   s.session = h.at("session").get<std::string>();
+  s.secret = h.value("secret", "");  // older snapshots have none: not resumable
   s.exploring = h.at("exploring").get<bool>();
   s.finished = h.at("finished").get<bool>();
   s.termination = h.at("termination").get<std::string>();

@@ -53,9 +53,11 @@ class BadInputTest : public ::testing::Test {
     EXPECT_EQ(server_->stop(), 0) << "faep serve did not stop cleanly";
     delete server_;
   }
+  std::string last_secret;  // of the last session create() made
   std::string create(Raw& r) {
     json m = r.call(req("c", "session.create", createParams()), "c");
     EXPECT_TRUE(m.contains("result")) << m.dump();
+    last_secret = m.contains("result") ? m["result"].value("secret", "") : "";
     return m.contains("result") ? m["result"]["session"].get<std::string>() : "";
   }
   void runCase(Raw& r, const Case& c) {
@@ -86,6 +88,7 @@ TEST_F(BadInputTest, EveryCaseGetsItsTypedErrorAndTheServerKeepsServing) {
   ASSERT_TRUE(other.hello().contains("result"));
   const std::string osid = create(other);
   const std::string sid = create(r);
+  const std::string secret = last_secret;
   ASSERT_FALSE(sid.empty());
 
   auto depthWith = [&](const std::function<void(json&)>& edit, const std::string& att = kDepth) {
@@ -162,7 +165,8 @@ TEST_F(BadInputTest, EveryCaseGetsItsTypedErrorAndTheServerKeepsServing) {
       {"negative compute time", createWith([](json& p) { p["compute_time"] = -1; }), "invalid_params", 3},
       {"bad camera", createWith([](json& p) { p["camera"]["fx"] = -1; }), "invalid_params", 3},
       {"resume unknown session", req(13, "session.resume", {{"session", "s999"}}) + "\n", "session_not_found", 13},
-      {"resume own session", req(13, "session.resume", {{"session", sid}}) + "\n", "wrong_state", 13},
+      {"resume own session", req(13, "session.resume", {{"session", sid}, {"secret", secret}}) + "\n", "wrong_state", 13},
+      {"resume without the secret", req(13, "session.resume", {{"session", sid}}) + "\n", "session_not_found", 13},
       {"hello with another protocol", req(14, "hello", {{"protocol", "faep/9"}}) + "\n", "invalid_params", 14},
   };
   ASSERT_GE(cases.size(), 30u);

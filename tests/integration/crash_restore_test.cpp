@@ -77,14 +77,20 @@ TEST(CrashRestore, KilledServerRestartsAndTheExplorationFinishes) {
 
   // Wait (bounded) until the session's snapshot holds a good part of the exploration (600 of the
   // maze's ~2400 frames), then kill the server without warning.
-  const fs::path snap = dir / "state" / "session-s1.snap";
+  // The session's id is random: its snapshot is the one session-*.snap in the state folder.
+  auto snapFile = [&] {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(dir / "state", ec))
+      if (e.path().extension() == ".snap") return e.path();
+    return fs::path();
+  };
   int frames_at_snapshot = 0;
   json h;
   int st = 0;
   for (int i = 0; i < 3000 && frames_at_snapshot < 600; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     if (waitpid(vehicle, &st, WNOHANG) == vehicle) FAIL() << "the vehicle ended before the crash: " << slurp(dir / "vehicle.log");
-    const std::string content = slurp(snap);
+    const std::string content = slurp(snapFile());
     const size_t nl = content.find('\n');
     if (nl == std::string::npos) continue;
     h = json::parse(content.substr(0, nl), nullptr, false);
@@ -118,7 +124,7 @@ TEST(CrashRestore, KilledServerRestartsAndTheExplorationFinishes) {
   fclose(out2);
   EXPECT_TRUE(WIFEXITED(st) && WEXITSTATUS(st) == 0);
   // The vehicle closed its session: no snapshot is left behind.
-  EXPECT_FALSE(fs::exists(snap));
+  EXPECT_TRUE(snapFile().empty()) << snapFile();
   fs::remove_all(dir);
 }
 

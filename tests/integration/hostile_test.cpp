@@ -354,7 +354,7 @@ TEST(HostileConnections, DISABLED_UnauthenticatedConnectionsCannotLockOutTheToke
 
 // 8. Session ids are unguessable and resuming needs the session's secret; nothing is revealed
 // about other connections' sessions.
-TEST(HostileResume, DISABLED_SessionsCannotBeTakenOverById) {
+TEST(HostileResume, SessionsCannotBeTakenOverById) {
   Scratch s("resume");
   ServerProcess srv("--state-dir " + (s.dir / "state").string() + " --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);

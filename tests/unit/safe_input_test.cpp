@@ -80,7 +80,7 @@ TEST(SafeInput, OnlyIntegersAndShortStringsAreEchoed) {
 
 TEST(SafeInput, IntegersAreRangeCheckedBeforeNarrowing) {
   // pixel_skip 2^32 + 2 must not be read as 2 (issue #19, lesser).
-  sim::RunConfig run;
+  service::RunConfig run;
   std::string why;
   EXPECT_FALSE(applyConfigJson(json::parse(R"({"sensing": {"pixel_skip": 4294967298}})"), &run, &why));
   EXPECT_NE(why.find("sensing.pixel_skip"), std::string::npos) << why;

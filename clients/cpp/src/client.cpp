@@ -164,7 +164,7 @@ bool Client::callOk(const std::string& method, const json& params, json* result,
   return true;
 }
 
-bool Client::resumeSession(const std::string& session_id, ResumedSession* out, std::string* why,
+bool Client::resumeSession(const std::string& session_id, const std::string& secret, ResumedSession* out, std::string* why,
                            std::string* error_class) {
   if (error_class) error_class->clear();
   if (session_id.empty()) {
@@ -172,8 +172,13 @@ bool Client::resumeSession(const std::string& session_id, ResumedSession* out, s
     if (error_class) *error_class = "invalid_params";
     return false;
   }
+  if (secret.empty()) {
+    if (why) *why = "session.resume: the secret is empty (expected the \"secret\" session.create returned)";
+    if (error_class) *error_class = "invalid_params";
+    return false;
+  }
   Message reply;
-  if (!call("session.resume", {{"session", session_id}}, &reply, why)) return false;
+  if (!call("session.resume", {{"session", session_id}, {"secret", secret}}, &reply, why)) return false;
   if (reply.isError()) {
     const json& e = reply.msg["error"];
     if (error_class) *error_class = e.value("class", "");
@@ -192,14 +197,14 @@ bool Client::resumeSession(const std::string& session_id, ResumedSession* out, s
 }
 
 bool Client::reconnectAndResume(const std::string& host, uint16_t port, const std::string& token,
-                                const std::string& session_id, double timeout_s, ResumedSession* out,
+                                const std::string& session_id, const std::string& secret, double timeout_s, ResumedSession* out,
                                 std::string* why, int retry_ms) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string last = "not tried";
   for (;;) {
     close();
     std::string w;
-    if (connect(host, port, &w, token) && resumeSession(session_id, out, &w)) return true;
+    if (connect(host, port, &w, token) && resumeSession(session_id, secret, out, &w)) return true;
     last = w;
     if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= timeout_s) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(std::max(1, retry_ms)));

@@ -11,7 +11,7 @@
 
     # crash-safe servers (faep serve --state-dir): a new connection takes a detached session over
     with Client("127.0.0.1", 7447) as c:
-        s = c.resume_session("s1")
+        s = c.resume_session(session_id, secret)  # both from the Session that created it: .id, .secret
         print(s.resumed["frames"], s.resumed["last_stamp"])
 """
 from .client import Client, FaepError, ProtocolViolation, Session, PROTOCOL

@@ -121,17 +121,20 @@ class Client:
         result = self.request("session.create", params)
         return Session(self, result["session"], created=result)
 
-    def resume_session(self, session_id):
+    def resume_session(self, session_id, secret):
         """Takes over a detached session of a crash-safe server (`faep serve --state-dir`): one
-        restored after a restart, or left by a connection that vanished. Returns its Session, whose
+        restored after a restart, or left by a connection that vanished, with the secret its
+        session.create returned (Session.secret). Returns its Session, whose
         `resumed` holds the reply (state, frames, last_stamp, explored_volume_m3: where the server's
         copy ends, so the caller knows what to send again). Raises FaepError with cls
-        session_not_found when the server has no such session, wrong_state when a live connection
-        (this one included) owns it."""
+        session_not_found when the server has no such session or the secret is wrong, wrong_state
+        when a live connection (this one included) owns it."""
         if not isinstance(session_id, str) or not session_id:
             raise ValueError("session_id: expected a non-empty string such as 's1', got %r" % (session_id,))
-        result = self.request("session.resume", {"session": session_id})
-        return Session(self, result["session"], resumed=result)
+        if not isinstance(secret, str) or not secret:
+            raise ValueError("secret: expected the non-empty string session.create returned, got %r" % (secret,))
+        result = self.request("session.resume", {"session": session_id, "secret": secret})
+        return Session(self, result["session"], resumed=result, secret=secret)
 
     def sessions(self):
         return self.request("session.list")["sessions"]
@@ -147,9 +150,11 @@ def _depth_bytes(depth, encoding):
 class Session:
     """One exploration session on the server (its own map and planner)."""
 
-    def __init__(self, client, session_id, created=None, resumed=None):
+    def __init__(self, client, session_id, created=None, resumed=None, secret=None):
         self.client = client
         self.id = session_id
+        # What session.resume needs besides the id (from session.create's reply).
+        self.secret = secret if secret is not None else (created or {}).get("secret")
         self.created = created  # session.create's reply (None for a resumed session)
         self.resumed = resumed  # session.resume's reply (None for a created session)
         self.trajectory_log = []  # every trajectory notification received, in order

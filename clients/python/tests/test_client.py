@@ -123,12 +123,12 @@ class ResumeTest(unittest.TestCase):
     def client(self):
         return Client("127.0.0.1", self.port)
 
-    def resume_when_detached(self, client, sid):
+    def resume_when_detached(self, client, sid, secret):
         """The server detaches a session once it has seen its connection end, which may come after
         our request: wrong_state until then (bounded by attempts, not asserted on time)."""
         for _ in range(400):
             try:
-                return client.resume_session(sid)
+                return client.resume_session(sid, secret)
             except FaepError as e:
                 if e.cls != "wrong_state":
                     raise
@@ -146,9 +146,14 @@ class ResumeTest(unittest.TestCase):
             s = a.create_session(BOX, camera=CAM, mode=mode)
             self.assertIsNone(s.resumed)
             first = s.send_depth(0.5, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q)
-            sid = s.id
+            sid, secret = s.id, s.secret
+            self.assertGreaterEqual(len(secret), 32)
         with self.client() as b:
-            r = self.resume_when_detached(b, sid)
+            with self.assertRaises(FaepError) as e:
+                b.resume_session(sid, "0" * 32)
+            self.assertEqual(e.exception.cls, "session_not_found")
+            self.assertNotIn(sid, str(e.exception))
+            r = self.resume_when_detached(b, sid, secret)
             self.assertEqual(r.id, sid)
             self.assertIsNone(r.created)
             self.assertTrue(r.resumed["resumed"])
@@ -162,13 +167,13 @@ class ResumeTest(unittest.TestCase):
             r.send_depth(0.6, (-2.8, -2.7, 1.0), depth, width=8, height=6, orientation=POSE_Q)
             self.assertEqual(r.stats()["frames"], 2)
             with self.assertRaises(FaepError) as e:
-                b.resume_session(sid)
+                b.resume_session(sid, secret)
             self.assertEqual(e.exception.cls, "wrong_state")
             self.assertEqual(e.exception.data["field"], "params.session")
             self.assertIn("already this connection's", str(e.exception))
             with self.client() as c:
                 with self.assertRaises(FaepError) as e:
-                    c.resume_session(sid)
+                    c.resume_session(sid, secret)
                 self.assertEqual(e.exception.cls, "wrong_state")
                 self.assertIn("belongs to a live connection", str(e.exception))
             r.close()
@@ -176,14 +181,17 @@ class ResumeTest(unittest.TestCase):
     def test_resume_errors(self):
         with self.client() as c:
             with self.assertRaises(FaepError) as e:
-                c.resume_session("s999")
+                c.resume_session("s999", "0" * 32)
             self.assertEqual(e.exception.cls, "session_not_found")
             self.assertEqual(e.exception.data["field"], "params.session")
             with self.assertRaises(ValueError) as v:
-                c.resume_session(7)
+                c.resume_session(7, "0" * 32)
             self.assertIn("session_id", str(v.exception))
             with self.assertRaises(ValueError):
-                c.resume_session("")
+                c.resume_session("", "0" * 32)
+            with self.assertRaises(ValueError) as v:
+                c.resume_session("s1", "")
+            self.assertIn("secret", str(v.exception))
 
 
 if __name__ == "__main__":

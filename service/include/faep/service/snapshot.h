@@ -15,6 +15,7 @@ namespace faep::service {
 // Everything a snapshot keeps besides the map.
 struct SessionSnapshot {
   std::string session;             // the session id
+  std::string secret;              // what session.resume must present (session.create returned it)
   std::string create_params_json;  // session.create's params (JSON text): a restore rebuilds the session from them
   bool exploring = false;
   bool finished = false;

@@ -55,15 +55,16 @@ class Client {
   bool callOk(const std::string& method, const json& params, json* result, std::string* why,
               const std::string& attachment = "");
   // Takes over a detached session of a crash-safe server (`faep serve --state-dir`): one restored
-  // after a restart, or one left by a connection that vanished. False with why = "session.resume:
+  // after a restart, or one left by a connection that vanished, with the secret its session.create
+  // returned (result "secret"). False with why = "session.resume:
   // <class>: <message>" on an error reply (error_class, when given, gets the class alone:
   // session_not_found, wrong_state, ...) or a transport failure (error_class "").
-  bool resumeSession(const std::string& session_id, ResumedSession* out, std::string* why,
+  bool resumeSession(const std::string& session_id, const std::string& secret, ResumedSession* out, std::string* why,
                      std::string* error_class = nullptr);
   // After a lost connection: close, connect again and resume the session, retrying every
   // retry_ms until timeout_s has passed. why holds the last failure.
   bool reconnectAndResume(const std::string& host, uint16_t port, const std::string& token,
-                          const std::string& session_id, double timeout_s, ResumedSession* out, std::string* why,
+                          const std::string& session_id, const std::string& secret, double timeout_s, ResumedSession* out, std::string* why,
                           int retry_ms = 100);
   // The next message: a queued notification first, else from the socket. False on EOF / error.
   bool next(Message* m, std::string* why);

@@ -1,0 +1,74 @@
+// A session whose worker or planner thread throws (issue #19, kind 3): the session stops, its
+// on_failure hook hears what happened once, and later work for it is dropped; the process lives.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+#include "../../server/src/session_host.h"
+
+namespace {
+
+using faep::server::Session;
+
+struct FailureLog {
+  std::mutex mu;
+  std::condition_variable cv;
+  std::string what;
+  int calls = 0;
+  void hook(Session* s) {
+    s->on_failure = [this](const std::string& w) {
+      std::lock_guard<std::mutex> lock(mu);
+      what = w;
+      ++calls;
+      cv.notify_all();
+    };
+  }
+  bool waitForOne() {
+    std::unique_lock<std::mutex> lock(mu);
+    return cv.wait_for(lock, std::chrono::seconds(10), [&] { return calls > 0; });
+  }
+};
+
+TEST(ServerSessionFailure, AWorkerThatThrowsEndsItsSessionAndDropsWhatWasQueued) {
+  FailureLog log;
+  auto s = std::make_shared<Session>();
+  s->id = "t1";
+  log.hook(s.get());
+  s->startWorker();
+  std::atomic<int> ran{0};
+  s->post([&] { ran += 1; });
+  s->post([] { throw std::runtime_error("boom"); });
+  s->post([&] { ran += 100; });  // queued behind the failure: never runs
+  ASSERT_TRUE(log.waitForOne());
+  s->post([&] { ran += 1000; });  // the session has stopped
+  s->shutdown();
+  EXPECT_EQ(log.what, "boom");
+  EXPECT_EQ(log.calls, 1);
+  EXPECT_EQ(ran.load(), 1);
+}
+
+TEST(ServerSessionFailure, APlannerThreadThatThrowsStopsTheWorkerToo) {
+  FailureLog log;
+  auto s = std::make_shared<Session>();
+  s->id = "t2";
+  log.hook(s.get());
+  s->startWorker();
+  s->startPlanner();
+  s->postPlanner([] { throw std::length_error("planner blew up"); });
+  ASSERT_TRUE(log.waitForOne());
+  std::atomic<int> ran{0};
+  s->post([&] { ++ran; });
+  s->postPlanner([&] { ++ran; });
+  s->requestRound([&] { ++ran; });
+  s->shutdown();
+  EXPECT_EQ(log.what, "planner blew up");
+  EXPECT_EQ(log.calls, 1);
+  EXPECT_EQ(ran.load(), 0);
+}
+
+}  // namespace
