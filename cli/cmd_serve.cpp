@@ -31,6 +31,10 @@ struct ServeArgs {
   double idle_timeout_s = 300.0;
   double max_request_rate_hz = 10000.0;
   size_t max_outgoing_bytes = 64u << 20;
+  size_t max_incoming_bytes = 256u << 20;
+  double hello_timeout_s = 10.0;
+  int max_unauthenticated = 16;
+  double planning_budget_s = 60.0;
   std::string state_dir;
   double snapshot_interval_s = 1.0;
   std::string config;
@@ -115,6 +119,10 @@ void runServe(const ServeArgs& args) {
   o.idle_timeout_s = args.idle_timeout_s;
   o.max_request_rate_hz = args.max_request_rate_hz;
   o.max_outgoing_bytes = args.max_outgoing_bytes;
+  o.max_incoming_bytes = args.max_incoming_bytes;
+  o.hello_timeout_s = args.hello_timeout_s;
+  o.max_unauthenticated = args.max_unauthenticated;
+  o.planning_budget_s = args.planning_budget_s;
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
   o.server_version = FAEP_VERSION;
@@ -180,9 +188,26 @@ void setupServe(CLI::App& app) {
       ->check(numberIn(0, 1e9));
   sub->add_option("--max-outgoing-bytes", args->max_outgoing_bytes,
                   "Outgoing queue per connection: past it status lines and superseded trajectories are dropped, "
-                  "past twice it the connection is closed")
+                  "past twice it the client gets one `overloaded` error and the connection is closed")
       ->capture_default_str()
       ->check(integerIn(1024, 1ull << 40));
+  sub->add_option("--max-incoming-bytes", args->max_incoming_bytes,
+                  "Incoming messages (lines + attachments) a connection may have queued to its sessions; past it "
+                  "the server stops reading from it until they catch up")
+      ->capture_default_str()
+      ->check(integerIn(1024, 1ull << 40));
+  sub->add_option("--hello-timeout-s", args->hello_timeout_s,
+                  "With a token: close a connection without an authenticated hello after this long (0: never)")
+      ->capture_default_str()
+      ->check(numberIn(0, 1e6));
+  sub->add_option("--max-unauthenticated", args->max_unauthenticated,
+                  "With a token: connections waiting for their hello (at most --max-connections - 1); one more is refused")
+      ->capture_default_str()
+      ->check(integerIn(1, 100000));
+  sub->add_option("--planning-budget-s", args->planning_budget_s,
+                  "A session call (a frame, a planning round) running longer ends the session with internal_error (0: none)")
+      ->capture_default_str()
+      ->check(numberIn(0, 1e6));
   sub->add_option("--record", args->record, "Write each session's messages to DIR/session-<id>.ndjson");
   sub->add_option("--max-line-bytes", args->max_line_bytes, "Longest accepted message line")
       ->capture_default_str()

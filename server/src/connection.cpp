@@ -1,5 +1,6 @@
 // One client connection (connection.h): greeting, reading through the framer, the outgoing queue
-// and its slow-client policy, idle and rate limits, close. Not here: the method handlers (dispatch.cpp).
+// (Outbox) and the incoming budget, the hello deadline, idle and rate limits, close. Not here: the
+// method handlers (dispatch.cpp).
 #include "connection.h"
 
 #include <algorithm>
@@ -23,7 +24,9 @@ Connection::Connection(std::shared_ptr<Server::Impl> server, tcp::socket socket)
       strand_(socket_.get_executor()),
       framer_(server_->options.max_line_bytes, server_->options.max_attachment_bytes),
       retry_timer_(socket_.get_executor()),
-      idle_timer_(socket_.get_executor()) {
+      idle_timer_(socket_.get_executor()),
+      hello_timer_(socket_.get_executor()),
+      outbox_(server_->options.max_outgoing_bytes) {
   tokens_ = std::max(1.0, server_->options.max_request_rate_hz);
   last_refill_ = opened_ = std::chrono::steady_clock::now();
   id_ = server_->next_connection++;
@@ -32,23 +35,28 @@ Connection::Connection(std::shared_ptr<Server::Impl> server, tcp::socket socket)
   peer_ = ec ? "?" : ep.address().to_string() + ":" + std::to_string(ep.port());
 }
 
-void Connection::start(bool over_limit) {
+void Connection::start(const std::string& refusal) {
   auto self = shared_from_this();
-  asio::dispatch(strand_, [self, over_limit] { self->startOnStrand(over_limit); });
+  asio::dispatch(strand_, [self, refusal] { self->startOnStrand(refusal); });
 }
 
-void Connection::startOnStrand(bool over_limit) {
-  if (over_limit) {
+void Connection::startOnStrand(const std::string& refusal) {
+  if (!refusal.empty()) {
+    // The connection limit, or (unauthenticated_limit) the quota of connections waiting for their hello.
+    const bool conn = refusal == "connection_limit";
+    const char* key = conn ? "max_connections" : "max_unauthenticated";
+    const int limit = conn ? server_->options.max_connections : server_->options.max_unauthenticated;
     refused_ = true;
-    server_->log.log(LogLevel::kWarn, "connection.refused",
-                     {{"connection", id_}, {"peer", peer_}, {"reason", "connection_limit"},
-                      {"max_connections", server_->options.max_connections}});
+    server_->log.log(LogLevel::kWarn, "connection.refused", {{"connection", id_}, {"peer", peer_}, {"reason", refusal}, {key, limit}});
     sendAndClose(proto::makeError(ErrorClass::kConnectionLimit,
-                                  "the server already serves " + std::to_string(server_->options.max_connections) +
-                                      " connections (--max-connections); try again later",
-                                  {{"max_connections", server_->options.max_connections}}));
+                                  conn ? "the server already serves " + std::to_string(limit) +
+                                             " connections (--max-connections); try again later"
+                                       : "the server already has " + std::to_string(limit) +
+                                             " connections waiting for their hello (--max-unauthenticated); try again later",
+                                  {{key, limit}}));
     return;
   }
+  armHelloTimer();
   armIdleTimer();
   json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.points", "attachments", "base64",
                "map.get:octomap-bt", "frontiers.get", "record"};
@@ -66,22 +74,26 @@ void Connection::startOnStrand(bool over_limit) {
                     {"max_connections", server_->options.max_connections},
                     {"max_map_voxels", server_->options.max_map_voxels},
                     {"idle_timeout_s", server_->options.idle_timeout_s},
-                    {"max_request_rate_hz", server_->options.max_request_rate_hz}}}}}};
+                    {"max_request_rate_hz", server_->options.max_request_rate_hz},
+                    {"max_outgoing_bytes", server_->options.max_outgoing_bytes},
+                    {"max_incoming_bytes", server_->options.max_incoming_bytes},
+                    {"hello_timeout_s", server_->options.hello_timeout_s}}}}}};
   server_->log.log(LogLevel::kInfo, "connection.accepted", {{"connection", id_}, {"peer", peer_}});
   send(hello);
   read();
 }
 
 void Connection::send(json msg, std::string attachment, bool droppable, const std::shared_ptr<Session>& record_for) {
+  if (record_for && record_for->ended()) return;  // its internal_error was the session's last line
   if (record_for && record_for->recorder) record_for->recorder->write("out", msg, attachment);
   Outgoing o;
-  o.droppable = droppable;
+  o.line.droppable = droppable;
   if (msg.contains("error") && msg["error"].is_object()) o.error_class = msg["error"].value("class", "unknown");
   if (msg.contains("method") && msg["method"] == "trajectory") {
-    o.trajectory = true;
-    o.session = msg["params"].value("session", "");
+    o.line.trajectory = true;
+    o.line.session = msg["params"].value("session", "");
   }
-  o.data = frame(std::move(msg), attachment);
+  o.line.data = frame(std::move(msg), attachment);
   auto self = shared_from_this();
   asio::post(strand_, [self, o = std::move(o)]() mutable { self->enqueue(std::move(o)); });
 }
@@ -116,54 +128,96 @@ void Connection::forgetSession(const std::shared_ptr<Session>& s) {
   });
 }
 
-// Slow-client policy: past max_outgoing_bytes queued, the oldest droppable lines (status) and
-// trajectories superseded by a newer one of the same session are dropped first (the newest
-// trajectory is always kept); a new status line that still does not fit is dropped; past twice
-// the bound the client is not reading at all and the connection is closed (`overloaded`).
+void Connection::post(std::function<void()> fn) {
+  auto self = shared_from_this();
+  asio::post(strand_, [self, fn = std::move(fn)] { fn(); });
+}
+
+void Connection::countAsAwaitingHello() {
+  awaiting_hello_ = true;
+  ++server_->unauthenticated;
+}
+
+void Connection::releaseAwaitingHello() {
+  if (awaiting_hello_.exchange(false)) --server_->unauthenticated;
+}
+
+void Connection::evict() {
+  auto self = shared_from_this();
+  asio::post(strand_, [self] {
+    if (self->closed_) return;  // (it may have just sent its hello: it was uncounted anyway)
+    self->close_reason_ = "evicted: a newer connection waits for its hello (--max-unauthenticated)";
+    self->sendAndClose(proto::makeError(ErrorClass::kConnectionLimit,
+                                        "closed for a newer connection: more than " +
+                                            std::to_string(self->server_->options.max_unauthenticated) +
+                                            " connections waited for their hello (--max-unauthenticated)",
+                                        {{"max_unauthenticated", self->server_->options.max_unauthenticated}}));
+  });
+}
+
+void Connection::setAuthenticated() {
+  authenticated_ = true;
+  hello_timer_.cancel();
+  releaseAwaitingHello();
+}
+
+void Connection::armHelloTimer() {
+  if (server_->options.token.empty() || !(server_->options.hello_timeout_s > 0)) return;
+  hello_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(server_->options.hello_timeout_s)));
+  auto self = shared_from_this();
+  hello_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code ec) {
+    if (ec || self->closed_ || self->authenticated_) return;
+    self->close_reason_ = "no authenticated hello within --hello-timeout-s";
+    self->sendAndClose(proto::makeError(ErrorClass::kUnauthorized,
+                                        "no hello with the server's token within " +
+                                            std::to_string(self->server_->options.hello_timeout_s) + " s (--hello-timeout-s)",
+                                        {{"hello_timeout_s", self->server_->options.hello_timeout_s}}));
+  }));
+}
+
+// Slow-client policy (outbox.h): status lines and superseded trajectories are dropped past the
+// budget; past twice it the client is not reading and gets one `overloaded` line, then the close.
 void Connection::enqueue(Outgoing o) {
-  if (closed_) return;
+  if (closed_ || overloaded_) return;
   if (!o.error_class.empty()) {
     ++errors_[o.error_class];
     server_->log.log(LogLevel::kDebug, "error.sent", {{"connection", id_}, {"class", o.error_class}});
   }
-  const size_t limit = server_->options.max_outgoing_bytes;
-  if (out_bytes_ + o.data.size() > limit) {
-    // The front line may be on the wire already: never drop it.
-    for (auto it = outq_.size() > 1 ? std::next(outq_.begin()) : outq_.end();
-         it != outq_.end() && out_bytes_ + o.data.size() > limit;) {
-      const bool superseded = o.trajectory && it->trajectory && it->session == o.session;
-      if (it->droppable || superseded) {
-        out_bytes_ -= it->data.size();
-        it = outq_.erase(it);
-        ++dropped_;
-        ++server_->dropped_total;
-      } else {
-        ++it;
-      }
-    }
-  }
-  if (out_bytes_ + o.data.size() > limit && o.droppable) {
-    ++dropped_;
-    ++server_->dropped_total;
-    return;
-  }
-  if (out_bytes_ + o.data.size() > 2 * limit) {
-    close_reason_ = "overloaded: the client does not read (--max-outgoing-bytes)";
-    closed_ = true;  // a client that does not read; nothing more can be delivered in order
-    boost::system::error_code ec;
-    socket_.close(ec);
-    retry_timer_.cancel();
-    idle_timer_.cancel();
-    cleanup();
-    return;
-  }
-  out_bytes_ += o.data.size();
-  outq_.push_back(std::move(o));
+  const uint64_t dropped_before = outbox_.dropped();
+  const Outbox::Verdict v = outbox_.push(std::move(o.line));
+  server_->dropped_total += outbox_.dropped() - dropped_before;
+  if (v == Outbox::Verdict::kOverloaded) return overload();
+  if (!writing_) writeNext();
+}
+
+void Connection::overload() {
+  overloaded_ = true;
+  close_reason_ = "overloaded: the client does not read (--max-outgoing-bytes)";
+  ++errors_["overloaded"];
+  server_->log.log(LogLevel::kWarn, "connection.overloaded",
+                   {{"connection", id_}, {"peer", peer_}, {"queued_bytes", outbox_.bytes()},
+                    {"max_outgoing_bytes", server_->options.max_outgoing_bytes}});
+  const size_t budget = server_->options.max_outgoing_bytes;
+  outbox_.clearForFinal(frame(errorReply(nullptr, proto::makeError(ErrorClass::kOverloaded,
+                                                                  "more than " + std::to_string(2 * budget) +
+                                                                      " bytes of replies queued for a client that does not "
+                                                                      "read (--max-outgoing-bytes); closing the connection",
+                                                                  {{"max_outgoing_bytes", budget}})),
+                              ""));
+  close_after_write_ = true;
+  retry_timer_.cancel();  // no more reading
+  // The final line may never be read either: close after a short grace regardless.
+  idle_timer_.expires_after(std::chrono::milliseconds(500));
+  auto self = shared_from_this();
+  idle_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code ec) {
+    if (!ec) self->close();
+  }));
   if (!writing_) writeNext();
 }
 
 void Connection::armIdleTimer() {
-  if (!(server_->options.idle_timeout_s > 0) || closed_) return;
+  if (!(server_->options.idle_timeout_s > 0) || closed_ || overloaded_) return;
   idle_timer_.expires_after(std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(server_->options.idle_timeout_s)));
   auto self = shared_from_this();
@@ -192,17 +246,18 @@ bool Connection::takeToken() {
 }
 
 void Connection::writeNext() {
-  if (outq_.empty()) {
+  if (outbox_.empty()) {
     writing_ = false;
     if (close_after_write_) close();
     return;
   }
   writing_ = true;
   auto self = shared_from_this();
-  asio::async_write(socket_, asio::buffer(outq_.front().data),
+  // The front line stays in the outbox (and is never dropped) until it is written.
+  asio::async_write(socket_, asio::buffer(outbox_.front()),
                     asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t) {
-                      self->out_bytes_ -= self->outq_.front().data.size();
-                      self->outq_.pop_front();
+                      if (self->closed_) return;
+                      self->outbox_.popFront();
                       if (ec) {
                         if (self->close_reason_.empty()) self->close_reason_ = "write failed: " + ec.message();
                         self->close();
@@ -213,18 +268,26 @@ void Connection::writeNext() {
 }
 
 void Connection::read() {
-  if (closed_) return;
-  // Back-pressure: while a session of this connection has a long queue, wait before reading.
+  if (closed_ || overloaded_) return;
+  // Back-pressure: while a session of this connection has a long queue, or the connection's
+  // queued incoming bytes are over --max-incoming-bytes, wait before reading.
+  size_t queued_bytes = 0;
+  bool wait = false;
   for (const auto& s : sessions_) {
-    if (s->queueDepth() > server_->options.max_session_queue) {
-      auto self = shared_from_this();
-      retry_timer_.expires_after(std::chrono::milliseconds(2));
-      retry_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code) { self->read(); }));
-      return;
-    }
+    queued_bytes += s->queuedBytes();
+    if (s->queueDepth() > server_->options.max_session_queue) wait = true;
+  }
+  if (wait || queued_bytes > server_->options.max_incoming_bytes) {
+    auto self = shared_from_this();
+    retry_timer_.expires_after(std::chrono::milliseconds(2));
+    retry_timer_.async_wait(asio::bind_executor(strand_, [self](boost::system::error_code ec) {
+      if (!ec) self->read();
+    }));
+    return;
   }
   auto self = shared_from_this();
   socket_.async_read_some(asio::buffer(buf_), asio::bind_executor(strand_, [self](boost::system::error_code ec, size_t n) {
+                            if (self->closed_ || self->overloaded_) return;
                             if (ec) {
                               // EOF or reset; a client vanishing mid-attachment loses that message only.
                               if (self->close_reason_.empty())
@@ -232,11 +295,12 @@ void Connection::read() {
                               self->close();
                               return;
                             }
-                            self->armIdleTimer();
                             std::vector<FramerEvent> events;
                             self->framer_.feed(self->buf_.data(), n, &events);
+                            // Only messages (and malformed ones) count as activity: blank lines do not.
+                            if (!events.empty()) self->armIdleTimer();
                             for (auto& e : events) {
-                              if (self->closed_) return;
+                              if (self->closed_ || self->overloaded_) return;
                               self->onEvent(e);
                             }
                             if (self->framer_.dead()) return;
@@ -283,12 +347,14 @@ void Connection::close() {
   socket_.close(ec);
   retry_timer_.cancel();
   idle_timer_.cancel();
+  hello_timer_.cancel();
   cleanup();
 }
 
 void Connection::cleanup() {
   if (cleaned_) return;
   cleaned_ = true;
+  releaseAwaitingHello();
   // A vanished client's sessions: closed, or kept (detached) for a reconnect when they are
   // crash-safe; on a server stop they are snapshotted by the stop itself.
   for (const auto& s : sessions_) {

@@ -1,12 +1,14 @@
-// One client connection: its socket on a strand, the framer, the outgoing queue with back-pressure
-// and slow-client dropping, the idle timer and the request-rate limit. Not here: what a method does
-// (dispatch.h), session threads (session_host.h).
+// One client connection: its socket on a strand, the framer, the outgoing queue (outbox.h) and the
+// incoming byte budget, the hello deadline, the idle timer and the request-rate limit. Not here:
+// what a method does (dispatch.h), session threads (session_host.h).
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <boost/asio.hpp>
 #include <chrono>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -14,6 +16,7 @@
 
 #include "faep/proto/messages.h"
 #include "faep/server/framer.h"
+#include "faep/server/outbox.h"
 #include "faep/server/server.h"
 
 namespace faep::server {
@@ -24,10 +27,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
  public:
   Connection(std::shared_ptr<Server::Impl> server, boost::asio::ip::tcp::socket socket);
 
-  // over_limit: the connection limit was reached; the client gets a final error and nothing else.
+  // refusal: empty, or why the connection is refused (the connection limit or the quota of
+  // connections waiting for their hello); then the client gets a final error and nothing else.
   // Thread-safe: the rest runs on the connection's strand (the accept handler is not on it, and
   // the socket and timers must only be touched from the strand).
-  void start(bool over_limit = false);
+  void start(const std::string& refusal = std::string());
   // Thread-safe: queue a message (and attachment) for the socket; recorded as "out" in
   // record_for's recording when it has one.
   void send(proto::json msg, std::string attachment = std::string(), bool droppable = false,
@@ -37,6 +41,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void closeFromServer();
   // Thread-safe: s is no longer this connection's (it ended on a failure).
   void forgetSession(const std::shared_ptr<Session>& s);
+  // Thread-safe: run fn on the connection's strand (where sessions() and the socket live).
+  void post(std::function<void()> fn);
   // A result for a request that had an id (none without one), recorded in s's recording.
   void reply(const std::shared_ptr<Session>& s, const proto::json& id, bool has_id, proto::json result,
              std::string att = std::string());
@@ -45,25 +51,36 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Server::Impl& server() { return *server_; }
   std::vector<std::shared_ptr<Session>>& sessions() { return sessions_; }
   bool authenticated() const { return authenticated_; }
-  void setAuthenticated() { authenticated_ = true; }
-  uint64_t dropped() const { return dropped_; }
+  // A successful hello: the hello deadline is off and the connection leaves the quota of
+  // connections waiting for theirs.
+  void setAuthenticated();
+  // Thread-safe: a token is required and this connection has not sent it yet.
+  bool awaitingHello() const { return awaiting_hello_.load(); }
+  // Thread-safe: closed to make room for a newer connection waiting for its hello.
+  void evict();
+  // Server::Impl::accept (under its mu): counted in Server::Impl::unauthenticated until
+  // releaseAwaitingHello (the hello, the close or an eviction; only the first counts).
+  void countAsAwaitingHello();
+  void releaseAwaitingHello();
+  uint64_t dropped() const { return outbox_.dropped(); }
   uint64_t id() const { return id_; }
 
  private:
   struct Outgoing {
-    std::string data;
-    bool droppable = false;   // status: a newer one follows
-    bool trajectory = false;  // superseded by a newer trajectory of the same session
-    std::string session;
+    Outbox::Line line;
     std::string error_class;  // an error line: its class (counted for the log)
     static Outgoing plain(std::string d) {
       Outgoing o;
-      o.data = std::move(d);
+      o.line.data = std::move(d);
       return o;
     }
   };
 
-  void startOnStrand(bool over_limit);
+  void startOnStrand(const std::string& refusal);
+  void armHelloTimer();
+  // The client does not read: one final `overloaded` line, then the socket is closed (at the
+  // latest after a short grace, since that line may never be read either).
+  void overload();
   void enqueue(Outgoing o);
   void armIdleTimer();
   bool takeToken();
@@ -80,12 +97,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
   std::array<char, 1 << 16> buf_{};
   boost::asio::steady_timer retry_timer_;
   boost::asio::steady_timer idle_timer_;
+  boost::asio::steady_timer hello_timer_;
   double tokens_ = 1.0;
   std::chrono::steady_clock::time_point last_refill_;
-  std::deque<Outgoing> outq_;
-  size_t out_bytes_ = 0;
+  Outbox outbox_;
   bool writing_ = false, closed_ = false, cleaned_ = false, close_after_write_ = false, authenticated_ = false;
-  uint64_t dropped_ = 0;
+  bool overloaded_ = false;
+  std::atomic<bool> awaiting_hello_{false};  // counted in Server::Impl::unauthenticated
   // For the log: connection number, peer address, why it closed, messages read, errors by class.
   uint64_t id_ = 0;
   std::string peer_, close_reason_;

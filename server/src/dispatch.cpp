@@ -41,17 +41,16 @@ void onHello(Connection& c, const Request& req) {
   c.send({{"id", req.id}, {"result", {{"protocol", proto::kProtocolName}, {"version", c.server().options.server_version}}}});
 }
 
-void onCreate(Connection& c, const Request& req) {
-  const json& id = req.id;
-  const bool has_id = req.has_id;
-  json config_json;
-  auto s = buildSession(req.params, c.server().options, &config_json);
+// Registers s (built by buildSession) for c and answers; on c's strand.
+struct CreateRequest {
+  json msg, id, params;
+  bool has_id = false;
+};
+
+void registerSession(Connection& c, const std::shared_ptr<Session>& s, const CreateRequest& req, const json& config_json) {
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
-    if (static_cast<int>(c.server().sessions.size()) >= c.server().options.max_sessions)
-      proto::fail(ErrorClass::kSessionLimit,
-                  "the server already runs " + std::to_string(c.server().sessions.size()) + " sessions (--max-sessions)",
-                  {{"max_sessions", c.server().options.max_sessions}});
+    --c.server().creating;
     do s->id = randomHex128();
     while (c.server().sessions.count(s->id));
     s->secret = randomHex128();
@@ -73,9 +72,43 @@ void onCreate(Connection& c, const Request& req) {
   if (s->ingest) s->startPlanner();
   c.server().log.log(LogLevel::kInfo, "session.created",
                      {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}, {"planner", s->planner_name}});
-  c.reply(s, id, has_id,
+  c.reply(s, req.id, req.has_id,
           {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
+}
+
+// The limit first (a refused request costs nothing), then the session (its map may take a while
+// and hundreds of MB) is built on a background thread and registered back on the connection.
+void onCreate(Connection& c, const Request& req) {
+  {
+    std::lock_guard<std::mutex> lock(c.server().mu);
+    const size_t n = c.server().sessions.size() + static_cast<size_t>(c.server().creating);
+    if (static_cast<int>(n) >= c.server().options.max_sessions)
+      proto::fail(ErrorClass::kSessionLimit,
+                  "the server already runs " + std::to_string(n) + " sessions (--max-sessions)",
+                  {{"max_sessions", c.server().options.max_sessions}});
+    ++c.server().creating;
+  }
+  auto conn = c.shared_from_this();
+  CreateRequest held{req.msg, req.id, req.params, req.has_id};
+  c.server().jobs->post([conn, held]() mutable {
+    json config_json;
+    std::shared_ptr<Session> s;
+    try {
+      s = buildSession(held.params, conn->server().options, &config_json);
+    } catch (const proto::ProtocolError& e) {
+      std::lock_guard<std::mutex> lock(conn->server().mu);
+      --conn->server().creating;
+      conn->send(errorReply(held.id, e.error));
+      return;
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(conn->server().mu);
+      --conn->server().creating;
+      conn->send(errorReply(held.id, proto::makeError(ErrorClass::kInternalError, e.what())));
+      return;
+    }
+    conn->post([conn, s, held, config_json] { registerSession(*conn, s, held, config_json); });
+  });
 }
 
 // Takes over a detached session (restored after a restart, or left by a vanished connection) with
@@ -191,10 +224,15 @@ void handleMessage(Connection& c, FramedMessage& m) {
       proto::fail(ErrorClass::kMethodNotFound, "unknown method '" + method + "'", {{"method", method}});
     auto session = findSession(c, params);
     if (session->recorder) session->recorder->write("in", msg, m.attachment);
+    // What this message posts counts against the connection's incoming budget until it has run.
+    Session::chargeNextPost(m.line_bytes + m.attachment.size());
     session_method->second(c, session, req);
+    Session::chargeNextPost(0);
   } catch (const proto::ProtocolError& e) {
+    Session::chargeNextPost(0);
     c.send(errorReply(id, e.error));
   } catch (const std::exception& e) {
+    Session::chargeNextPost(0);
     c.send(errorReply(id, proto::makeError(ErrorClass::kInternalError, e.what())));
   }
 }

@@ -75,7 +75,7 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
   std::string line;
   line.swap(line_);
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  if (line.find_first_not_of(" \t") == std::string::npos) return;  // blank lines are keep-alives
+  if (line.find_first_not_of(" \t") == std::string::npos) return;  // blank lines are skipped (and are not activity)
   FramerEvent e;
   e.kind = FramerEvent::Kind::kError;
   proto::json msg;
@@ -138,6 +138,7 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
     }
     if (bytes > 0) {
       pending_.msg = std::move(msg);
+      pending_.line_bytes = line.size();
       pending_.attachment.clear();
       pending_.attachment.reserve(bytes);
       remaining_ = bytes;
@@ -151,6 +152,7 @@ void Framer::onLine(std::vector<FramerEvent>* out) {
   }
   FramerEvent m;
   m.message.msg = std::move(msg);
+  m.message.line_bytes = line.size();
   out->push_back(std::move(m));
 }
 

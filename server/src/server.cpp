@@ -6,6 +6,7 @@
 // session_modes (lockstep and live), snapshot_store (crash-safe sessions), recorder (recordings).
 #include "faep/server/server.h"
 
+#include <algorithm>
 #include <boost/asio.hpp>
 #include <cstdio>
 #include <filesystem>
@@ -29,16 +30,38 @@ void Server::Impl::accept() {
     if (!ec) {
       socket.set_option(tcp::no_delay(true), ec);
       auto c = std::make_shared<Connection>(self, std::move(socket));
-      bool over = false;
+      std::string refusal;
+      std::shared_ptr<Connection> evicted;
       {
         std::lock_guard<std::mutex> lock(self->mu);
-        over = static_cast<int>(self->connections.size()) >= self->options.max_connections;
-        self->connections.insert(c);
+        refusal = self->admission(&evicted);
+        if (refusal.empty()) {
+          self->connections.insert(c);  // refused ones close themselves
+          if (!self->options.token.empty()) c->countAsAwaitingHello();
+        }
       }
-      c->start(over);
+      if (evicted) evicted->evict();
+      c->start(refusal);
     }
     self->accept();
   });
+}
+
+std::string Server::Impl::admission(std::shared_ptr<Connection>* evict) {
+  const int quota = std::max(1, std::min(options.max_unauthenticated, options.max_connections - 1));
+  if (!options.token.empty() && unauthenticated >= quota) {
+    // Connections without an authenticated hello never hold more than the quota: the oldest
+    // waiting one makes room (a client with the token is through its hello in milliseconds).
+    std::shared_ptr<Connection> oldest;
+    for (const auto& c : connections)
+      if (c->awaitingHello() && (!oldest || c->id() < oldest->id())) oldest = c;
+    if (!oldest) return "unauthenticated_limit";
+    connections.erase(oldest);  // no longer counted; it closes itself
+    oldest->releaseAwaitingHello();
+    *evict = oldest;
+  }
+  if (static_cast<int>(connections.size()) >= options.max_connections) return "connection_limit";
+  return "";
 }
 
 proto::json Server::Impl::sessionFigures(const Session& s) {
@@ -55,12 +78,18 @@ void Server::Impl::closeSession(const std::string& id, const std::string& reason
     s = it->second;
     sessions.erase(it);
   }
-  s->shutdown();
-  proto::json f = sessionFigures(*s);  // the worker has stopped: its fields are quiet
-  f["reason"] = reason;
-  f["state"] = s->finished ? "finished" : s->exploring ? "exploring" : "idle";
-  f["termination"] = s->finished ? proto::json(s->termination) : proto::json();
-  log.log(LogLevel::kInfo, "session.closed", f);
+  // Joining its threads may wait for a long call: never on an I/O thread.
+  auto self = shared_from_this();
+  auto job = [self, s, reason] {
+    s->shutdown();
+    proto::json f = sessionFigures(*s);  // the worker has stopped: its fields are quiet
+    f["reason"] = reason;
+    f["state"] = s->finished ? "finished" : s->exploring ? "exploring" : "idle";
+    f["termination"] = s->finished ? proto::json(s->termination) : proto::json();
+    self->log.log(LogLevel::kInfo, "session.closed", f);
+  };
+  if (jobs) jobs->post(job);
+  else job();  // the server is being destroyed: no I/O thread runs
 }
 
 void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
@@ -78,11 +107,12 @@ void Server::Impl::watchFailures(const std::shared_ptr<Session>& s) {
   s->on_failure = [server, session](const std::string& what) {
     auto impl = server.lock();
     auto held = session.lock();
-    if (impl && held) impl->failSession(held, what);
+    if (impl && held) impl->failSession(held, what + " (a server bug)");
   };
 }
 
 void Server::Impl::failSession(const std::shared_ptr<Session>& s, const std::string& what) {
+  log.log(LogLevel::kError, "session.failed", {{"session", s->id}, {"reason", what}});
   {
     std::lock_guard<std::mutex> lock(mu);
     auto it = sessions.find(s->id);
@@ -90,7 +120,7 @@ void Server::Impl::failSession(const std::shared_ptr<Session>& s, const std::str
   }
   if (auto c = s->owner.lock()) {
     c->send(errorReply(nullptr, proto::makeError(proto::ErrorClass::kInternalError,
-                                                 "session " + s->id + " ended: " + what + " (a server bug)",
+                                                 "session " + s->id + " ended: " + what,
                                                  {{"session", s->id}})));
     c->forgetSession(s);
   }
@@ -107,6 +137,21 @@ void Server::Impl::tick() {
         expired.push_back(id);
   }
   for (const auto& id : expired) closeSession(id, "detached longer than --idle-timeout-s");
+  // The per-call planning budget: a call that has run too long ends its session (its thread is
+  // left to finish that call; every loop in it is bounded).
+  std::vector<std::pair<std::shared_ptr<Session>, double>> over;
+  if (options.planning_budget_s > 0) {
+    std::lock_guard<std::mutex> lock(mu);
+    for (const auto& [id, s] : sessions) {
+      const double busy = s->busyForS();
+      if (busy > options.planning_budget_s) over.emplace_back(s, busy);
+    }
+  }
+  for (const auto& [s, busy] : over) {
+    s->abandon();
+    failSession(s, "a call ran " + std::to_string(busy) + " s, more than the planning budget of " +
+                       std::to_string(options.planning_budget_s) + " s (--planning-budget-s)");
+  }
   auto self = shared_from_this();
   tick_timer.expires_after(std::chrono::seconds(1));
   tick_timer.async_wait([self](boost::system::error_code ec) {
@@ -118,6 +163,7 @@ Server::Server(const ServerOptions& options) : impl_(std::make_shared<Impl>(opti
 
 Server::~Server() {
   stop();
+  impl_->jobs.reset();  // runs the queued creates and closes, joins
   std::vector<std::shared_ptr<Session>> left;
   {
     std::lock_guard<std::mutex> lock(impl_->mu);

@@ -11,6 +11,7 @@
 #include <set>
 #include <string>
 
+#include "faep/server/background.h"
 #include "faep/server/server.h"
 #include "log.h"
 
@@ -29,6 +30,13 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::map<std::string, std::shared_ptr<Session>> sessions;
   std::set<std::shared_ptr<Connection>> connections;
   std::atomic<uint64_t> next_connection{1};
+  // Connections waiting for their authenticated hello (token set), under mu at accept.
+  std::atomic<int> unauthenticated{0};
+  // session.create requests being built off the I/O threads: they count against max_sessions (mu).
+  int creating = 0;
+  // Off the I/O threads: building sessions (their maps) and joining the threads of closed ones.
+  // ~Server drains it first (a job may hold a connection, which holds this).
+  std::unique_ptr<BackgroundJobs> jobs = std::make_unique<BackgroundJobs>("session", 2);
   // Error replies by class over the closed connections (under mu), for the server.stopped line.
   std::map<std::string, uint64_t> error_counts;
   std::atomic<bool> stopping{false};
@@ -45,7 +53,12 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   // (`internal_error` naming the session). Sets s->on_failure to call this.
   void watchFailures(const std::shared_ptr<Session>& s);
   void failSession(const std::shared_ptr<Session>& s, const std::string& what);
-  // Once a second: detached sessions older than idle_timeout_s are closed.
+  // The quota of accept(): "" (accept), "connection_limit" or "unauthenticated_limit"; under mu.
+  // Past --max-unauthenticated the oldest connection waiting for its hello goes (*evict).
+  std::string admission(std::shared_ptr<Connection>* evict);
+  // Once a second: detached sessions older than idle_timeout_s are closed; sessions whose current
+  // call has run longer than planning_budget_s are ended (internal_error).
+
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
   bool restoreSnapshots(std::string* why);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "faep/proto/config_json.h"
+#include "faep/proto/ranges.h"
 #include "faep/service/run_config.h"
 
 namespace faep::server {
@@ -78,6 +79,7 @@ std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& o
     proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
   }
   if (mode == "live") s->ingest = std::make_unique<service::LiveIngest>(cfg);
+  s->reach = proto::reachOf(s->planning->map().mapBox());
   *config_out = proto::configToJson(run);
   return s;
 }

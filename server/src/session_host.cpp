@@ -4,8 +4,11 @@
 
 #include <malloc.h>
 
+#include <algorithm>
 #include <cstdio>
+#include <utility>
 
+#include "faep/proto/ranges.h"
 #include "snapshot_store.h"
 
 namespace faep::server {
@@ -36,7 +39,60 @@ void Session::postPlanner(std::function<void()> task) {
   pcv_.notify_one();
 }
 
+namespace {
+thread_local size_t t_charge = 0;
+
+int64_t nowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+// Holds a task's bytes in Session::queued_bytes_ until the task has run or was dropped.
+struct Charge {
+  std::atomic<size_t>* counter;
+  size_t bytes;
+  Charge(std::atomic<size_t>* c, size_t n) : counter(c), bytes(n) { *counter += n; }
+  ~Charge() { *counter -= bytes; }
+};
+}  // namespace
+
+void Session::chargeNextPost(size_t bytes) { t_charge = bytes; }
+
+void Session::acceptStamp(double stamp, const std::string& field) {
+  proto::checkStampOrder(stamp, last_accepted_stamp_.load(), field);
+  last_accepted_stamp_ = stamp;
+}
+
+double Session::busyForS() const {
+  const int64_t now = nowNs();
+  int64_t longest = 0;
+  for (const auto* since : {&worker_busy_since_, &planner_busy_since_}) {
+    const int64_t t = since->load();
+    if (t > 0) longest = std::max(longest, now - t);
+  }
+  return static_cast<double>(longest) * 1e-9;
+}
+
+bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what) {
+  busy_since->store(nowNs());
+  bool ok = true;
+  try {
+    job();
+  } catch (const std::exception& e) {
+    *what = *e.what() ? e.what() : "exception without a message";
+    ok = false;
+  } catch (...) {
+    *what = "unknown exception";
+    ok = false;
+  }
+  busy_since->store(0);
+  return ok;
+}
+
 void Session::post(std::function<void()> task) {
+  if (const size_t n = std::exchange(t_charge, 0); n > 0) {
+    auto charge = std::make_shared<Charge>(&queued_bytes_, n);
+    task = [charge, task = std::move(task)] { task(); };
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stop_) return;
@@ -115,17 +171,14 @@ void Session::loop() {
     if (task) {
       // On failure `task` (which holds the session) is the last thing this thread lets go of.
       std::string failed;
-      try {
-        task();
-      } catch (const std::exception& e) {
-        failed = *e.what() ? e.what() : "exception without a message";
-      } catch (...) {
-        failed = "unknown exception";
-      }
-      if (!failed.empty()) {
+      if (!runTimed(task, &worker_busy_since_, &failed)) {
         fail("worker", failed);
         if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
         return;
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (stop_ && abandoned_) return;  // ended by the planning budget: nothing more, no snapshot
       }
     }
     snapshotIfDue(*this);
@@ -147,20 +200,18 @@ void Session::plannerLoop() {
       }
     }
     // A planner that throws is a bug: it ends this session, never the server.
-    try {
-      job();
-    } catch (const std::exception& e) {
-      fail("planner thread", e.what());
-      return;
-    } catch (...) {
-      fail("planner thread", "unknown exception");
+    std::string failed;
+    if (!runTimed(job, &planner_busy_since_, &failed)) {
+      fail("planner thread", failed);
       return;
     }
+    std::lock_guard<std::mutex> lock(pmu_);
+    if (pstop_) return;  // `job` may hold the last reference: let go of it only on the way out
   }
 }
 
-void Session::fail(const char* thread, const std::string& what) {
-  std::fprintf(stderr, "faep serve: session %s: %s failed: %s; session ended\n", id.c_str(), thread, what.c_str());
+void Session::abandon() {
+  ended_ = true;
   std::deque<std::function<void()>> dropped, dropped_tasks;
   std::function<void()> dropped_round;
   {
@@ -173,10 +224,17 @@ void Session::fail(const char* thread, const std::string& what) {
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
+    abandoned_ = true;
     final_snapshot_ = false;
     dropped_tasks.swap(tasks_);
   }
   cv_.notify_one();
+  if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
+}
+
+void Session::fail(const char* thread, const std::string& what) {
+  std::fprintf(stderr, "faep serve: session %s: %s failed: %s; session ended\n", id.c_str(), thread, what.c_str());
+  abandon();
   if (on_failure) on_failure(what);
 }
 

@@ -45,6 +45,8 @@ class Session {
   std::unique_ptr<service::LiveIngest> ingest;
   std::unique_ptr<Recorder> recorder;
   double sample_rate_hz = 20.0;
+  // Where the vehicle and the sensor may be: the map box grown by proto::kReachMarginM.
+  Box3 reach;
   double status_interval_s = 1.0;
   // session.create's params (JSON text), kept for snapshots (a restore rebuilds the session from them).
   std::string create_params_json;
@@ -84,6 +86,12 @@ class Session {
   // already stopped; the server drops it and tells its owner (set by whoever registers the session).
   std::function<void(const std::string& what)> on_failure;
 
+  // Dispatch (the owning connection's strand): stamp must not be earlier than the last accepted
+  // one (invalid_params on field otherwise); then it is the last.
+  void acceptStamp(double stamp, const std::string& field = "params.stamp");
+  // Restore: the last accepted stamp.
+  void setLastAcceptedStamp(double stamp) { last_accepted_stamp_ = stamp; }
+
   void startWorker();
   // Live mode: the planner thread (see the top of this file).
   void startPlanner();
@@ -92,8 +100,21 @@ class Session {
   // Live mode: a task for the planner thread (queries of the planner's state), run in order and
   // before the next round.
   void postPlanner(std::function<void()> task);
+  // A task for the worker. When the calling thread has a charge (chargeNextPost), the task's
+  // bytes count in queuedBytes() until it has run.
   void post(std::function<void()> task);
   size_t queueDepth();
+  // Bytes of incoming messages posted and not yet run (the connection's incoming budget).
+  size_t queuedBytes() const { return queued_bytes_.load(); }
+  // The next post() from this thread carries `bytes` (dispatch sets it around a session method).
+  static void chargeNextPost(size_t bytes);
+  // Seconds the worker's or the planner thread's current call has been running (0: idle).
+  double busyForS() const;
+  // Stops both threads after their current call without waiting for it (the planning budget):
+  // queued work is dropped, no snapshot is kept.
+  void abandon();
+  // abandon() ran: whatever the session's threads still send is dropped (Connection::send).
+  bool ended() const { return ended_.load(); }
   // Stops after the task being run; queued tasks are dropped. With final_snapshot the worker
   // writes a last snapshot before it ends (graceful stop); otherwise the snapshot file is removed
   // (the session is closed for good).
@@ -106,12 +127,20 @@ class Session {
   void plannerLoop();
   // A thread of the session threw: log it, stop both threads (no snapshot kept), call on_failure.
   void fail(const char* thread, const std::string& what);
+  // Runs job, timing it in busy_since; false (and what) when it threw.
+  static bool runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what);
 
+  // steady_clock nanoseconds at the start of the current call (0: idle), per thread.
+  std::atomic<int64_t> worker_busy_since_{0}, planner_busy_since_{0};
+  std::atomic<size_t> queued_bytes_{0};
+  std::atomic<bool> ended_{false};
+  std::atomic<double> last_accepted_stamp_{-1e300};
   std::mutex mu_;
   std::condition_variable cv_;
   std::deque<std::function<void()>> tasks_;
   bool stop_ = false;
   bool final_snapshot_ = false;
+  bool abandoned_ = false;  // abandon(): no snapshot, nothing more
   std::thread worker_;
   // Live mode: the planner thread, its tasks and the waiting round.
   std::mutex pmu_;

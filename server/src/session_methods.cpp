@@ -1,15 +1,13 @@
 // The methods of one session (dispatch.h's sessionMethods): close, odometry, frames, explore,
 // map, frontiers, stats; each posts its work to the session's threads. Not here: sockets, routing.
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
-#include <fstream>
-#include <iterator>
+#include <sstream>
 
 #include "dispatch.h"
+#include "faep/proto/ranges.h"
 #include "server_impl.h"
 #include "session_modes.h"
 #include "wire.h"
@@ -34,13 +32,8 @@ void onOdometry(Connection& c, const std::shared_ptr<Session>& s, const Request&
   const json& id = req.id;
   const bool has_id = req.has_id;
   const json& params = req.params;
-  planner::VehicleState st;
-  st.t_s = proto::getNumber(params, "params", "stamp");
-  st.p_W = proto::getVec3(params, "params", "position");
-  st.v_W = proto::has(params, "velocity") ? proto::getVec3(params, "params", "velocity") : Vec3::Zero();
-  st.a_W = proto::has(params, "acceleration") ? proto::getVec3(params, "params", "acceleration") : Vec3::Zero();
-  st.yaw_rad = proto::getNumber(params, "params", "yaw");
-  st.yaw_rate_radps = proto::getNumberOr(params, "params", "yaw_rate", 0.0);
+  const planner::VehicleState st = proto::decodeOdometry(params, s->reach);
+  s->acceptStamp(st.t_s);
   s->post([self, s, st, id, has_id] {
     if (s->ingest) {
       std::lock_guard<std::mutex> lock(s->shared_mu);
@@ -94,6 +87,8 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
                     std::to_string(img.height_px) + " " + enc + " needs " + std::to_string(expect),
                 {{"field", proto::has(params, "data") ? "params.data" : "attachment_bytes"},
                  {"expected_bytes", expect}, {"got_bytes", bytes.size()}});
+  proto::checkWithin(T_W_C.translation(), s->reach, "params.pose.position");
+  s->acceptStamp(stamp);
   img.data.assign(bytes.begin(), bytes.end());
   s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id]() mutable {
     if (s->ingest) return afterLiveFrame(*self, s, stamp, s->ingest->integrateDepth(img, T_W_C), id, has_id);
@@ -136,6 +131,8 @@ void onFramePoints(Connection& c, const std::shared_ptr<Session>& s, const Reque
   }
   for (const Vec3& p : pts)
     if (!p.allFinite()) proto::fail(ErrorClass::kBadFrame, "params.points: every coordinate must be finite", {{"field", "params.points"}});
+  proto::checkWithin(origin, s->reach, "params.origin");
+  s->acceptStamp(stamp);
   s->post([self, s, stamp, origin, pts = std::move(pts), id, has_id] {
     if (s->ingest) return afterLiveFrame(*self, s, stamp, s->ingest->integratePoints(pts, origin), id, has_id);
     const service::FrameUpdate u = s->planning->integratePoints(pts, origin);
@@ -174,22 +171,11 @@ void onMapGet(Connection& c, const std::shared_ptr<Session>& s, const Request& r
   const json& params = req.params;
   const bool b64 = proto::has(params, "encoding") && proto::getString(params, "params", "encoding") == "base64";
   s->post([self, s, id, has_id, b64] {
-    char tmpl[] = "/tmp/faep-map-XXXXXX";
-    const int fd = mkstemp(tmpl);
-    if (fd < 0) {
-      self->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, "cannot create a temporary file")), "", false, s);
-      return;
-    }
-    ::close(fd);
-    const std::string path = std::string(tmpl) + ".bt";
-    std::rename(tmpl, path.c_str());
-    std::string why, bytes;
+    // In memory: no file anywhere.
+    std::string why;
+    std::ostringstream out;
     const map::OccupancyMap& m = s->ingest ? s->ingest->map() : s->planning->map();
-    if (m.writeBt(path, &why)) {
-      std::ifstream in(path, std::ios::binary);
-      bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    std::remove(path.c_str());
+    const std::string bytes = m.writeBt(out, &why) ? out.str() : std::string();
     if (bytes.empty()) {
       self->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, "map export failed: " + why)), "", false, s);
       return;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "faep/proto/ranges.h"
 #include "server_impl.h"
 #include "wire.h"
 
@@ -31,6 +32,19 @@ void markFinished(Connection& c, Session* s, const service::StepResult& r, doubl
   f["plan_failures"] = p.plan_failures;
   f["late_plans"] = p.late_plans;
   c.server().log.log(LogLevel::kInfo, "session.finished", f);
+}
+
+// The output cap (PROTOCOL.md, "Ranges"): a plan whose samples would exceed it is not sent; the
+// typed error (invalid_params on params.sample_rate_hz) is returned instead.
+bool samplesFit(const Session& s, const planner::Trajectory& traj, proto::Error* error) {
+  try {
+    proto::checkTrajectorySamples(traj.durationS(), s.sample_rate_hz);
+    return true;
+  } catch (const proto::ProtocolError& e) {
+    *error = e.error;
+    error->data["session"] = s.id;
+    return false;
+  }
 }
 
 }  // namespace
@@ -95,7 +109,10 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
     s->dirty = true;
     if (ok) tid = s->next_traj_id++;
   }
-  if (ok) {
+  proto::Error too_big;
+  if (ok && !samplesFit(*s, *r.plan.trajectory, &too_big)) {
+    c.send(errorReply(nullptr, too_big), "", false, s);
+  } else if (ok) {
     // Built outside the lock (samples of a long trajectory take a while); only this thread sends
     // the session's trajectories, so their order holds.
     ++s->replans;
@@ -127,6 +144,11 @@ void afterFrame(Connection& c, const std::shared_ptr<Session>& s, double stamp, 
     if (r.planned) {
       json plan = {{"status", planner::toString(r.plan.status)}, {"message", r.plan.message},
                    {"stage_ms", proto::stageTimesToJson(r.plan.stage_ms)}, {"trajectory_id", nullptr}};
+      proto::Error too_big;
+      if (r.plan.status == planner::PlanStatus::kOk && !samplesFit(*s, *r.plan.trajectory, &too_big)) {
+        c.send(errorReply(id, too_big), "", false, s);
+        return;
+      }
       if (r.plan.status == planner::PlanStatus::kOk) {
         ++s->replans;
         const int64_t tid = s->next_traj_id++;

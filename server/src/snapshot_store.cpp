@@ -68,6 +68,7 @@ std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOpt
   s->next_traj_id = snap.next_traj_id;
   s->next_status_stamp = snap.next_status_stamp;
   s->last_stamp = snap.last_stamp;
+  s->setLastAcceptedStamp(snap.last_stamp);
   s->have_odom = snap.have_odom;
   s->odom_wall = std::chrono::steady_clock::now();
   const service::PolicySnapshot& ps = snap.policy;
@@ -101,6 +102,12 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
     try {
       auto s = restoreSession(f, options);
       const std::string& id = s->id;
+      if (sessions.count(id)) {
+        // Two files of one session (a copy?): keep the first, touch neither file, say so.
+        log.log(LogLevel::kWarn, "snapshot.duplicate",
+                {{"session", id}, {"file", f}, {"kept", sessions[id]->snapshot_path}, {"reason", "same session id; not restored"}});
+        continue;
+      }
       sessions[id] = s;
       watchFailures(s);
       s->startWorker();

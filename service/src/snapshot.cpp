@@ -154,7 +154,9 @@ bool listSnapshots(const std::string& state_dir, std::vector<std::string>* files
   for (const auto& e : fs::directory_iterator(state_dir)) {
     const std::string name = e.path().filename().string();
     if (name.size() > 9 && name.rfind("session-", 0) == 0 && e.path().extension() == ".snap") found.push_back(e.path());
-    if (e.path().extension() == ".tmp") fs::remove(e.path(), ec);  // a snapshot cut short by a crash
+    // A snapshot of ours cut short by a crash (session-<id>.snap.tmp); nobody else's files.
+    if (name.rfind("session-", 0) == 0 && name.size() > 13 && name.compare(name.size() - 9, 9, ".snap.tmp") == 0)
+      fs::remove(e.path(), ec);
   }
   std::sort(found.begin(), found.end());
   files->clear();

@@ -1,9 +1,6 @@
 // Hostile and absurd input against `faep serve` (issue #19), written from proto-json/PROTOCOL.md:
 // one test per kind of attack. Each asserts the typed error the page documents, that the server
 // process is still up, and that a fresh client's hello is answered within kFreshReplyMs.
-// DISABLED_ tests state what the server's own mechanisms (outgoing budget, hello deadline,
-// session secrets, per-session ranges, output cap, state-dir care, in-memory map.get) must do;
-// they fail until those land (issue #19, phase 2) and are run with --gtest_also_run_disabled_tests.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -158,8 +155,8 @@ TEST_F(HostileTest, Kind2FiniteButAbsurdValuesGetRangeErrors) {
   expectServing(*server_, "tok-en");
 }
 
-// 2, per session (needs the server to check positions against the session: not yet wired).
-TEST_F(HostileTest, DISABLED_Kind2PositionsOutsideTheSessionsReachAreRefused) {
+// 2, per session: positions are checked against the session's reach.
+TEST_F(HostileTest, Kind2PositionsOutsideTheSessionsReachAreRefused) {
   auto r = client();
   const json c = create(*r);
   ASSERT_TRUE(c.contains("result")) << c.dump();
@@ -214,8 +211,8 @@ TEST_F(HostileTest, Kind4AbsurdStampsAndLimitsAreRefused) {
   expectServing(*server_, "tok-en");
 }
 
-// 4, ordering and vanishing clients (needs the server's per-session stamp check: not yet wired).
-TEST_F(HostileTest, DISABLED_Kind4StampsMustNotGoBackAndVanishingClientsHoldNoOneUp) {
+// 4, ordering and vanishing clients.
+TEST_F(HostileTest, Kind4StampsMustNotGoBackAndVanishingClientsHoldNoOneUp) {
   auto r = client();
   const json c = create(*r);
   ASSERT_TRUE(c.contains("result")) << c.dump();
@@ -239,9 +236,48 @@ TEST_F(HostileTest, DISABLED_Kind4StampsMustNotGoBackAndVanishingClientsHoldNoOn
   expectServing(*server_, "tok-en");
 }
 
+// 4, the per-call planning budget: a call that runs longer than --planning-budget-s ends its session
+// with internal_error (naming the session); the server and the other sessions go on.
+TEST(HostileBudget, ACallOverThePlanningBudgetEndsItsSession) {
+  ServerProcess srv("--planning-budget-s 0.05 --max-request-rate 0");
+  ASSERT_GT(srv.port(), 0);
+  Raw r(srv.port());
+  ASSERT_TRUE(r.hello().contains("result"));
+  // A large camera looking at far depth: one frame casts millions of long rays (seconds of work).
+  const int w = 2048, h = 1536;
+  json p = createParams();
+  p["exploration_box"] = {{"min", {-20, -20, 0}}, {"max", {20, 20, 4}}};
+  p["camera"] = {{"width", w}, {"height", h}, {"fx", 1000.0}, {"fy", 1000.0}, {"cx", w / 2}, {"cy", h / 2}};
+  p["config"] = {{"sensing", {{"max_range_m", 15.0}, {"pixel_skip", 1}}}};
+  const json c = create(r, p);
+  ASSERT_TRUE(c.contains("result")) << c.dump().substr(0, 400);
+  const std::string sid = c["result"]["session"];
+  json d = depthParams(sid, 1.0);
+  d["width"] = w;
+  d["height"] = h;
+  std::string img(static_cast<size_t>(w) * h * 2, '\0');
+  for (size_t i = 0; i < img.size(); i += 2) img[i + 1] = '\x3a';  // 0x3a00 mm = 14.8 m
+  r.send(withAttachment(1, "frame.depth", d, img));
+  json m;
+  bool ended = false;
+  for (int n = 0; n < 20 && r.next(&m); ++n) {
+    if (m.contains("error") && m["error"]["class"] == "internal_error") {
+      EXPECT_EQ(m["error"]["data"]["session"], sid) << m.dump();
+      EXPECT_NE(m["error"]["message"].get<std::string>().find("--planning-budget-s"), std::string::npos) << m.dump();
+      ended = true;
+      break;
+    }
+    ASSERT_FALSE(m.contains("result") && m["id"] == 1) << "the frame finished within the budget: " << m.dump().substr(0, 300);
+  }
+  EXPECT_TRUE(ended) << "no internal_error for the session over its budget";
+  expectServing(srv);
+  expectError(r.call(req(2, "stats", {{"session", sid}}), 2), "session_not_found", "params.session");
+  EXPECT_EQ(srv.stop(), 0);
+}
+
 // 5. A client that sends megabytes of junk lines and never reads: the other clients are served,
 // and that client is cut off with at most one `overloaded`.
-TEST(HostileOverload, DISABLED_AClientThatNeverReadsIsCutOffWithOneOverloaded) {
+TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   ServerProcess srv("--max-outgoing-bytes 65536 --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);
   Raw junk(srv.port(), 20.0);
@@ -251,7 +287,9 @@ TEST(HostileOverload, DISABLED_AClientThatNeverReadsIsCutOffWithOneOverloaded) {
     std::string lines;
     for (int i = 0; i < 32768; ++i) lines += "x\n";  // 64 KiB of bad lines
     bool ok = true;
-    for (int i = 0; i < 64 && ok; ++i) ok = junk.send(lines);  // 4 MiB
+    // 64 MiB: more than loopback socket buffers hold (several MiB), so a server that stopped
+    // reading and closed makes the send fail.
+    for (int i = 0; i < 1024 && ok; ++i) ok = junk.send(lines);
     sent_all = ok;
   });
   for (int i = 0; i < 5; ++i) {
@@ -274,14 +312,14 @@ TEST(HostileOverload, DISABLED_AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   }
   EXPECT_TRUE(closed) << "the connection that never read is still open";
   EXPECT_LE(overloaded, 1);
-  EXPECT_FALSE(sent_all) << "4 MiB of junk were accepted from a client that never read";
+  EXPECT_FALSE(sent_all) << "64 MiB of junk were accepted from a client that never read";
   expectServing(srv);
   EXPECT_EQ(srv.stop(), 0);
 }
 
 // 6. Refused session.create requests allocate nothing and cost nothing; closing sessions with
 // queued work does not stall others.
-TEST(HostileSessions, DISABLED_RefusedCreatesAndBusyClosesDoNotStallOthers) {
+TEST(HostileSessions, RefusedCreatesAndBusyClosesDoNotStallOthers) {
   ServerProcess srv("--max-sessions 1 --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);
   Raw a(srv.port());
@@ -324,7 +362,7 @@ TEST(HostileSessions, DISABLED_RefusedCreatesAndBusyClosesDoNotStallOthers) {
 
 // 7. Connections that never authenticate cannot hold every slot: a hello deadline and a quota of
 // unauthenticated connections; blank lines do not keep them alive.
-TEST(HostileConnections, DISABLED_UnauthenticatedConnectionsCannotLockOutTheTokenHolder) {
+TEST(HostileConnections, UnauthenticatedConnectionsCannotLockOutTheTokenHolder) {
   Scratch s("auth");
   { std::ofstream(s.dir / "token") << "tok-en\n"; }
   ServerProcess srv("--token-file " + (s.dir / "token").string() + " --max-connections 4 --hello-timeout-s 1");
@@ -400,29 +438,35 @@ TEST(HostileResume, SessionsCannotBeTakenOverById) {
 
 // 9. Output is bounded by the request: samples x duration over the cap is a typed error, never
 // a line of tens of megabytes.
-TEST_F(HostileTest, DISABLED_Kind9TrajectorySamplesAreCapped) {
+TEST_F(HostileTest, Kind9TrajectorySamplesAreCapped) {
   auto r = client();
   json p = createParams();
   p["planner"] = "classic";
   p["sample_rate_hz"] = 1000;
-  p["config"] = {{"limits", {{"max_vel_mps", 0.01}, {"max_acc_mps2", 0.01}}}};
+  p["exploration_box"] = {{"min", {-5, -5, 0}}, {"max", {5, 5, 3}}};
+  p["camera"] = {{"width", 64}, {"height", 48}, {"fx", 38.0}, {"fy", 38.0}, {"cx", 32}, {"cy", 24}};
+  p["config"] = {{"limits", {{"max_vel_mps", 0.01}, {"max_acc_mps2", 0.01}}}, {"sensing", {{"pixel_skip", 1}}}};
   const json c = create(*r, p);
   ASSERT_TRUE(c.contains("result")) << c.dump();
   const std::string sid = c["result"]["session"];
   ASSERT_TRUE(r->call(req(1, "explore.start", {{"session", sid}}), 1).contains("result"));
   ASSERT_TRUE(r->call(req(2, "odometry", {{"session", sid}, {"stamp", 0}, {"position", {0, 0, 1}}, {"yaw", 0}}), 2).contains("result"));
-  // A wall of points at x = 1.5 m: free space before it, frontiers at its edges.
-  json pts = json::array();
-  for (double y = -1.0; y <= 1.0; y += 0.1)
-    for (double z = 0.5; z <= 1.5; z += 0.1) pts.push_back({1.5, y, z});
+  // A 64 x 48 camera looking along +x at a wall 3 m away: free space before it, frontiers at the
+  // edges of what it saw; at 0.01 m/s the plan lasts minutes (over 200 000 samples at 1 kHz).
   std::vector<json> before;
-  const json m = r->call(req(3, "frame.points", {{"session", sid}, {"stamp", 0}, {"origin", {0, 0, 1}}, {"points", pts}}), 3, &before);
+  json d = depthParams(sid, 0);
+  d["width"] = 64;
+  d["height"] = 48;
+  std::string img;
+  for (int i = 0; i < 64 * 48; ++i) img += std::string("\xb8\x0b", 2);  // 3000 mm
+  const json m = r->call(withAttachment(3, "frame.depth", d, img), 3, &before);
   for (const json& b : before)
     if (b.value("method", "") == "trajectory") {
       EXPECT_LE(b["params"]["samples"].size(), 20000u);
     }
   expectError(m, "invalid_params", "params.sample_rate_hz");
   EXPECT_EQ(m["error"]["data"]["max_samples"], 20000);
+  EXPECT_EQ(m["error"]["data"]["session"], sid);
   expectServing(*server_, "tok-en");
 }
 
@@ -454,7 +498,7 @@ TEST(HostileLesser, TokenFileUsesItsFirstLine) {
 
 // Lesser: start-up with --state-dir deletes no foreign *.tmp file and keeps both of two
 // snapshots of the same session.
-TEST(HostileLesser, DISABLED_StateDirStartUpDeletesNothingItDidNotWrite) {
+TEST(HostileLesser, StateDirStartUpDeletesNothingItDidNotWrite) {
   Scratch s("state");
   const fs::path state = s.dir / "state";
   {
@@ -483,7 +527,7 @@ TEST(HostileLesser, DISABLED_StateDirStartUpDeletesNothingItDidNotWrite) {
 }
 
 // Lesser: map.get writes no predictable file in the system temporary folder.
-TEST_F(HostileTest, DISABLED_MapGetWritesNoTemporaryFile) {
+TEST_F(HostileTest, MapGetWritesNoTemporaryFile) {
   auto count = [] {
     int n = 0;
     for (const auto& e : fs::directory_iterator(fs::temp_directory_path()))

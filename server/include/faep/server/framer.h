@@ -14,6 +14,7 @@ namespace faep::server {
 struct FramedMessage {
   proto::json msg;
   std::string attachment;
+  size_t line_bytes = 0;  // the JSON line's length (the incoming budget counts it)
 };
 
 struct FramerEvent {

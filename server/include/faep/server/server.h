@@ -20,11 +20,22 @@ struct ServerOptions {
   // Framing limits (bytes): a longer line or attachment is answered with an error and skipped.
   size_t max_line_bytes = 1u << 20;
   size_t max_attachment_bytes = 16u << 20;
-  // Bounded outgoing queue per connection (bytes): past it, droppable notifications (status) are
-  // dropped; past twice it the connection is closed with an `overloaded` error.
+  // Bounded outgoing queue per connection (bytes): past it, droppable notifications (status) and
+  // superseded trajectories are dropped; past twice it the client gets one `overloaded` error and
+  // the connection is closed (server/include/faep/server/outbox.h).
   size_t max_outgoing_bytes = 64u << 20;
   // Incoming messages queued per session before the connection stops reading (back-pressure).
   size_t max_session_queue = 64;
+  // Bytes of incoming messages (lines + attachments) a connection may have queued to its sessions
+  // and not yet run; past it the connection stops reading until the sessions catch up.
+  size_t max_incoming_bytes = 256u << 20;
+  // With a token: a connection must complete its hello within this many seconds, and at most
+  // max_unauthenticated connections may wait for theirs (one more is refused, connection_limit).
+  double hello_timeout_s = 10.0;
+  int max_unauthenticated = 16;
+  // One call of a session's planner or worker (a frame, a policy round) running longer than this
+  // ends the session with internal_error (s; 0: no budget).
+  double planning_budget_s = 60.0;
   // When non-empty, clients must send this token in their `hello` before anything else (compared
   // in constant time).
   std::string token;
