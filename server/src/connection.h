@@ -64,6 +64,7 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void releaseAwaitingHello();
   uint64_t dropped() const { return outbox_.dropped(); }
   uint64_t id() const { return id_; }
+  bool closed() const { return closed_; }
 
  private:
   struct Outgoing {

@@ -51,6 +51,10 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     --c.server().creating;
+    if (c.closed()) {  // the client left while its session was built: nobody to own it
+      c.server().jobs->post([s] {});  // its map is let go of off the I/O thread
+      return;
+    }
     do s->id = randomHex128();
     while (c.server().sessions.count(s->id));
     s->secret = randomHex128();
@@ -77,9 +81,11 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
 }
 
-// The limit first (a refused request costs nothing), then the session (its map may take a while
-// and hundreds of MB) is built on a background thread and registered back on the connection.
+// The params' checks and the limit first (a refused request allocates nothing), then the session
+// (its map may take a while and hundreds of MB) is built on a background thread and registered
+// back on the connection's strand.
 void onCreate(Connection& c, const Request& req) {
+  SessionRecipe recipe = checkSession(req.params, c.server().options);  // typed errors first, cheaply
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     const size_t n = c.server().sessions.size() + static_cast<size_t>(c.server().creating);
@@ -91,22 +97,22 @@ void onCreate(Connection& c, const Request& req) {
   }
   auto conn = c.shared_from_this();
   CreateRequest held{req.msg, req.id, req.params, req.has_id};
-  c.server().jobs->post([conn, held]() mutable {
-    json config_json;
+  c.server().jobs->post([conn, held, recipe = std::move(recipe)]() mutable {
     std::shared_ptr<Session> s;
     try {
-      s = buildSession(held.params, conn->server().options, &config_json);
+      s = buildSession(recipe);
     } catch (const proto::ProtocolError& e) {
       std::lock_guard<std::mutex> lock(conn->server().mu);
       --conn->server().creating;
       conn->send(errorReply(held.id, e.error));
       return;
-    } catch (const std::exception& e) {
+    } catch (const std::exception& e) {  // e.g. bad_alloc for a map the machine cannot hold
       std::lock_guard<std::mutex> lock(conn->server().mu);
       --conn->server().creating;
       conn->send(errorReply(held.id, proto::makeError(ErrorClass::kInternalError, e.what())));
       return;
     }
+    const json config_json = recipe.config_json;
     conn->post([conn, s, held, config_json] { registerSession(*conn, s, held, config_json); });
   });
 }

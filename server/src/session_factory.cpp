@@ -2,9 +2,11 @@
 // mode and compute time, the camera, the map-size limit. Not here: registering it, threads, sockets.
 #include "session_factory.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "faep/proto/config_json.h"
+#include "faep/planner/planner.h"
 #include "faep/proto/ranges.h"
 #include "faep/service/run_config.h"
 
@@ -13,7 +15,7 @@ namespace faep::server {
 using proto::ErrorClass;
 using proto::json;
 
-std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& options, json* config_out) {
+SessionRecipe checkSession(const json& params, const ServerOptions& options) {
   // Configuration: the format of `faep config --dump`, applied onto the defaults.
   service::RunConfig run;
   if (proto::has(params, "config")) {
@@ -63,25 +65,50 @@ std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& o
                       std::to_string(options.max_map_voxels) + " (--max-map-voxels)",
                   {{"field", "params.exploration_box"}, {"voxels", voxels}, {"limit_voxels", options.max_map_voxels}});
   }
-  auto s = std::make_shared<Session>();
-  s->create_params_json = params.dump();
-  s->mode = mode;
-  s->planner_name = ro.planner;
-  s->sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
-  if (!(s->sample_rate_hz >= 0 && s->sample_rate_hz <= 1000))
+  SessionRecipe r;
+  r.create_params_json = params.dump();
+  r.mode = mode;
+  r.planner_name = ro.planner;
+  r.sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
+  if (!(r.sample_rate_hz >= 0 && r.sample_rate_hz <= 1000))
     proto::fail(ErrorClass::kInvalidParams, "params.sample_rate_hz: must be in [0, 1000]", {{"field", "params.sample_rate_hz"}});
-  s->status_interval_s = proto::getNumberOr(params, "params", "status_interval_s", 1.0);
-  if (!(s->status_interval_s > 0))
+  r.status_interval_s = proto::getNumberOr(params, "params", "status_interval_s", 1.0);
+  if (!(r.status_interval_s > 0))
     proto::fail(ErrorClass::kInvalidParams, "params.status_interval_s: must be > 0", {{"field", "params.status_interval_s"}});
-  s->planning = std::make_unique<service::PlanningSession>(cfg);
+  const auto names = planner::plannerNames();
+  if (std::find(names.begin(), names.end(), ro.planner) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    proto::fail(ErrorClass::kInvalidParams, "params.planner: unknown planner '" + ro.planner.substr(0, 64) + "' (known: " + list + ")",
+                {{"field", "params.planner"}});
+  }
+  r.cfg = cfg;
+  r.config_json = proto::configToJson(run);
+  return r;
+}
+
+std::shared_ptr<Session> buildSession(const SessionRecipe& r) {
+  auto s = std::make_shared<Session>();
+  s->create_params_json = r.create_params_json;
+  s->mode = r.mode;
+  s->planner_name = r.planner_name;
+  s->sample_rate_hz = r.sample_rate_hz;
+  s->status_interval_s = r.status_interval_s;
+  s->planning = std::make_unique<service::PlanningSession>(r.cfg);
+  std::string why;
   if (!s->planning->init(&why)) {
     const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
     proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
   }
-  if (mode == "live") s->ingest = std::make_unique<service::LiveIngest>(cfg);
+  if (r.mode == "live") s->ingest = std::make_unique<service::LiveIngest>(r.cfg);
   s->reach = proto::reachOf(s->planning->map().mapBox());
-  *config_out = proto::configToJson(run);
   return s;
+}
+
+std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& options, json* config_out) {
+  const SessionRecipe r = checkSession(params, options);
+  *config_out = r.config_json;
+  return buildSession(r);
 }
 
 }  // namespace faep::server
