@@ -88,16 +88,8 @@ void applyConfigFile(const std::string& path, CLI::App* sub) {
 
 // The token: --token-file, else $FAEP_TOKEN, else --token (visible in `ps`: tests only).
 std::string resolveToken(const ServeArgs& args) {
-  if (!args.token_file.empty()) {
-    std::ifstream in(args.token_file);
-    if (!in) throw CommandError("--token-file " + args.token_file + ": cannot read");
-    // The first line, as --help says (a trailing \r or blanks are not part of it).
-    std::string t;
-    std::getline(in, t);
-    while (!t.empty() && (t.back() == '\r' || t.back() == ' ' || t.back() == '\t')) t.pop_back();
-    if (t.empty()) throw CommandError("--token-file " + args.token_file + ": the first line is empty");
-    return t;
-  }
+  // The first line, as --help says.
+  if (!args.token_file.empty()) return readTokenFile("--token-file", args.token_file);
   if (const char* e = std::getenv("FAEP_TOKEN"); e && *e) return e;
   return args.token;
 }

@@ -4,6 +4,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <sstream>
 
 #include "commands.h"
@@ -75,6 +76,16 @@ void parseAddress(const std::string& flag, const std::string& text, int min_port
     throw CommandError(flag + " '" + text + "': port '" + p + "' is out of range; " + expected);
   *host = text.substr(0, colon);
   *port = static_cast<uint16_t>(v);
+}
+
+std::string readTokenFile(const std::string& flag, const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CommandError(flag + " " + path + ": cannot read");
+  std::string t;
+  std::getline(in, t);
+  while (!t.empty() && (t.back() == '\r' || t.back() == ' ' || t.back() == '\t')) t.pop_back();
+  if (t.empty()) throw CommandError(flag + " " + path + ": the first line is empty");
+  return t;
 }
 
 }  // namespace faep::cli

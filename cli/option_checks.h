@@ -22,4 +22,8 @@ constexpr double kMaxSimTimeS = 86400.0;
 // "HOST:PORT" with PORT an integer in [min_port, 65535]; throws CommandError naming the flag.
 void parseAddress(const std::string& flag, const std::string& text, int min_port, std::string* host, uint16_t* port);
 
+// The token in a --token-file: its first line without a trailing \r or blanks; throws CommandError
+// naming the flag when the file cannot be read or that line is empty.
+std::string readTokenFile(const std::string& flag, const std::string& path);
+
 }  // namespace faep::cli

@@ -46,6 +46,17 @@ set_tests_properties(python_client_unittest PROPERTIES
 add_test(NAME deploy_service_unit_check
   COMMAND ${CMAKE_SOURCE_DIR}/scripts/check-service-unit ${CMAKE_BINARY_DIR}/bin/faep)
 set_tests_properties(deploy_service_unit_check PROPERTIES SKIP_RETURN_CODE 77)
+# deploy/k8s checked offline against the Kubernetes object schemas (npm kubernetes-models, installed
+# by scripts/install-deps into tests/deploy/node_modules), and the checker's own mutation cases.
+find_program(FAEP_NODE node)
+if(FAEP_NODE)
+  add_test(NAME k8s_manifests_check
+    COMMAND ${FAEP_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/check-k8s-mutations.js
+            ${CMAKE_SOURCE_DIR}/deploy/k8s ${CMAKE_BINARY_DIR}/bin/faep)
+  set_tests_properties(k8s_manifests_check PROPERTIES TIMEOUT 300)
+else()
+  message(STATUS "node not found: k8s_manifests_check is not run (scripts/install-deps installs it)")
+endif()
 # The live viewer and the report page in a real browser (Debian's chromium, headless, driven over
 # the DevTools protocol by tests/browser/cdp.py); skipped (77) only when chromium is not installed.
 add_test(NAME browser_live_viewer
