@@ -1,0 +1,63 @@
+// Session leases in a state directory shared by several servers: a session belongs to the one
+// server whose lease file DIR/session-<id>.lease names it and has not expired. Only the owner
+// plans the session and writes its snapshot; another server takes the session over only when the
+// lease was released (drain, session.close) or expired (the owner died). Not here: snapshots.
+//
+// The file is one JSON line {"owner": ID, "expires_unix_s": T}. Creation is O_CREAT|O_EXCL, a
+// renewal is write-temp + rename by the owner, a takeover of an expired lease renames it away first
+// (only one server's rename of that file succeeds) and checks that what it renamed was the expired
+// lease it judged. (A third server creating the file in the instant a mistaken rename is undone can
+// leave the second believing it holds the lease until its next renewal, lease_s / 4 later, which
+// then fails; a session is only taken over when a client resumes it, so this needs two clients
+// resuming one session on two servers at once.) Expiry is wall-clock time, so the servers' clocks must agree to well within the
+// lease length (NTP does that in a cluster).
+#pragma once
+
+#include <map>
+#include <mutex>
+#include <string>
+
+namespace faep::server {
+
+struct LeaseInfo {
+  std::string owner;
+  double expires_unix_s = 0.0;
+};
+
+class LeaseStore {
+ public:
+  // lease_s: how long a lease lasts without renewal (the owner renews every lease_s / 4).
+  LeaseStore(std::string dir, std::string owner, double lease_s);
+
+  enum class Acquire { kTaken, kHeld, kError };
+  // Takes the session's lease when it is free, expired or already ours. kHeld: another server's
+  // live lease (holder gets it); kError: the file system refused (why says what).
+  Acquire acquire(const std::string& session, LeaseInfo* holder, std::string* why);
+  // Extends our lease; false when it is no longer ours (expired here, or another owner's file):
+  // the session must then stop without writing anything. A write that failed leaves the lease as
+  // it was (true, why says what failed; the next renewal tries again).
+  bool renew(const std::string& session, std::string* why);
+  // Gives the lease up (removes the file if it is still ours).
+  void release(const std::string& session);
+  // Ours, and its expiry (as we last wrote it) not yet passed.
+  bool valid(const std::string& session) const;
+  // The sessions we hold.
+  std::map<std::string, double> held() const;
+  // The lease as on disk (false: no file or unreadable).
+  bool read(const std::string& session, LeaseInfo* out) const;
+
+  const std::string& owner() const { return owner_; }
+  double leaseS() const { return lease_s_; }
+  std::string path(const std::string& session) const;
+  static double nowUnixS();
+
+ private:
+  bool createExclusive(const std::string& session, double expires, std::string* why);
+
+  std::string dir_, owner_;
+  double lease_s_;
+  mutable std::mutex mu_;
+  std::map<std::string, double> held_;  // session -> the expiry we wrote
+};
+
+}  // namespace faep::server

@@ -1,0 +1,187 @@
+// Session leases (faep/server/lease.h): create, renew, take over and release lease files.
+#include "faep/server/lease.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace faep::server {
+
+namespace {
+
+std::string leaseLine(const std::string& owner, double expires) {
+  return nlohmann::json{{"owner", owner}, {"expires_unix_s", expires}}.dump() + "\n";
+}
+
+bool parseLease(const std::string& text, LeaseInfo* out) {
+  const auto j = nlohmann::json::parse(text, nullptr, false);
+  if (!j.is_object() || !j.contains("owner") || !j["owner"].is_string() || !j.contains("expires_unix_s") ||
+      !j["expires_unix_s"].is_number())
+    return false;
+  out->owner = j["owner"].get<std::string>();
+  out->expires_unix_s = j["expires_unix_s"].get<double>();
+  return true;
+}
+
+bool readText(const std::string& path, std::string* text) {
+  std::ifstream in(path);
+  if (!in) return false;
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  *text = ss.str();
+  return true;
+}
+
+// Writes text to fd completely and flushes it to the disk.
+bool writeAll(int fd, const std::string& text) {
+  size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) return false;
+    done += static_cast<size_t>(n);
+  }
+  return ::fsync(fd) == 0;
+}
+
+}  // namespace
+
+LeaseStore::LeaseStore(std::string dir, std::string owner, double lease_s)
+    : dir_(std::move(dir)), owner_(std::move(owner)), lease_s_(lease_s) {}
+
+double LeaseStore::nowUnixS() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+std::string LeaseStore::path(const std::string& session) const { return dir_ + "/session-" + session + ".lease"; }
+
+bool LeaseStore::read(const std::string& session, LeaseInfo* out) const {
+  std::string text;
+  return readText(path(session), &text) && parseLease(text, out);
+}
+
+bool LeaseStore::createExclusive(const std::string& session, double expires, std::string* why) {
+  const std::string p = path(session);
+  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  if (fd < 0) {
+    if (why && errno != EEXIST) *why = p + ": " + std::strerror(errno);
+    return false;
+  }
+  const bool ok = writeAll(fd, leaseLine(owner_, expires));
+  ::close(fd);
+  if (!ok) {
+    ::unlink(p.c_str());
+    if (why) *why = p + ": write failed";
+    return false;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  held_[session] = expires;
+  return true;
+}
+
+LeaseStore::Acquire LeaseStore::acquire(const std::string& session, LeaseInfo* holder, std::string* why) {
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    const double expires = nowUnixS() + lease_s_;
+    std::string err;
+    if (createExclusive(session, expires, &err)) return Acquire::kTaken;
+    if (!err.empty()) {
+      if (why) *why = err;
+      return Acquire::kError;
+    }
+    // The file exists: ours, live, or expired.
+    LeaseInfo cur;
+    std::string text;
+    if (!readText(path(session), &text)) continue;  // removed meanwhile: try to create again
+    const bool parsed = parseLease(text, &cur);
+    if (parsed && cur.owner == owner_) return renew(session, why) ? Acquire::kTaken : Acquire::kError;
+    if (parsed && cur.expires_unix_s > nowUnixS()) {
+      if (holder) *holder = cur;
+      return Acquire::kHeld;
+    }
+    // Expired (or torn by a crash mid-write): rename it away. Only one server's rename of this
+    // file succeeds; the winner checks that it renamed the lease it judged expired, and puts back
+    // a lease that someone else renewed or created in between.
+    const std::string stale = path(session) + ".stale." + owner_;
+    if (::rename(path(session).c_str(), stale.c_str()) != 0) continue;
+    std::string moved;
+    const bool same = readText(stale, &moved) && moved == text;
+    if (!same) {
+      if (::link(stale.c_str(), path(session).c_str()) != 0 && errno != EEXIST && why)
+        *why = path(session) + ": could not restore a lease taken meanwhile: " + std::strerror(errno);
+      ::unlink(stale.c_str());
+      LeaseInfo other;
+      if (holder && parseLease(moved, &other)) *holder = other;
+      return Acquire::kHeld;
+    }
+    ::unlink(stale.c_str());
+  }
+  if (holder) read(session, holder);
+  return Acquire::kHeld;
+}
+
+bool LeaseStore::renew(const std::string& session, std::string* why) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = held_.find(session);
+    // Past our own expiry another server may already have taken it: never write again.
+    if (it != held_.end() && it->second <= nowUnixS()) {
+      held_.erase(it);
+      if (why) *why = "lease of " + session + " expired before it was renewed";
+      return false;
+    }
+  }
+  LeaseInfo cur;
+  if (!read(session, &cur) || cur.owner != owner_) {
+    std::lock_guard<std::mutex> lock(mu_);
+    held_.erase(session);
+    if (why) *why = "lease of " + session + " is no longer this server's";
+    return false;
+  }
+  const double expires = nowUnixS() + lease_s_;
+  const std::string tmp = path(session) + ".tmp." + owner_;
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
+  if (fd < 0 || !writeAll(fd, leaseLine(owner_, expires))) {
+    if (fd >= 0) ::close(fd);
+    ::unlink(tmp.c_str());
+    if (why) *why = tmp + ": " + std::strerror(errno);
+    return true;  // still ours until the old expiry; the next renewal tries again
+  }
+  ::close(fd);
+  if (::rename(tmp.c_str(), path(session).c_str()) != 0) {
+    ::unlink(tmp.c_str());
+    if (why) *why = path(session) + ": " + std::strerror(errno);
+    return true;
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  held_[session] = expires;
+  return true;
+}
+
+void LeaseStore::release(const std::string& session) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (!held_.erase(session)) return;
+  }
+  LeaseInfo cur;
+  if (read(session, &cur) && cur.owner == owner_) ::unlink(path(session).c_str());
+}
+
+bool LeaseStore::valid(const std::string& session) const {
+  std::lock_guard<std::mutex> lock(mu_);
+  auto it = held_.find(session);
+  return it != held_.end() && it->second > nowUnixS();
+}
+
+std::map<std::string, double> LeaseStore::held() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return held_;
+}
+
+}  // namespace faep::server
