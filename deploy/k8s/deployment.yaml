@@ -65,8 +65,8 @@ spec:
               protocol: TCP
           resources:
             requests:
-              cpu: "2"
-              memory: 2Gi
+              cpu: "1"       # 8 sessions x 0.118 CPU s per flight s (bench/results/2026-12-17-sessions-per-core)
+              memory: 1Gi    # 13 MB + 8 x ~44 MB office-sized sessions, with room
             limits:
               memory: 8Gi
           startupProbe:
