@@ -33,6 +33,8 @@ struct ServeArgs {
   size_t max_outgoing_bytes = 64u << 20;
   std::string state_dir;
   double snapshot_interval_s = 1.0;
+  double lease_s = 3.0;
+  std::string advertise;
   std::string config;
   std::string log_level = "info";
   std::string log_format = "text";
@@ -109,6 +111,13 @@ void runServe(const ServeArgs& args) {
   o.max_outgoing_bytes = args.max_outgoing_bytes;
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
+  o.lease_s = args.lease_s;
+  if (!args.advertise.empty()) {
+    std::string host;
+    uint16_t port = 0;
+    parseAddress("--advertise", args.advertise, 1, &host, &port);
+    o.advertise = args.advertise;
+  }
   o.server_version = FAEP_VERSION;
   o.log_level = args.log_level;
   o.log_format = args.log_format;
@@ -190,6 +199,12 @@ void setupServe(CLI::App& app) {
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
       ->capture_default_str()
       ->check(numberIn(0, 86400, true));
+  sub->add_option("--lease-s", args->lease_s,
+                  "Servers sharing --state-dir: a session's lease lasts this long unrenewed (0: no leases, one server)")
+      ->capture_default_str()
+      ->check(numberIn(0, 3600));
+  sub->add_option("--advertise", args->advertise,
+                  "HOST:PORT told to clients in the shutdown notification: where to reconnect (the fleet's address)");
   sub->add_option("--log-level", args->log_level,
                   "Event log on stderr: error, warn, info (one line per connection/session event), debug (+ per message)")
       ->capture_default_str()

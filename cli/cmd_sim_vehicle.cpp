@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <map>
 #include <thread>
 
@@ -58,14 +59,29 @@ void runSimVehicle(const SimVehicleArgs& args) {
     for (const auto& n : known) names += (names.empty() ? "" : ", ") + n;
     throw CommandError("--planner '" + args.planner + "': unknown planner; known: " + names);
   }
-  std::string host, why;
-  uint16_t port = 0;
-  parseAddress("--connect", args.connect, 1, &host, &port);
+  // --connect A[,B...]: a fleet's servers; the first that answers takes the session, and after a
+  // lost connection the vehicle resumes it on whichever answers (cycling through the list).
+  std::vector<std::pair<std::string, uint16_t>> servers;
+  for (size_t from = 0; from <= args.connect.size();) {
+    const size_t comma = std::min(args.connect.find(',', from), args.connect.size());
+    std::string host;
+    uint16_t port = 0;
+    parseAddress("--connect", args.connect.substr(from, comma - from), 1, &host, &port);
+    servers.emplace_back(host, port);
+    from = comma + 1;
+  }
+  std::string why;
   const sim::Scene scene = loadSceneOrThrow(args.scene, config, args.seed);
 
   // From here on a failure is the server's or the connection's (exit 1), not the command line's.
   client::Client cl;
-  if (!cl.connect(host, port, &why, args.token)) throw CommandError(why, kExitFailure);
+  size_t server_index = 0;
+  for (;; ++server_index) {
+    if (server_index == servers.size()) throw CommandError(why, kExitFailure);
+    std::string w;
+    if (cl.connect(servers[server_index].first, servers[server_index].second, &w, args.token)) break;
+    why += (why.empty() ? "" : "; ") + w;
+  }
 
   json create = {{"config", proto::configToJson(config)},
                  {"planner", args.planner},
@@ -158,13 +174,30 @@ void runSimVehicle(const SimVehicleArgs& args) {
   // Crash-safe servers (--state-dir): after a lost connection, connect again and take the session
   // over; the frame in flight is sent again.
   int reconnects = 0;
+  json failovers = json::array();  // per reconnect: where, wall time lost, frames and flight lost
   auto reconnect = [&](const std::string& lost) {
     if (!(args.reconnect_s > 0)) throw CommandError(lost, kExitFailure);
     std::fprintf(stderr, "sim-vehicle: connection lost (%s); reconnecting to %s\n", lost.c_str(), args.connect.c_str());
     client::ResumedSession res;
     std::string w;
-    if (!cl.reconnectAndResume(host, port, args.token, sid, args.reconnect_s, &res, &w)) throw CommandError(w, kExitFailure);
+    const auto lost_at = std::chrono::steady_clock::now();
+    const auto deadline = lost_at + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(args.reconnect_s));
+    for (;;) {
+      server_index = (server_index + (servers.size() > 1 ? 1 : 0)) % servers.size();
+      const auto& [h, p] = servers[server_index];
+      if (cl.reconnectAndResume(h, p, args.token, sid, 0.0, &res, &w)) break;
+      if (std::chrono::steady_clock::now() >= deadline)
+        throw CommandError("could not resume " + sid + " within " + std::to_string(args.reconnect_s) + " s: " + w,
+                           kExitFailure);
+      std::this_thread::sleep_for(std::chrono::milliseconds(servers.size() > 1 ? 50 : 200));
+    }
     ++reconnects;
+    failovers.push_back({{"server", servers[server_index].first + ":" + std::to_string(servers[server_index].second)},
+                         {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - lost_at).count()},
+                         {"frames_lost", report.frames_integrated - res.frames},
+                         {"flight_s_lost", vehicle.state().t_s - res.last_stamp_s},
+                         {"at_flight_s", vehicle.state().t_s}});
     std::fprintf(stderr,
                  "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
                  "frames up to %.2f s (lost: %d frames, %.2f s of simulated flight)\n",
@@ -266,6 +299,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   cl.callOk("session.close", {{"session", sid}}, nullptr, &why);
   cl.close();
   writeRunFiles(args.out, report, mirror, proto::configToJson(config).dump());
+  if (reconnects > 0) std::ofstream(args.out + "/reconnects.json") << failovers.dump(2) << "\n";
   std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions, %d reconnects; report: %s/report.json\n",
               scene.name.c_str(), args.connect.c_str(), report.termination.c_str(), report.exploration_time_s,
               report.flight_distance_m, report.coverage_ratio, report.collisions, reconnects, args.out.c_str());
@@ -274,7 +308,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
 void setupSimVehicle(CLI::App& app) {
   auto args = std::make_shared<SimVehicleArgs>();
   auto* sub = app.add_subcommand("sim-vehicle", "Fly the simulated vehicle through a faep/1 server and write its report");
-  sub->add_option("--connect", args->connect, "Server HOST:PORT")->capture_default_str();
+  sub->add_option("--connect", args->connect, "Server HOST:PORT, or HOST:PORT,HOST:PORT,... of servers sharing a state dir (the next one is tried after a lost connection)")->capture_default_str();
   sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene path")->capture_default_str();
   sub->add_option("--planner", args->planner, "Planner of the remote session")->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the procedural scene")

@@ -102,7 +102,9 @@ void Connection::closeFromServer() {
   auto self = shared_from_this();
   asio::post(strand_, [self] {
     self->close_reason_ = "server stopping";
-    self->enqueue(Outgoing::plain(frame({{"method", "shutdown"}, {"params", {{"reason", "server stopping"}}}}, "")));
+    proto::json params = {{"reason", "server stopping"}};
+    if (!self->server().options.advertise.empty()) params["reconnect"] = self->server().options.advertise;  // fleet
+    self->enqueue(Outgoing::plain(frame({{"method", "shutdown"}, {"params", params}}, "")));
     self->close_after_write_ = true;
     if (!self->writing_) self->close();
   });

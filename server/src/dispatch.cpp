@@ -55,6 +55,15 @@ void onCreate(Connection& c, const Request& req) {
     s->id = "s" + std::to_string(c.server().next_session++);
     c.server().sessions[s->id] = s;
   }
+  if (c.server().leases) {  // fleet: the new session is this server's (fleet.cpp)
+    std::string why;
+    if (c.server().leases->acquire(s->id, nullptr, &why) != LeaseStore::Acquire::kTaken) {
+      std::lock_guard<std::mutex> lock(c.server().mu);
+      c.server().sessions.erase(s->id);
+      proto::fail(ErrorClass::kInternalError, "session.create: no lease for " + s->id + " in the state store: " + why);
+    }
+    s->leases = c.server().leases;
+  }
   s->owner = c.weak_from_this();
   if (!c.server().options.state_dir.empty()) {
     s->snapshot_path = service::snapshotPath(c.server().options.state_dir, s->id);
@@ -81,7 +90,9 @@ void onResume(Connection& c, const Request& req) {
   const bool has_id = req.has_id;
   const std::string sid = proto::getString(req.params, "params", "session");
   std::shared_ptr<Session> s;
-  {
+  bool attached = false;
+  if (c.server().leases) s = c.server().claimForResume(sid, &attached);  // fleet.cpp
+  if (!attached) {
     std::lock_guard<std::mutex> lock(c.server().mu);
     auto it = c.server().sessions.find(sid);
     if (it != c.server().sessions.end()) s = it->second;

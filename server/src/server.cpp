@@ -54,7 +54,9 @@ void Server::Impl::closeSession(const std::string& id, const std::string& reason
     s = it->second;
     sessions.erase(it);
   }
+  if (leases) claimForClose(*s);  // fleet.cpp
   s->shutdown();
+  if (leases) leases->release(id);
   proto::json f = sessionFigures(*s);  // the worker has stopped: its fields are quiet
   f["reason"] = reason;
   f["state"] = s->finished ? "finished" : s->exploring ? "exploring" : "idle";
@@ -63,12 +65,15 @@ void Server::Impl::closeSession(const std::string& id, const std::string& reason
 }
 
 void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
-  std::lock_guard<std::mutex> lock(mu);
-  if (!sessions.count(s->id)) return;
-  s->detached = true;
-  s->detached_since = std::chrono::steady_clock::now();
-  s->owner.reset();
-  log.log(LogLevel::kInfo, "session.detached", {{"session", s->id}, {"reason", "connection gone; kept for session.resume"}});
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (!sessions.count(s->id)) return;
+    s->detached = true;
+    s->detached_since = std::chrono::steady_clock::now();
+    s->owner.reset();
+    log.log(LogLevel::kInfo, "session.detached", {{"session", s->id}, {"reason", "connection gone; kept for session.resume"}});
+  }
+  if (leases) parkSession(s);  // fleet.cpp: any server may resume it now
 }
 
 void Server::Impl::tick() {
@@ -100,8 +105,12 @@ Server::~Server() {
     impl_->sessions.clear();
     impl_->connections.clear();
   }
-  // A graceful end keeps crash-safe sessions: each worker writes its last snapshot.
+  // A graceful end keeps crash-safe sessions: each worker writes its last snapshot, then (fleet)
+  // its lease is released so that another server resumes it at once.
   for (auto& s : left) s->shutdown(/*final_snapshot=*/true);
+  if (impl_->leases)
+    for (auto& s : left) impl_->leases->release(s->id);
+  impl_->stopFleet();
 }
 
 int Server::restoredSessions() const { return impl_->restored; }
@@ -120,6 +129,7 @@ bool Server::start(std::string* why) {
     impl_->acceptor.bind(ep);
     impl_->acceptor.listen();
     if (!impl_->options.record_dir.empty()) std::filesystem::create_directories(impl_->options.record_dir);
+    impl_->startFleet();
     if (!impl_->options.state_dir.empty() && !impl_->restoreSnapshots(why)) return false;
   } catch (const std::exception& e) {
     if (why) *why = "cannot listen on " + impl_->options.host + ":" + std::to_string(impl_->options.port) + ": " + e.what();

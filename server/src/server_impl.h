@@ -5,12 +5,15 @@
 #include <atomic>
 #include <boost/asio.hpp>
 #include <chrono>
+#include <condition_variable>
+#include <thread>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <set>
 #include <string>
 
+#include "faep/server/lease.h"
 #include "faep/server/server.h"
 #include "log.h"
 
@@ -46,6 +49,30 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
   bool restoreSnapshots(std::string* why);
+  // Fleet (fleet.cpp): servers sharing state_dir, each session planned by its lease holder only.
+  // Null leases: off (no state_dir, or lease_s 0).
+  std::shared_ptr<LeaseStore> leases;
+  std::thread keeper;  // renews the leases every lease_s / 4; a lost one closes its session
+  std::mutex keeper_mu;
+  std::condition_variable keeper_cv;
+  bool keeper_stop = false;
+  void startFleet();
+  void stopFleet();
+  void keeperLoop();
+  void collectOrphans();
+  // Detached: write the final snapshot on the session's worker and release the lease.
+  void parkSession(const std::shared_ptr<Session>& s);
+  // Start-up restore: take the lease of a snapshot's session (false: another server has it);
+  // a restored session is parked at once.
+  bool claimForRestore(const std::string& id, const std::string& file);
+  void parkRestored(Session& s);
+  // session.close / expiry: a parked copy removes its file only if it gets the lease.
+  void claimForClose(Session& s);
+  // session.resume: the session attached for the caller (attached = true), or a live connection's
+  // session (attached = false: the caller refuses), or throws (held by another server, not found).
+  std::shared_ptr<Session> claimForResume(const std::string& sid, bool* attached);
+  // A stale parked copy: out of the table, stopped, its files untouched.
+  void dropCopy(const std::shared_ptr<Session>& s);
   // session.finished / session.closed figures of s (its worker or planner thread, or s quiet).
   static proto::json sessionFigures(const Session& s);
 

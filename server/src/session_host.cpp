@@ -104,7 +104,7 @@ void Session::loop() {
         const bool keep = final_snapshot_;
         lock.unlock();
         if (keep) snapshotNow(*this);
-        else if (!snapshot_path.empty()) std::remove(snapshot_path.c_str());
+        else if (!snapshot_path.empty() && !keep_files) std::remove(snapshot_path.c_str());
         return;
       }
       if (!tasks_.empty()) {

@@ -17,6 +17,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <filesystem>
 #include <functional>
 #include <memory>
 #include <mutex>
@@ -25,6 +26,7 @@
 
 #include "faep/service/live_ingest.h"
 #include "faep/service/planning_session.h"
+#include "faep/server/lease.h"
 #include "recorder.h"
 
 namespace faep::server {
@@ -56,6 +58,16 @@ class Session {
   // vanished); since when.
   bool detached = false;
   std::chrono::steady_clock::time_point detached_since;
+  // Fleet (faep/server/lease.h; null: no leases). A snapshot is written only while the lease is
+  // valid. parked: detached, final snapshot written and lease released; parked_mtime/size say how
+  // this copy left the file, so a resume here reuses the copy only if nobody wrote it since.
+  // keep_files: another server owns the session now: this copy never writes or removes its files.
+  std::shared_ptr<LeaseStore> leases;
+  std::mutex park_mu;  // held while parking, and by a resume that takes a detached session
+  std::atomic<bool> parked{false};
+  std::atomic<bool> keep_files{false};
+  std::filesystem::file_time_type parked_mtime{};
+  uintmax_t parked_size = 0;
 
   // Worker-thread state. In live mode the planner thread uses it too: then every access is under
   // shared_mu (in lockstep only the worker touches it).

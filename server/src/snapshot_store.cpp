@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 
 #include "faep/proto/messages.h"
 #include "faep/service/snapshot.h"
@@ -14,7 +15,8 @@
 namespace faep::server {
 
 void snapshotNow(Session& s) {
-  if (s.snapshot_path.empty() || !s.planning) return;
+  if (s.snapshot_path.empty() || !s.planning || s.keep_files) return;
+  if (s.leases && !s.leases->valid(s.id)) return;  // not ours (any more): never overwrite the owner's
   s.dirty = false;  // before reading: a change made meanwhile (live planner thread) marks it again
   service::SessionSnapshot snap;
   {
@@ -48,9 +50,6 @@ void snapshotIfDue(Session& s) {
     snapshotNow(s);
 }
 
-namespace {
-
-// A session rebuilt from a snapshot, detached, with its threads not yet started (throws with why).
 std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOptions& options) {
   service::SessionSnapshot snap;
   std::string map_blob, err;
@@ -86,8 +85,6 @@ std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOpt
   return s;
 }
 
-}  // namespace
-
 bool Server::Impl::restoreSnapshots(std::string* why) {
   std::vector<std::string> files;
   std::string err;
@@ -96,6 +93,9 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
     return false;
   }
   for (const auto& f : files) {
+    // Fleet: only a snapshot whose lease this server gets (session-<id>.snap names the session).
+    const std::string name = std::filesystem::path(f).filename().string();
+    if (leases && name.size() > 13 && !claimForRestore(name.substr(8, name.size() - 13), f)) continue;
     try {
       auto s = restoreSession(f, options);
       const std::string& id = s->id;
@@ -104,6 +104,8 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
         next_session = std::max(next_session, n + 1);
       }
       sessions[id] = s;
+      s->leases = leases;
+      if (leases) parkRestored(*s);
       s->startWorker();
       if (s->ingest) s->startPlanner();
       ++restored;

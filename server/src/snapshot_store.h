@@ -2,6 +2,7 @@
 // --state-dir (Server::Impl::restoreSnapshots is here too). Not here: the file format (service), sockets.
 #pragma once
 
+#include "faep/server/server.h"
 #include "session_host.h"
 
 namespace faep::server {
@@ -12,5 +13,7 @@ namespace faep::server {
 void snapshotNow(Session& s);
 // Worker thread: snapshotNow when the session changed and the snapshot interval has passed.
 void snapshotIfDue(Session& s);
+// A session rebuilt from the snapshot file, detached, its threads not started (throws with why).
+std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOptions& options);
 
 }  // namespace faep::server

@@ -45,6 +45,14 @@ struct ServerOptions {
   // sessions detached (not closed); detached sessions expire after idle_timeout_s.
   std::string state_dir;
   double snapshot_interval_s = 1.0;
+  // Several servers may share state_dir (a fleet, deploy/k8s): a session is planned only by the
+  // server holding its lease (faep/server/lease.h), which lasts lease_s without renewal. A
+  // detached session is parked in the store (final snapshot, lease released) and any server's
+  // session.resume takes it over. 0: no leases (one server per state_dir).
+  double lease_s = 3.0;
+  // Told to clients in the `shutdown` notification of a graceful stop (`reconnect`, HOST:PORT):
+  // where to reconnect and resume, e.g. the fleet's Service address. Empty: not told.
+  std::string advertise;
   std::string server_version = "0.1.0";
   // Event log on stderr (server/src/log.h): "error" | "warn" | "info" | "debug" (per-message lines),
   // format "text" | "json" (JSON lines).
