@@ -96,6 +96,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   json created;
   if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why, kExitFailure);
   const std::string sid = created["session"];
+  const std::string secret = created.value("secret", "");  // for session.resume after a lost connection
   if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why, kExitFailure);
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
@@ -186,7 +187,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     for (;;) {
       server_index = (server_index + (servers.size() > 1 ? 1 : 0)) % servers.size();
       const auto& [h, p] = servers[server_index];
-      if (cl.reconnectAndResume(h, p, args.token, sid, 0.0, &res, &w)) break;
+      if (cl.reconnectAndResume(h, p, args.token, sid, secret, 0.0, &res, &w)) break;
       if (std::chrono::steady_clock::now() >= deadline)
         throw CommandError("could not resume " + sid + " within " + std::to_string(args.reconnect_s) + " s: " + w,
                            kExitFailure);

@@ -110,7 +110,7 @@ void Server::Impl::collectOrphans() {
     uintmax_t size = 0;
     if (!fileStamp(f, &mtime, &size)) continue;
     if (std::chrono::duration<double>(now - mtime).count() <= options.idle_timeout_s) continue;
-    if (leases->acquire(id, nullptr, nullptr) != LeaseStore::Acquire::kTaken) continue;
+    if (leases->acquire(id, "", nullptr, nullptr) != LeaseStore::Acquire::kTaken) continue;
     std::error_code ec;
     fs::remove(f, ec);
     leases->release(id);
@@ -134,10 +134,10 @@ void Server::Impl::parkSession(const std::shared_ptr<Session>& s) {
   });
 }
 
-bool Server::Impl::claimForRestore(const std::string& id, const std::string& file) {
+bool Server::Impl::claimForRestore(const Session& s, const std::string& file) {
   LeaseInfo holder;
   std::string why;
-  const auto r = leases->acquire(id, &holder, &why);
+  const auto r = leases->acquire(s.id, s.secret, &holder, &why);
   if (r == LeaseStore::Acquire::kTaken) return true;
   log.log(LogLevel::kInfo, "snapshot.leased",
           {{"file", file}, {"holder", holder.owner}, {"reason", r == LeaseStore::Acquire::kHeld ? "held by another server" : why}});
@@ -153,7 +153,7 @@ void Server::Impl::parkRestored(Session& s) {
 void Server::Impl::claimForClose(Session& s) {
   if (s.keep_files || leases->valid(s.id)) return;
   // A parked copy: its file may be another server's by now; remove it only with the lease.
-  if (leases->acquire(s.id, nullptr, nullptr) != LeaseStore::Acquire::kTaken) s.keep_files = true;
+  if (leases->acquire(s.id, s.secret, nullptr, nullptr) != LeaseStore::Acquire::kTaken) s.keep_files = true;
 }
 
 void Server::Impl::dropCopy(const std::shared_ptr<Session>& s) {
@@ -166,13 +166,20 @@ void Server::Impl::dropCopy(const std::shared_ptr<Session>& s) {
   s->shutdown();
 }
 
-std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, bool* attached) {
+std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, const std::string& secret,
+                                                      bool* attached) {
   *attached = false;
+  const auto not_found = [&] {
+    proto::fail(ErrorClass::kSessionNotFound,
+                "params.session, params.secret: no session of yours with this id and secret on this server",
+                {{"field", "params.session"}});
+  };
+  if (secret.empty()) not_found();
   std::shared_ptr<Session> existing;
   {
     std::lock_guard<std::mutex> lock(mu);
     auto it = sessions.find(sid);
-    if (it != sessions.end()) existing = it->second;
+    if (it != sessions.end() && constantTimeEquals(secret, it->second->secret)) existing = it->second;
   }
   if (existing) {
     std::unique_lock<std::mutex> park(existing->park_mu);
@@ -186,11 +193,12 @@ std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, bo
   }
   LeaseInfo holder;
   std::string why;
-  const auto r = leases->acquire(sid, &holder, &why);
+  const auto r = leases->acquire(sid, secret, &holder, &why);
   if (r == LeaseStore::Acquire::kError)
     proto::fail(ErrorClass::kInternalError, "session.resume: the state store refused: " + why);
   if (r == LeaseStore::Acquire::kHeld) {
     if (existing) dropCopy(existing);  // another server took it over: this copy is stale
+    if (!constantTimeEquals(secret, holder.secret)) not_found();
     const double retry = std::max(0.0, holder.expires_unix_s - LeaseStore::nowUnixS());
     proto::fail(ErrorClass::kWrongState,
                 "params.session: '" + sid + "' is planned by another server (its lease runs " + std::to_string(retry) +
@@ -216,8 +224,7 @@ std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, bo
   std::error_code ec;
   if (!fs::exists(file, ec)) {
     leases->release(sid);
-    proto::fail(ErrorClass::kSessionNotFound, "params.session: no session '" + sid + "' on this server",
-                {{"field", "params.session"}});
+    not_found();
   }
   std::shared_ptr<Session> s;
   try {
@@ -228,6 +235,10 @@ std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, bo
   } catch (const std::exception& e) {
     leases->release(sid);
     proto::fail(ErrorClass::kInternalError, "session.resume: snapshot of '" + sid + "' unreadable: " + e.what());
+  }
+  if (s->secret.empty() || !constantTimeEquals(secret, s->secret)) {
+    leases->release(sid);
+    not_found();
   }
   s->leases = leases;
   {
@@ -242,6 +253,7 @@ std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, bo
     sessions[sid] = s;
   }
   *attached = true;
+  watchFailures(s);
   s->startWorker();
   if (s->ingest) s->startPlanner();
   log.log(LogLevel::kInfo, "session.adopted", {{"session", sid}, {"frames", s->frames.load()}, {"file", file}});

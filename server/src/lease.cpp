@@ -16,8 +16,8 @@ namespace faep::server {
 
 namespace {
 
-std::string leaseLine(const std::string& owner, double expires) {
-  return nlohmann::json{{"owner", owner}, {"expires_unix_s", expires}}.dump() + "\n";
+std::string leaseLine(const std::string& owner, double expires, const std::string& secret) {
+  return nlohmann::json{{"owner", owner}, {"expires_unix_s", expires}, {"secret", secret}}.dump() + "\n";
 }
 
 bool parseLease(const std::string& text, LeaseInfo* out) {
@@ -27,6 +27,7 @@ bool parseLease(const std::string& text, LeaseInfo* out) {
     return false;
   out->owner = j["owner"].get<std::string>();
   out->expires_unix_s = j["expires_unix_s"].get<double>();
+  out->secret = j.contains("secret") && j["secret"].is_string() ? j["secret"].get<std::string>() : "";
   return true;
 }
 
@@ -67,14 +68,15 @@ bool LeaseStore::read(const std::string& session, LeaseInfo* out) const {
   return readText(path(session), &text) && parseLease(text, out);
 }
 
-bool LeaseStore::createExclusive(const std::string& session, double expires, std::string* why) {
+bool LeaseStore::createExclusive(const std::string& session, const std::string& secret, double expires,
+                                 std::string* why) {
   const std::string p = path(session);
   const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
   if (fd < 0) {
     if (why && errno != EEXIST) *why = p + ": " + std::strerror(errno);
     return false;
   }
-  const bool ok = writeAll(fd, leaseLine(owner_, expires));
+  const bool ok = writeAll(fd, leaseLine(owner_, expires, secret));
   ::close(fd);
   if (!ok) {
     ::unlink(p.c_str());
@@ -82,15 +84,16 @@ bool LeaseStore::createExclusive(const std::string& session, double expires, std
     return false;
   }
   std::lock_guard<std::mutex> lock(mu_);
-  held_[session] = expires;
+  held_[session] = {expires, secret};
   return true;
 }
 
-LeaseStore::Acquire LeaseStore::acquire(const std::string& session, LeaseInfo* holder, std::string* why) {
+LeaseStore::Acquire LeaseStore::acquire(const std::string& session, const std::string& secret, LeaseInfo* holder,
+                                        std::string* why) {
   for (int attempt = 0; attempt < 3; ++attempt) {
     const double expires = nowUnixS() + lease_s_;
     std::string err;
-    if (createExclusive(session, expires, &err)) return Acquire::kTaken;
+    if (createExclusive(session, secret, expires, &err)) return Acquire::kTaken;
     if (!err.empty()) {
       if (why) *why = err;
       return Acquire::kError;
@@ -100,7 +103,13 @@ LeaseStore::Acquire LeaseStore::acquire(const std::string& session, LeaseInfo* h
     std::string text;
     if (!readText(path(session), &text)) continue;  // removed meanwhile: try to create again
     const bool parsed = parseLease(text, &cur);
-    if (parsed && cur.owner == owner_) return renew(session, why) ? Acquire::kTaken : Acquire::kError;
+    if (parsed && cur.owner == owner_) {
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        held_[session] = {cur.expires_unix_s, secret};
+      }
+      return renew(session, why) ? Acquire::kTaken : Acquire::kError;
+    }
     if (parsed && cur.expires_unix_s > nowUnixS()) {
       if (holder) *holder = cur;
       return Acquire::kHeld;
@@ -131,7 +140,7 @@ bool LeaseStore::renew(const std::string& session, std::string* why) {
     std::lock_guard<std::mutex> lock(mu_);
     auto it = held_.find(session);
     // Past our own expiry another server may already have taken it: never write again.
-    if (it != held_.end() && it->second <= nowUnixS()) {
+    if (it != held_.end() && it->second.expires <= nowUnixS()) {
       held_.erase(it);
       if (why) *why = "lease of " + session + " expired before it was renewed";
       return false;
@@ -145,9 +154,15 @@ bool LeaseStore::renew(const std::string& session, std::string* why) {
     return false;
   }
   const double expires = nowUnixS() + lease_s_;
+  std::string secret = cur.secret;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = held_.find(session);
+    if (it != held_.end()) secret = it->second.secret;
+  }
   const std::string tmp = path(session) + ".tmp." + owner_;
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
-  if (fd < 0 || !writeAll(fd, leaseLine(owner_, expires))) {
+  if (fd < 0 || !writeAll(fd, leaseLine(owner_, expires, secret))) {
     if (fd >= 0) ::close(fd);
     ::unlink(tmp.c_str());
     if (why) *why = tmp + ": " + std::strerror(errno);
@@ -160,7 +175,7 @@ bool LeaseStore::renew(const std::string& session, std::string* why) {
     return true;
   }
   std::lock_guard<std::mutex> lock(mu_);
-  held_[session] = expires;
+  held_[session] = {expires, secret};
   return true;
 }
 
@@ -176,12 +191,14 @@ void LeaseStore::release(const std::string& session) {
 bool LeaseStore::valid(const std::string& session) const {
   std::lock_guard<std::mutex> lock(mu_);
   auto it = held_.find(session);
-  return it != held_.end() && it->second > nowUnixS();
+  return it != held_.end() && it->second.expires > nowUnixS();
 }
 
 std::map<std::string, double> LeaseStore::held() const {
   std::lock_guard<std::mutex> lock(mu_);
-  return held_;
+  std::map<std::string, double> out;
+  for (const auto& [id, h] : held_) out[id] = h.expires;
+  return out;
 }
 
 }  // namespace faep::server

@@ -31,7 +31,6 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::mutex mu;
   std::map<std::string, std::shared_ptr<Session>> sessions;
   std::set<std::shared_ptr<Connection>> connections;
-  uint64_t next_session = 1;
   std::atomic<uint64_t> next_connection{1};
   // Error replies by class over the closed connections (under mu), for the server.stopped line.
   std::map<std::string, uint64_t> error_counts;
@@ -45,6 +44,10 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   // reason: why, for the session.closed log line.
   void closeSession(const std::string& id, const std::string& reason);
   void detachSession(const std::shared_ptr<Session>& s);
+  // s's worker or planner thread threw (what) and s stopped: drop it and tell its owner
+  // (`internal_error` naming the session). Sets s->on_failure to call this.
+  void watchFailures(const std::shared_ptr<Session>& s);
+  void failSession(const std::shared_ptr<Session>& s, const std::string& what);
   // Once a second: detached sessions older than idle_timeout_s are closed.
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
@@ -64,13 +67,14 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   void parkSession(const std::shared_ptr<Session>& s);
   // Start-up restore: take the lease of a snapshot's session (false: another server has it);
   // a restored session is parked at once.
-  bool claimForRestore(const std::string& id, const std::string& file);
+  bool claimForRestore(const Session& s, const std::string& file);
   void parkRestored(Session& s);
   // session.close / expiry: a parked copy removes its file only if it gets the lease.
   void claimForClose(Session& s);
   // session.resume: the session attached for the caller (attached = true), or a live connection's
   // session (attached = false: the caller refuses), or throws (held by another server, not found).
-  std::shared_ptr<Session> claimForResume(const std::string& sid, bool* attached);
+  // Only a client with the session's secret learns that it exists.
+  std::shared_ptr<Session> claimForResume(const std::string& sid, const std::string& secret, bool* attached);
   // A stale parked copy: out of the table, stopped, its files untouched.
   void dropCopy(const std::shared_ptr<Session>& s);
   // session.finished / session.closed figures of s (its worker or planner thread, or s quiet).

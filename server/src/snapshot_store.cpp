@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <filesystem>
 
 #include "faep/proto/messages.h"
 #include "faep/service/snapshot.h"
@@ -27,6 +26,7 @@ void snapshotNow(Session& s) {
       snap.policy.frames = s.ingest->frames();
     }
     snap.session = s.id;
+    snap.secret = s.secret;
     snap.create_params_json = s.create_params_json;
     snap.exploring = s.exploring;
     snap.finished = s.finished;
@@ -57,6 +57,7 @@ std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOpt
   proto::json config_json;
   auto s = buildSession(proto::json::parse(snap.create_params_json), options, &config_json);
   s->id = snap.session;
+  s->secret = snap.secret;
   s->exploring = snap.exploring;
   s->exploring_flag = s->exploring;
   s->finished = snap.finished;
@@ -93,19 +94,14 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
     return false;
   }
   for (const auto& f : files) {
-    // Fleet: only a snapshot whose lease this server gets (session-<id>.snap names the session).
-    const std::string name = std::filesystem::path(f).filename().string();
-    if (leases && name.size() > 13 && !claimForRestore(name.substr(8, name.size() - 13), f)) continue;
     try {
       auto s = restoreSession(f, options);
       const std::string& id = s->id;
-      if (id.size() > 1 && id[0] == 's') {
-        const uint64_t n = std::strtoull(id.c_str() + 1, nullptr, 10);
-        next_session = std::max(next_session, n + 1);
-      }
+      if (leases && !claimForRestore(*s, f)) continue;  // fleet: another server plans it
       sessions[id] = s;
       s->leases = leases;
       if (leases) parkRestored(*s);
+      watchFailures(s);
       s->startWorker();
       if (s->ingest) s->startPlanner();
       ++restored;

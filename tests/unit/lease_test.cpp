@@ -30,18 +30,19 @@ TEST_F(LeaseTest, OneOwnerUntilReleased) {
   LeaseStore a(dir_.string(), "server-a", 30.0), b(dir_.string(), "server-b", 30.0);
   LeaseInfo holder;
   std::string why;
-  EXPECT_EQ(a.acquire("s1", &holder, &why), LeaseStore::Acquire::kTaken) << why;
+  EXPECT_EQ(a.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kTaken) << why;
   EXPECT_TRUE(a.valid("s1"));
-  EXPECT_EQ(b.acquire("s1", &holder, &why), LeaseStore::Acquire::kHeld);
+  EXPECT_EQ(b.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kHeld);
   EXPECT_EQ(holder.owner, "server-a");
+  EXPECT_EQ(holder.secret, "sec");
   EXPECT_GT(holder.expires_unix_s, LeaseStore::nowUnixS() + 20);
   EXPECT_FALSE(b.renew("s1", &why));  // never b's
   // Acquiring again is a renewal for the owner.
-  EXPECT_EQ(a.acquire("s1", &holder, &why), LeaseStore::Acquire::kTaken);
+  EXPECT_EQ(a.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kTaken);
   a.release("s1");
   EXPECT_FALSE(a.valid("s1"));
   EXPECT_FALSE(std::filesystem::exists(a.path("s1")));
-  EXPECT_EQ(b.acquire("s1", &holder, &why), LeaseStore::Acquire::kTaken) << why;
+  EXPECT_EQ(b.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kTaken) << why;
   // a's release of a lease it no longer holds removes nothing.
   a.release("s1");
   EXPECT_TRUE(std::filesystem::exists(b.path("s1")));
@@ -51,12 +52,12 @@ TEST_F(LeaseTest, ExpiredLeaseIsTakenOverAndTheOldOwnerCannotRenewIt) {
   LeaseStore a(dir_.string(), "server-a", 0.2), b(dir_.string(), "server-b", 30.0);
   LeaseInfo holder;
   std::string why;
-  ASSERT_EQ(a.acquire("s1", &holder, &why), LeaseStore::Acquire::kTaken);
+  ASSERT_EQ(a.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kTaken);
   EXPECT_TRUE(a.renew("s1", &why)) << why;  // within its lease
-  EXPECT_EQ(b.acquire("s1", &holder, &why), LeaseStore::Acquire::kHeld);
+  EXPECT_EQ(b.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kHeld);
   std::this_thread::sleep_for(std::chrono::milliseconds(350));
   EXPECT_FALSE(a.valid("s1"));
-  EXPECT_EQ(b.acquire("s1", &holder, &why), LeaseStore::Acquire::kTaken) << why;
+  EXPECT_EQ(b.acquire("s1", "sec", &holder, &why), LeaseStore::Acquire::kTaken) << why;
   EXPECT_FALSE(a.renew("s1", &why));
   LeaseInfo on_disk;
   ASSERT_TRUE(b.read("s1", &on_disk));
@@ -66,7 +67,7 @@ TEST_F(LeaseTest, ExpiredLeaseIsTakenOverAndTheOldOwnerCannotRenewIt) {
 TEST_F(LeaseTest, LateRenewalIsRefusedEvenIfTheFileIsStillOurs) {
   LeaseStore a(dir_.string(), "server-a", 0.1);
   std::string why;
-  ASSERT_EQ(a.acquire("s1", nullptr, &why), LeaseStore::Acquire::kTaken);
+  ASSERT_EQ(a.acquire("s1", "sec", nullptr, &why), LeaseStore::Acquire::kTaken);
   std::this_thread::sleep_for(std::chrono::milliseconds(200));
   EXPECT_FALSE(a.renew("s1", &why));
   EXPECT_NE(why.find("expired"), std::string::npos) << why;
@@ -76,7 +77,7 @@ TEST_F(LeaseTest, TornLeaseFileCountsAsExpired) {
   LeaseStore b(dir_.string(), "server-b", 30.0);
   std::ofstream(b.path("s7")) << "{\"owner\": \"server-a\", \"expi";
   std::string why;
-  EXPECT_EQ(b.acquire("s7", nullptr, &why), LeaseStore::Acquire::kTaken) << why;
+  EXPECT_EQ(b.acquire("s7", "sec", nullptr, &why), LeaseStore::Acquire::kTaken) << why;
 }
 
 TEST_F(LeaseTest, ExactlyOneOfManyRacingServersTakesAnExpiredLease) {
@@ -84,7 +85,7 @@ TEST_F(LeaseTest, ExactlyOneOfManyRacingServersTakesAnExpiredLease) {
     const std::string sid = "r" + std::to_string(round);
     {
       LeaseStore dead(dir_.string(), "dead", 0.01);
-      ASSERT_EQ(dead.acquire(sid, nullptr, nullptr), LeaseStore::Acquire::kTaken);
+      ASSERT_EQ(dead.acquire(sid, "sec", nullptr, nullptr), LeaseStore::Acquire::kTaken);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     std::vector<std::unique_ptr<LeaseStore>> stores;
@@ -93,7 +94,7 @@ TEST_F(LeaseTest, ExactlyOneOfManyRacingServersTakesAnExpiredLease) {
     std::vector<std::thread> threads;
     for (auto& s : stores)
       threads.emplace_back([&, st = s.get()] {
-        if (st->acquire(sid, nullptr, nullptr) == LeaseStore::Acquire::kTaken) ++taken;
+        if (st->acquire(sid, "sec", nullptr, nullptr) == LeaseStore::Acquire::kTaken) ++taken;
       });
     for (auto& t : threads) t.join();
     EXPECT_EQ(taken.load(), 1) << "round " << round;

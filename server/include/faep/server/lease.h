@@ -3,7 +3,9 @@
 // plans the session and writes its snapshot; another server takes the session over only when the
 // lease was released (drain, session.close) or expired (the owner died). Not here: snapshots.
 //
-// The file is one JSON line {"owner": ID, "expires_unix_s": T}. Creation is O_CREAT|O_EXCL, a
+// The file is one JSON line {"owner": ID, "expires_unix_s": T, "secret": S} (S: the session's resume
+// secret, which its snapshot beside it holds too, so that a server can tell a client with the right
+// secret "retry, another server has it" and anyone else only "not found"; mode 0600). Creation is O_CREAT|O_EXCL, a
 // renewal is write-temp + rename by the owner, a takeover of an expired lease renames it away first
 // (only one server's rename of that file succeeds) and checks that what it renamed was the expired
 // lease it judged. (A third server creating the file in the instant a mistaken rename is undone can
@@ -22,6 +24,7 @@ namespace faep::server {
 struct LeaseInfo {
   std::string owner;
   double expires_unix_s = 0.0;
+  std::string secret;
 };
 
 class LeaseStore {
@@ -32,7 +35,7 @@ class LeaseStore {
   enum class Acquire { kTaken, kHeld, kError };
   // Takes the session's lease when it is free, expired or already ours. kHeld: another server's
   // live lease (holder gets it); kError: the file system refused (why says what).
-  Acquire acquire(const std::string& session, LeaseInfo* holder, std::string* why);
+  Acquire acquire(const std::string& session, const std::string& secret, LeaseInfo* holder, std::string* why);
   // Extends our lease; false when it is no longer ours (expired here, or another owner's file):
   // the session must then stop without writing anything. A write that failed leaves the lease as
   // it was (true, why says what failed; the next renewal tries again).
@@ -42,7 +45,7 @@ class LeaseStore {
   // Ours, and its expiry (as we last wrote it) not yet passed.
   bool valid(const std::string& session) const;
   // The sessions we hold.
-  std::map<std::string, double> held() const;
+  std::map<std::string, double> held() const;  // session -> the expiry we wrote
   // The lease as on disk (false: no file or unreadable).
   bool read(const std::string& session, LeaseInfo* out) const;
 
@@ -52,12 +55,16 @@ class LeaseStore {
   static double nowUnixS();
 
  private:
-  bool createExclusive(const std::string& session, double expires, std::string* why);
+  bool createExclusive(const std::string& session, const std::string& secret, double expires, std::string* why);
+  struct Held {
+    double expires;
+    std::string secret;
+  };
 
   std::string dir_, owner_;
   double lease_s_;
   mutable std::mutex mu_;
-  std::map<std::string, double> held_;  // session -> the expiry we wrote
+  std::map<std::string, Held> held_;
 };
 
 }  // namespace faep::server
