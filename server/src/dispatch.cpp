@@ -41,17 +41,16 @@ void onHello(Connection& c, const Request& req) {
   c.send({{"id", req.id}, {"result", {{"protocol", proto::kProtocolName}, {"version", c.server().options.server_version}}}});
 }
 
-void onCreate(Connection& c, const Request& req) {
-  const json& id = req.id;
-  const bool has_id = req.has_id;
-  json config_json;
-  auto s = buildSession(req.params, c.server().options, &config_json);
+// Registers s (built by buildSession) for c and answers; on c's strand.
+struct CreateRequest {
+  json msg, id, params;
+  bool has_id = false;
+};
+
+void registerSession(Connection& c, const std::shared_ptr<Session>& s, const CreateRequest& req, const json& config_json) {
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
-    if (static_cast<int>(c.server().sessions.size()) >= c.server().options.max_sessions)
-      proto::fail(ErrorClass::kSessionLimit,
-                  "the server already runs " + std::to_string(c.server().sessions.size()) + " sessions (--max-sessions)",
-                  {{"max_sessions", c.server().options.max_sessions}});
+    --c.server().creating;
     do s->id = randomHex128();
     while (c.server().sessions.count(s->id));
     s->secret = randomHex128();
@@ -60,9 +59,13 @@ void onCreate(Connection& c, const Request& req) {
   if (c.server().leases) {  // fleet: the new session is this server's (fleet.cpp)
     std::string why;
     if (c.server().leases->acquire(s->id, s->secret, nullptr, &why) != LeaseStore::Acquire::kTaken) {
-      std::lock_guard<std::mutex> lock(c.server().mu);
-      c.server().sessions.erase(s->id);
-      proto::fail(ErrorClass::kInternalError, "session.create: no lease for " + s->id + " in the state store: " + why);
+      {
+        std::lock_guard<std::mutex> lock(c.server().mu);
+        c.server().sessions.erase(s->id);
+      }
+      c.send(errorReply(req.id, proto::makeError(ErrorClass::kInternalError,
+                                                 "session.create: no lease for " + s->id + " in the state store: " + why)));
+      return;
     }
     s->leases = c.server().leases;
   }
@@ -82,22 +85,65 @@ void onCreate(Connection& c, const Request& req) {
   if (s->ingest) s->startPlanner();
   c.server().log.log(LogLevel::kInfo, "session.created",
                      {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}, {"planner", s->planner_name}});
-  c.reply(s, id, has_id,
+  c.reply(s, req.id, req.has_id,
           {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
 }
 
-// Takes over a detached session (restored after a restart, or left by a vanished connection) with
-// the secret session.create returned. A wrong id and a wrong secret get the same answer.
-void onResume(Connection& c, const Request& req) {
-  const json& id = req.id;
-  const bool has_id = req.has_id;
-  const std::string sid = proto::getString(req.params, "params", "session");
-  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
+// The limit first (a refused request costs nothing), then the session (its map may take a while
+// and hundreds of MB) is built on a background thread and registered back on the connection.
+void onCreate(Connection& c, const Request& req) {
+  {
+    std::lock_guard<std::mutex> lock(c.server().mu);
+    const size_t n = c.server().sessions.size() + static_cast<size_t>(c.server().creating);
+    if (static_cast<int>(n) >= c.server().options.max_sessions)
+      proto::fail(ErrorClass::kSessionLimit,
+                  "the server already runs " + std::to_string(n) + " sessions (--max-sessions)",
+                  {{"max_sessions", c.server().options.max_sessions}});
+    ++c.server().creating;
+  }
+  auto conn = c.shared_from_this();
+  CreateRequest held{req.msg, req.id, req.params, req.has_id};
+  c.server().jobs->post([conn, held]() mutable {
+    json config_json;
+    std::shared_ptr<Session> s;
+    try {
+      s = buildSession(held.params, conn->server().options, &config_json);
+    } catch (const proto::ProtocolError& e) {
+      std::lock_guard<std::mutex> lock(conn->server().mu);
+      --conn->server().creating;
+      conn->send(errorReply(held.id, e.error));
+      return;
+    } catch (const std::exception& e) {
+      std::lock_guard<std::mutex> lock(conn->server().mu);
+      --conn->server().creating;
+      conn->send(errorReply(held.id, proto::makeError(ErrorClass::kInternalError, e.what())));
+      return;
+    }
+    conn->post([conn, s, held, config_json] { registerSession(*conn, s, held, config_json); });
+  });
+}
+
+// c takes over s (detached until now): answer with where the server's copy ends.
+void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json& id, bool has_id) {
+  s->owner = c.weak_from_this();
+  c.sessions().push_back(s);
+  c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
+  auto self = c.shared_from_this();
+  s->post([self, s, id, has_id] {
+    std::lock_guard<std::mutex> lock(s->shared_mu);
+    const int frames = s->ingest ? s->ingest->frames() : s->planning->framesIntegrated();
+    const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
+    self->reply(s, id, has_id,
+                {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
+                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
+  });
+}
+
+// A detached session of this server's table, taken with its secret (throws the documented errors).
+void resumeLocal(Connection& c, const std::string& sid, const std::string& secret, const json& id, bool has_id) {
   std::shared_ptr<Session> s;
-  bool attached = false;
-  if (c.server().leases) s = c.server().claimForResume(sid, secret, &attached);  // fleet.cpp
-  if (!attached) {
+  {
     std::lock_guard<std::mutex> lock(c.server().mu);
     auto it = c.server().sessions.find(sid);
     if (it != c.server().sessions.end() && !it->second->secret.empty() && constantTimeEquals(secret, it->second->secret))
@@ -115,17 +161,40 @@ void onResume(Connection& c, const Request& req) {
     }
     s->detached = false;
   }
-  s->owner = c.weak_from_this();
-  c.sessions().push_back(s);
-  c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
-  auto self = c.shared_from_this();
-  s->post([self, s, id, has_id] {
-    std::lock_guard<std::mutex> lock(s->shared_mu);
-    const int frames = s->ingest ? s->ingest->frames() : s->planning->framesIntegrated();
-    const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
-    self->reply(s, id, has_id,
-                {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
-                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
+  attachResumed(c, s, id, has_id);
+}
+
+// Takes over a detached session (restored after a restart, or left by a vanished connection) with
+// the secret session.create returned. A wrong id and a wrong secret get the same answer. Servers
+// sharing the state dir (fleet.cpp) take the lease and may read the snapshot file: on a
+// background thread, never on the I/O thread.
+void onResume(Connection& c, const Request& req) {
+  const json id = req.id;
+  const bool has_id = req.has_id;
+  const std::string sid = proto::getString(req.params, "params", "session");
+  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
+  if (!c.server().leases) return resumeLocal(c, sid, secret, id, has_id);
+  auto conn = c.shared_from_this();
+  c.server().jobs->post([conn, sid, secret, id, has_id] {
+    std::shared_ptr<Session> s;
+    bool attached = false;
+    try {
+      s = conn->server().claimForResume(sid, secret, &attached);
+    } catch (const proto::ProtocolError& e) {
+      conn->send(errorReply(id, e.error));
+      return;
+    } catch (const std::exception& e) {
+      conn->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, std::string("session.resume: ") + e.what())));
+      return;
+    }
+    conn->post([conn, s, attached, sid, secret, id, has_id] {
+      if (attached) return attachResumed(*conn, s, id, has_id);
+      try {
+        resumeLocal(*conn, sid, secret, id, has_id);  // a live connection's: its wrong_state answers
+      } catch (const proto::ProtocolError& e) {
+        conn->send(errorReply(id, e.error));
+      }
+    });
   });
 }
 
@@ -202,10 +271,15 @@ void handleMessage(Connection& c, FramedMessage& m) {
       proto::fail(ErrorClass::kMethodNotFound, "unknown method '" + method + "'", {{"method", method}});
     auto session = findSession(c, params);
     if (session->recorder) session->recorder->write("in", msg, m.attachment);
+    // What this message posts counts against the connection's incoming budget until it has run.
+    Session::chargeNextPost(m.line_bytes + m.attachment.size());
     session_method->second(c, session, req);
+    Session::chargeNextPost(0);
   } catch (const proto::ProtocolError& e) {
+    Session::chargeNextPost(0);
     c.send(errorReply(id, e.error));
   } catch (const std::exception& e) {
+    Session::chargeNextPost(0);
     c.send(errorReply(id, proto::makeError(ErrorClass::kInternalError, e.what())));
   }
 }
