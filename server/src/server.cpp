@@ -123,6 +123,7 @@ void Server::Impl::failSession(const std::shared_ptr<Session>& s, const std::str
     auto it = sessions.find(s->id);
     if (it != sessions.end() && it->second == s) sessions.erase(it);
   }
+  if (leases) leases->release(s->id);  // the snapshot stays (as without leases); anyone may resume it
   if (auto c = s->owner.lock()) {
     c->send(errorReply(nullptr, proto::makeError(proto::ErrorClass::kInternalError,
                                                  "session " + s->id + " ended: " + what,
