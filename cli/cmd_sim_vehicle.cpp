@@ -196,8 +196,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
     ++reconnects;
     failovers.push_back({{"server", servers[server_index].first + ":" + std::to_string(servers[server_index].second)},
                          {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - lost_at).count()},
-                         {"frames_lost", report.frames_integrated - res.frames},
-                         {"flight_s_lost", vehicle.state().t_s - res.last_stamp_s},
+                         // The frame in flight may have reached the server's last snapshot: nothing lost.
+                         {"frames_lost", std::max(0, report.frames_integrated - res.frames)},
+                         {"flight_s_lost", std::max(0.0, vehicle.state().t_s - res.last_stamp_s)},
                          {"at_flight_s", vehicle.state().t_s}});
     std::fprintf(stderr,
                  "sim-vehicle: resumed %s: the server has %d frames up to stamp %.2f s; the vehicle had sent %d "
