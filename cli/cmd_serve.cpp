@@ -37,6 +37,8 @@ struct ServeArgs {
   double planning_budget_s = 60.0;
   std::string state_dir;
   double snapshot_interval_s = 1.0;
+  double lease_s = 3.0;
+  std::string advertise;
   std::string config;
   std::string log_level = "info";
   std::string log_format = "text";
@@ -92,16 +94,8 @@ void applyConfigFile(const std::string& path, CLI::App* sub) {
 
 // The token: --token-file, else $FAEP_TOKEN, else --token (visible in `ps`: tests only).
 std::string resolveToken(const ServeArgs& args) {
-  if (!args.token_file.empty()) {
-    std::ifstream in(args.token_file);
-    if (!in) throw CommandError("--token-file " + args.token_file + ": cannot read");
-    // The first line, as --help says (a trailing \r or blanks are not part of it).
-    std::string t;
-    std::getline(in, t);
-    while (!t.empty() && (t.back() == '\r' || t.back() == ' ' || t.back() == '\t')) t.pop_back();
-    if (t.empty()) throw CommandError("--token-file " + args.token_file + ": the first line is empty");
-    return t;
-  }
+  // The first line, as --help says.
+  if (!args.token_file.empty()) return readTokenFile("--token-file", args.token_file);
   if (const char* e = std::getenv("FAEP_TOKEN"); e && *e) return e;
   return args.token;
 }
@@ -125,6 +119,13 @@ void runServe(const ServeArgs& args) {
   o.planning_budget_s = args.planning_budget_s;
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
+  o.lease_s = args.lease_s;
+  if (!args.advertise.empty()) {
+    std::string host;
+    uint16_t port = 0;
+    parseAddress("--advertise", args.advertise, 1, &host, &port);
+    o.advertise = args.advertise;
+  }
   o.server_version = FAEP_VERSION;
   o.log_level = args.log_level;
   o.log_format = args.log_format;
@@ -223,6 +224,12 @@ void setupServe(CLI::App& app) {
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
       ->capture_default_str()
       ->check(numberIn(0, 86400, true));
+  sub->add_option("--lease-s", args->lease_s,
+                  "Servers sharing --state-dir: a session's lease lasts this long unrenewed (0: no leases, one server)")
+      ->capture_default_str()
+      ->check(numberIn(0, 3600));
+  sub->add_option("--advertise", args->advertise,
+                  "HOST:PORT told to clients in the shutdown notification: where to reconnect (the fleet's address)");
   sub->add_option("--log-level", args->log_level,
                   "Event log on stderr: error, warn, info (one line per connection/session event), debug (+ per message)")
       ->capture_default_str()

@@ -60,6 +60,19 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
     s->secret = randomHex128();
     c.server().sessions[s->id] = s;
   }
+  if (c.server().leases) {  // fleet: the new session is this server's (fleet.cpp)
+    std::string why;
+    if (c.server().leases->acquire(s->id, s->secret, nullptr, &why) != LeaseStore::Acquire::kTaken) {
+      {
+        std::lock_guard<std::mutex> lock(c.server().mu);
+        c.server().sessions.erase(s->id);
+      }
+      c.send(errorReply(req.id, proto::makeError(ErrorClass::kInternalError,
+                                                 "session.create: no lease for " + s->id + " in the state store: " + why)));
+      return;
+    }
+    s->leases = c.server().leases;
+  }
   s->owner = c.weak_from_this();
   if (!c.server().options.state_dir.empty()) {
     s->snapshot_path = service::snapshotPath(c.server().options.state_dir, s->id);
@@ -117,13 +130,24 @@ void onCreate(Connection& c, const Request& req) {
   });
 }
 
-// Takes over a detached session (restored after a restart, or left by a vanished connection) with
-// the secret session.create returned. A wrong id and a wrong secret get the same answer.
-void onResume(Connection& c, const Request& req) {
-  const json& id = req.id;
-  const bool has_id = req.has_id;
-  const std::string sid = proto::getString(req.params, "params", "session");
-  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
+// c takes over s (detached until now): answer with where the server's copy ends.
+void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json& id, bool has_id) {
+  s->owner = c.weak_from_this();
+  c.sessions().push_back(s);
+  c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
+  auto self = c.shared_from_this();
+  s->post([self, s, id, has_id] {
+    std::lock_guard<std::mutex> lock(s->shared_mu);
+    const int frames = s->ingest ? s->ingest->frames() : s->planning->framesIntegrated();
+    const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
+    self->reply(s, id, has_id,
+                {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
+                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
+  });
+}
+
+// A detached session of this server's table, taken with its secret (throws the documented errors).
+void resumeLocal(Connection& c, const std::string& sid, const std::string& secret, const json& id, bool has_id) {
   std::shared_ptr<Session> s;
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
@@ -143,17 +167,40 @@ void onResume(Connection& c, const Request& req) {
     }
     s->detached = false;
   }
-  s->owner = c.weak_from_this();
-  c.sessions().push_back(s);
-  c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
-  auto self = c.shared_from_this();
-  s->post([self, s, id, has_id] {
-    std::lock_guard<std::mutex> lock(s->shared_mu);
-    const int frames = s->ingest ? s->ingest->frames() : s->planning->framesIntegrated();
-    const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
-    self->reply(s, id, has_id,
-                {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
-                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
+  attachResumed(c, s, id, has_id);
+}
+
+// Takes over a detached session (restored after a restart, or left by a vanished connection) with
+// the secret session.create returned. A wrong id and a wrong secret get the same answer. Servers
+// sharing the state dir (fleet.cpp) take the lease and may read the snapshot file: on a
+// background thread, never on the I/O thread.
+void onResume(Connection& c, const Request& req) {
+  const json id = req.id;
+  const bool has_id = req.has_id;
+  const std::string sid = proto::getString(req.params, "params", "session");
+  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
+  if (!c.server().leases) return resumeLocal(c, sid, secret, id, has_id);
+  auto conn = c.shared_from_this();
+  c.server().jobs->post([conn, sid, secret, id, has_id] {
+    std::shared_ptr<Session> s;
+    bool attached = false;
+    try {
+      s = conn->server().claimForResume(sid, secret, &attached);
+    } catch (const proto::ProtocolError& e) {
+      conn->send(errorReply(id, e.error));
+      return;
+    } catch (const std::exception& e) {
+      conn->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, std::string("session.resume: ") + e.what())));
+      return;
+    }
+    conn->post([conn, s, attached, sid, secret, id, has_id] {
+      if (attached) return attachResumed(*conn, s, id, has_id);
+      try {
+        resumeLocal(*conn, sid, secret, id, has_id);  // a live connection's: its wrong_state answers
+      } catch (const proto::ProtocolError& e) {
+        conn->send(errorReply(id, e.error));
+      }
+    });
   });
 }
 

@@ -80,8 +80,10 @@ void Server::Impl::closeSession(const std::string& id, const std::string& reason
   }
   // Joining its threads may wait for a long call: never on an I/O thread.
   auto self = shared_from_this();
-  auto job = [self, s, reason] {
+  auto job = [self, s, id, reason] {
+    if (self->leases) self->claimForClose(*s);  // fleet.cpp
     s->shutdown();
+    if (self->leases) self->leases->release(id);
     proto::json f = sessionFigures(*s);  // the worker has stopped: its fields are quiet
     f["reason"] = reason;
     f["state"] = s->finished ? "finished" : s->exploring ? "exploring" : "idle";
@@ -93,12 +95,15 @@ void Server::Impl::closeSession(const std::string& id, const std::string& reason
 }
 
 void Server::Impl::detachSession(const std::shared_ptr<Session>& s) {
-  std::lock_guard<std::mutex> lock(mu);
-  if (!sessions.count(s->id)) return;
-  s->detached = true;
-  s->detached_since = std::chrono::steady_clock::now();
-  s->owner.reset();
-  log.log(LogLevel::kInfo, "session.detached", {{"session", s->id}, {"reason", "connection gone; kept for session.resume"}});
+  {
+    std::lock_guard<std::mutex> lock(mu);
+    if (!sessions.count(s->id)) return;
+    s->detached = true;
+    s->detached_since = std::chrono::steady_clock::now();
+    s->owner.reset();
+    log.log(LogLevel::kInfo, "session.detached", {{"session", s->id}, {"reason", "connection gone; kept for session.resume"}});
+  }
+  if (leases) parkSession(s);  // fleet.cpp: any server may resume it now
 }
 
 void Server::Impl::watchFailures(const std::shared_ptr<Session>& s) {
@@ -118,6 +123,7 @@ void Server::Impl::failSession(const std::shared_ptr<Session>& s, const std::str
     auto it = sessions.find(s->id);
     if (it != sessions.end() && it->second == s) sessions.erase(it);
   }
+  if (leases) leases->release(s->id);  // the snapshot stays (as without leases); anyone may resume it
   if (auto c = s->owner.lock()) {
     c->send(errorReply(nullptr, proto::makeError(proto::ErrorClass::kInternalError,
                                                  "session " + s->id + " ended: " + what,
@@ -171,8 +177,12 @@ Server::~Server() {
     impl_->sessions.clear();
     impl_->connections.clear();
   }
-  // A graceful end keeps crash-safe sessions: each worker writes its last snapshot.
+  // A graceful end keeps crash-safe sessions: each worker writes its last snapshot, then (fleet)
+  // its lease is released so that another server resumes it at once.
   for (auto& s : left) s->shutdown(/*final_snapshot=*/true);
+  if (impl_->leases)
+    for (auto& s : left) impl_->leases->release(s->id);
+  impl_->stopFleet();
 }
 
 int Server::restoredSessions() const { return impl_->restored; }
@@ -191,6 +201,7 @@ bool Server::start(std::string* why) {
     impl_->acceptor.bind(ep);
     impl_->acceptor.listen();
     if (!impl_->options.record_dir.empty()) std::filesystem::create_directories(impl_->options.record_dir);
+    impl_->startFleet();
     if (!impl_->options.state_dir.empty() && !impl_->restoreSnapshots(why)) return false;
   } catch (const std::exception& e) {
     if (why) *why = "cannot listen on " + impl_->options.host + ":" + std::to_string(impl_->options.port) + ": " + e.what();

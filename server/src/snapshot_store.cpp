@@ -14,7 +14,8 @@
 namespace faep::server {
 
 void snapshotNow(Session& s) {
-  if (s.snapshot_path.empty() || !s.planning) return;
+  if (s.snapshot_path.empty() || !s.planning || s.keep_files) return;
+  if (s.leases && !s.leases->valid(s.id)) return;  // not ours (any more): never overwrite the owner's
   s.dirty = false;  // before reading: a change made meanwhile (live planner thread) marks it again
   service::SessionSnapshot snap;
   {
@@ -49,9 +50,6 @@ void snapshotIfDue(Session& s) {
     snapshotNow(s);
 }
 
-namespace {
-
-// A session rebuilt from a snapshot, detached, with its threads not yet started (throws with why).
 std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOptions& options) {
   service::SessionSnapshot snap;
   std::string map_blob, err;
@@ -89,8 +87,6 @@ std::shared_ptr<Session> restoreSession(const std::string& file, const ServerOpt
   return s;
 }
 
-}  // namespace
-
 bool Server::Impl::restoreSnapshots(std::string* why) {
   std::vector<std::string> files;
   std::string err;
@@ -108,7 +104,10 @@ bool Server::Impl::restoreSnapshots(std::string* why) {
                 {{"session", id}, {"file", f}, {"kept", sessions[id]->snapshot_path}, {"reason", "same session id; not restored"}});
         continue;
       }
+      if (leases && !claimForRestore(*s, f)) continue;  // fleet: another server plans it
       sessions[id] = s;
+      s->leases = leases;
+      if (leases) parkRestored(*s);
       watchFailures(s);
       s->startWorker();
       if (s->ingest) s->startPlanner();
