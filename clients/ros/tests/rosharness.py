@@ -114,7 +114,9 @@ class Ros:
 
     @staticmethod
     def stop_one(p):
-        """SIGINT (rosbag record closes its bag), SIGKILL after 15 s; by the process group we started."""
+        """SIGINT (rosbag record closes its bag), SIGKILL after 15 s; by the process group we started.
+        Returns once the whole group has ended: `rosbag record` is a Python wrapper that exits on
+        SIGINT while its `record` child is still closing (renaming) the bag."""
         if p.poll() is None:
             try:
                 os.killpg(p.pid, signal.SIGINT)
@@ -125,11 +127,36 @@ class Ros:
                 except ProcessLookupError:
                     pass
                 p.wait(timeout=10)
+        deadline = time.time() + 15
+        while group_members(p.pid) and time.time() < deadline:
+            time.sleep(0.1)
+        if group_members(p.pid):
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
 
     def stop(self):
         for _, p in reversed(self.procs):
             self.stop_one(p)
         self.procs = []
+
+
+def group_members(pgid):
+    """PIDs of the live (not zombie) processes in process group pgid (from /proc)."""
+    out = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            with open("/proc/%s/stat" % d) as f:
+                stat = f.read()
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) ": state ppid pgrp ...
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            out.append(int(d))
+    return out
 
 
 def _connects(port):

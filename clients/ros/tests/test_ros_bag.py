@@ -41,9 +41,9 @@ class RosBagTest(unittest.TestCase):
             sim = ros.sim(scene=SCENE, time_limit_s=SECONDS, wait_subscribers=2)
             self.assertEqual(h.wait_exit(sim, 300), 0, ros.log("faep_ros_sim"))
             wait_stable(live_rec, 2, 60)
-            ros.stop_one(recorder)
+            ros.stop_one(recorder)  # returns once `record` has closed the bag (rosharness.stop_one)
             ros.stop_one(ros.proc("faep_ros_bridge"))
-            self.assertTrue(os.path.exists(bag), ros.log("record"))
+            self.assertTrue(os.path.exists(bag), "no %s (left: %s)\n%s" % (bag, os.listdir(ros.tmp), ros.log("record")))
             live = h.recorded_trajectories(live_rec)
             self.assertGreater(len(live), 2, "the live loop planned too little to compare")
 
