@@ -8,9 +8,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <memory>
 #include <thread>
 
 #include "commands.h"
+#include "faep/server/http_view.h"
 #include "faep/server/server.h"
 #include "option_checks.h"
 
@@ -36,6 +38,7 @@ struct ServeArgs {
   std::string config;
   std::string log_level = "info";
   std::string log_format = "text";
+  std::string http;  // --http ADDR: the live viewer; empty: none
 };
 
 // `--config FILE`: lines `key = value` (TOML-like; # comments, optional quotes), keys are the
@@ -130,6 +133,21 @@ void runServe(const ServeArgs& args) {
                          "or pass --insecure to serve anyone who can reach the port");
     // server.started says so (a warn line: not loopback, no token).
   }
+  // --http: the live viewer of the sessions, behind the same token (viewer/README.md).
+  std::unique_ptr<server::HttpView> view;
+  if (!args.http.empty()) {
+    viewer::ServerOptions vo;
+    std::string why;
+    if (!viewer::parseAddress(args.http, &vo.address, &vo.port, &why)) throw CommandError("--http: " + why);
+    vo.token = o.token;
+    if (!boost::asio::ip::make_address(vo.address).is_loopback() && o.token.empty() && !args.insecure)
+      throw CommandError("refusing to serve the viewer on " + vo.address +
+                         " (not a loopback address) without a token: give --token-file FILE or set FAEP_TOKEN, "
+                         "or pass --insecure");
+    view = std::make_unique<server::HttpView>(vo);
+    if (!view->start(&why)) throw CommandError("--http: " + why, kExitFailure);
+    o.observer = view->observer();
+  }
   // SIGINT / SIGTERM go to one waiting thread (blocked everywhere else), which stops the server.
   sigset_t set;
   sigemptyset(&set);
@@ -141,6 +159,8 @@ void runServe(const ServeArgs& args) {
   if (!srv.start(&why)) throw CommandError(why, kExitFailure);  // e.g. the port is taken
   // The first stdout line names the bound port (tests listen on port 0).
   std::printf("listening %s:%u\n", o.host.c_str(), static_cast<unsigned>(srv.port()));
+  // With --http the second line names the viewer's address (its port too may be 0 = any).
+  if (view) std::printf("http %s%s\n", view->url().c_str(), o.token.empty() ? "" : " (add ?token=TOKEN)");
   std::fflush(stdout);
   std::thread signals([&srv, set] {
     int sig = 0;
@@ -192,7 +212,11 @@ void setupServe(CLI::App& app) {
       ->check(integerIn(1024, 1ull << 32));
   sub->add_option("--token-file", args->token_file, "Require the token in this file (first line) in the client hello");
   sub->add_option("--token", args->token, "Require this token (prefer --token-file or FAEP_TOKEN: argv is public)");
-  sub->add_flag("--insecure", args->insecure, "Allow a non-loopback --listen address without a token");
+  sub->add_flag("--insecure", args->insecure, "Allow a non-loopback --listen or --http address without a token");
+  auto* http = sub->add_option("--http", args->http,
+                               "Also serve the live viewer at ADDR (default 127.0.0.1:7448; port 0 = any, printed on "
+                               "stdout): / lists the sessions, /view?session=ID shows one; the token guards both")
+                   ->expected(0, 1);
   sub->add_option("--state-dir", args->state_dir,
                   "Crash-safe sessions: snapshot them here and restore them on start (session.resume)");
   sub->add_option("--snapshot-interval-s", args->snapshot_interval_s, "Snapshot a changing session this often")
@@ -205,8 +229,9 @@ void setupServe(CLI::App& app) {
   sub->add_option("--log-format", args->log_format, "Event log format: text or json (JSON lines, for log collectors)")
       ->capture_default_str()
       ->check(CLI::IsMember({"text", "json"}));
-  sub->callback([args, sub] {
+  sub->callback([args, sub, http] {
     if (!args->config.empty()) applyConfigFile(args->config, sub);
+    if (http->count() > 0 && args->http.empty()) args->http = "127.0.0.1:7448";
     runServe(*args);
   });
 }

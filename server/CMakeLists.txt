@@ -6,6 +6,6 @@ add_library(faep::server ALIAS faep_server)
 target_include_directories(faep_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(faep_server PUBLIC cxx_std_17)
 target_link_libraries(faep_server
-  PUBLIC faep::proto
+  PUBLIC faep::proto faep::viewer
   PRIVATE faep::service
   PRIVATE Boost::boost Threads::Threads faep_warnings)

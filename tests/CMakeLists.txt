@@ -56,3 +56,16 @@ add_test(NAME browser_report_page
   COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/report_page_test.py
           --faep ${CMAKE_BINARY_DIR}/bin/faep --artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
 set_tests_properties(browser_report_page PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+# faep serve --http: the session list and two viewer pages of a lockstep sim-vehicle session.
+add_test(NAME browser_serve_http
+  COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/serve_http_test.py
+          --faep ${CMAKE_BINARY_DIR}/bin/faep --artifacts ${CMAKE_BINARY_DIR}/browser-artifacts)
+set_tests_properties(browser_serve_http PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+# The trajectory notification's `tour` (PROTOCOL.md), flown by faep sim-vehicle through faep serve --record.
+add_test(NAME protocol_trajectory_tour
+  COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/integration/trajectory_tour_test.py --faep ${CMAKE_BINARY_DIR}/bin/faep)
+set_tests_properties(protocol_trajectory_tour PROPERTIES TIMEOUT 900)
+# faep serve --http with a token: 401 for a missing or wrong one (plain HTTP, no browser).
+add_test(NAME http_view_token
+  COMMAND ${FAEP_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/browser/http_token_test.py --faep ${CMAKE_BINARY_DIR}/bin/faep)
+set_tests_properties(http_view_token PROPERTIES TIMEOUT 120)

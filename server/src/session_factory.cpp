@@ -64,6 +64,7 @@ std::shared_ptr<Session> buildSession(const json& params, const ServerOptions& o
   }
   auto s = std::make_shared<Session>();
   s->create_params_json = params.dump();
+  s->observer = options.observer;
   s->mode = mode;
   s->planner_name = ro.planner;
   s->sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);

@@ -19,6 +19,7 @@ void Session::startPlanner() {
 }
 
 void Session::requestRound(std::function<void()> round) {
+  round = observed(std::move(round));
   {
     std::lock_guard<std::mutex> lock(pmu_);
     if (pstop_) return;
@@ -28,6 +29,7 @@ void Session::requestRound(std::function<void()> round) {
 }
 
 void Session::postPlanner(std::function<void()> task) {
+  task = observed(std::move(task));
   {
     std::lock_guard<std::mutex> lock(pmu_);
     if (pstop_) return;
@@ -37,6 +39,7 @@ void Session::postPlanner(std::function<void()> task) {
 }
 
 void Session::post(std::function<void()> task) {
+  if (!ingest) task = observed(std::move(task));  // lockstep: the worker owns `planning`
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stop_) return;
@@ -69,6 +72,27 @@ void Session::shutdown(bool final_snapshot) {
   }
   cv_.notify_one();
   if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
+  if (observer) observer->closed(*this);
+}
+
+std::function<void()> Session::observed(std::function<void()> task) {
+  if (!observer) return task;
+  return [this, task = std::move(task)] {
+    task();
+    observe();
+  };
+}
+
+void Session::observe() {
+  {
+    std::lock_guard<std::mutex> lock(mu_), plock(pmu_);
+    if (stop_ || pstop_) return;
+  }
+  try {
+    observer->afterTask(*this);
+  } catch (const std::exception& e) {  // the viewer must never end a session
+    std::fprintf(stderr, "faep serve: session %s: viewer: %s\n", id.c_str(), e.what());
+  }
 }
 
 Session::~Session() {

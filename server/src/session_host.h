@@ -26,6 +26,7 @@
 #include "faep/service/live_ingest.h"
 #include "faep/service/planning_session.h"
 #include "recorder.h"
+#include "session_observer.h"
 
 namespace faep::server {
 
@@ -43,6 +44,7 @@ class Session {
   // Live mode only (null in lockstep): the map the worker fuses frames into.
   std::unique_ptr<service::LiveIngest> ingest;
   std::unique_ptr<Recorder> recorder;
+  std::shared_ptr<SessionObserver> observer;  // may be null (session_observer.h)
   double sample_rate_hz = 20.0;
   double status_interval_s = 1.0;
   // session.create's params (JSON text), kept for snapshots (a restore rebuilds the session from them).
@@ -100,6 +102,9 @@ class Session {
  private:
   void loop();
   void plannerLoop();
+  // A task of the thread that owns `planning`, followed by the observer's look (unless stopping).
+  std::function<void()> observed(std::function<void()> task);
+  void observe();
 
   std::mutex mu_;
   std::condition_variable cv_;

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "faep/proto/tour_json.h"
 #include "server_impl.h"
 #include "wire.h"
 
@@ -101,6 +102,7 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
     ++s->replans;
     json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
     tp["session"] = s->id;
+    if (const planner::PlanView* pv = p.planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
     c.send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
   }
   std::lock_guard<std::mutex> lock(s->shared_mu);
@@ -132,6 +134,7 @@ void afterFrame(Connection& c, const std::shared_ptr<Session>& s, double stamp, 
         const int64_t tid = s->next_traj_id++;
         json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
         tp["session"] = s->id;
+        if (const planner::PlanView* pv = s->planning->planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
         c.send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
         plan["trajectory_id"] = tid;
         plan["activation_stamp"] = r.activation_s;

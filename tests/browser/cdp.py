@@ -112,6 +112,7 @@ class Page:
     def __init__(self, browser):
         self.b = browser
         target = browser.send("Target.createTarget", {"url": "about:blank"})["targetId"]
+        self.target = target
         self.session = browser.send("Target.attachToTarget", {"targetId": target, "flatten": True})["sessionId"]
         for domain in ("Page", "Runtime", "Log"):
             self.cmd(domain + ".enable")
@@ -120,6 +121,10 @@ class Page:
 
     def cmd(self, method, params=None, timeout=120):
         return self.b.send(method, params, session=self.session, timeout=timeout)
+
+    def activate(self):
+        """Brings the tab to the front: a background tab is not rendered (screenshots wait for it)."""
+        self.b.send("Target.activateTarget", {"targetId": self.target})
 
     def navigate(self, url):
         self.cmd("Page.navigate", {"url": url})

@@ -44,6 +44,7 @@ def check_page(page, name, art_dir, need):
         for k in need:
             if int(counts.get(k, 0)) <= 0:
                 failures.append("%s: %s = %s, expected > 0" % (name, k, counts.get(k)))
+    page.activate()
     page.b.pump(1.0)
     shot = page.screenshot(os.path.join(art_dir, name + ".png"))
     # The 3D view is the page minus the 270 px side panel.

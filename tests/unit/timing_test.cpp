@@ -16,6 +16,16 @@ TEST(StageTimingLog, MeanNearestRankP95AndMax) {
   EXPECT_EQ(s.count, 20);
 }
 
+TEST(StageTimingLog, LatestIsEachStagesLastSample) {
+  faep::StageTimingLog log;
+  log.add({{"tour", 3.0}, {"refine", 1.0}});
+  log.add({{"tour", 5.0}});
+  const faep::StageTimes last = log.latest();
+  EXPECT_DOUBLE_EQ(last.at("tour"), 5.0);
+  EXPECT_DOUBLE_EQ(last.at("refine"), 1.0);
+  EXPECT_EQ(last.size(), 2u);
+}
+
 TEST(Angles, WrapAndDistance) {
   EXPECT_NEAR(faep::wrapAngle(3 * M_PI / 2), -M_PI / 2, 1e-12);
   EXPECT_NEAR(faep::wrapAngle(-M_PI), M_PI, 1e-12);

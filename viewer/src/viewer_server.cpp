@@ -75,6 +75,18 @@ bool sameToken(const std::string& a, const std::string& b) {
   return diff == 0;
 }
 
+// No token set, or the request carries it (?token= or Authorization: Bearer), compared in constant time.
+bool tokenOk(const http::request<http::string_body>& req, const std::string& target, const std::string& token) {
+  if (token.empty()) return true;
+  const auto auth = req.find(http::field::authorization);
+  if (auth != req.end()) {
+    const std::string v(auth->value());
+    const std::string bearer = "Bearer ";
+    if (v.rfind(bearer, 0) == 0 && sameToken(v.substr(bearer.size()), token)) return true;
+  }
+  return sameToken(queryParam(target, "token"), token);
+}
+
 bool readFile(const std::string& path, std::string* out) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return false;
@@ -102,7 +114,11 @@ struct ViewerServer::Impl {
   // Declared before the io_context: pages still queued there touch them when it is destroyed.
   ServerOptions options;
   mutable std::mutex mutex;
-  std::vector<std::pair<std::string, std::shared_ptr<ViewerHub>>> sessions;
+  struct Entry {
+    std::string id, label;
+    std::shared_ptr<ViewerHub> hub;
+  };
+  std::vector<Entry> sessions;
   int open_pages = 0;
   net::io_context ioc{1};
   tcp::acceptor acceptor{ioc};
@@ -110,8 +126,8 @@ struct ViewerServer::Impl {
 
   std::shared_ptr<ViewerHub> findSession(const std::string& id) const {
     std::lock_guard<std::mutex> lock(mutex);
-    for (const auto& [sid, hub] : sessions)
-      if (id.empty() || sid == id) return hub;
+    for (const Entry& e : sessions)
+      if (id.empty() || e.id == id) return e.hub;
     return nullptr;
   }
   void accept();
@@ -210,6 +226,7 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     res->set(http::field::server, "faep-viewer");
     res->set(http::field::content_type, type);
     res->set(http::field::cache_control, "no-store");
+    if (status == http::status::unauthorized) res->set(http::field::www_authenticate, "Bearer");
     res->keep_alive(keep_alive);
     res->body() = std::move(body);
     res->prepare_payload();
@@ -228,11 +245,13 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
     const std::string path = pathOf(target);
     const bool keep = req.keep_alive();
     const ServerOptions& o = server_->options;
-    const bool token_ok = o.token.empty() || sameToken(queryParam(target, "token"), o.token);
     if (req.method() != http::verb::get) return respond(http::status::method_not_allowed, "text/plain", "GET only\n", false);
+    const bool guarded = path == "/" || path == "/view" || path == "/ws" || path == "/sessions.json";
+    if (guarded && !tokenOk(req, target, o.token))
+      return respond(http::status::unauthorized, "text/plain",
+                     "401: bad or missing token (give ?token=TOKEN or the header Authorization: Bearer TOKEN)\n", false);
     if (path == "/ws") {
       if (!websocket::is_upgrade(req)) return respond(http::status::bad_request, "text/plain", "WebSocket upgrade expected\n", false);
-      if (!token_ok) return respond(http::status::forbidden, "text/plain", "bad or missing token\n", false);
       const std::string id = queryParam(target, "session");
       std::shared_ptr<ViewerHub> hub = server_->findSession(id);
       if (!hub) return respond(http::status::not_found, "text/plain", "no session '" + id + "'\n", false);
@@ -247,16 +266,16 @@ class HttpConnection : public std::enable_shared_from_this<HttpConnection> {
       return;
     }
     if (path == "/sessions.json") {
-      if (!token_ok) return respond(http::status::forbidden, "text/plain", "bad or missing token\n", keep);
       nlohmann::json list = nlohmann::json::array();
       {
         std::lock_guard<std::mutex> lock(server_->mutex);
-        for (const auto& [id, hub] : server_->sessions) list.push_back({{"id", id}, {"pages", hub->pages()}});
+        for (const auto& e : server_->sessions)
+          list.push_back({{"id", e.id}, {"label", e.label}, {"pages", e.hub->pages()}});
       }
       return respond(http::status::ok, "application/json", list.dump(), keep);
     }
     std::string body;
-    std::string name = path == "/" ? "index.html" : path.substr(1);
+    std::string name = path == "/" ? o.root_page : path == "/view" ? "index.html" : path.substr(1);
     if (name.rfind("three/", 0) == 0) {
       // Only the two files the page loads, from the libjs-three installation.
       const std::string file = name == "three/three.min.js"        ? o.three_dir + "/three.min.js"
@@ -336,15 +355,15 @@ std::string ViewerServer::url() const {
   return u;
 }
 
-void ViewerServer::addSession(const std::string& id, std::shared_ptr<ViewerHub> hub) {
+void ViewerServer::addSession(const std::string& id, std::shared_ptr<ViewerHub> hub, const std::string& label) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
-  impl_->sessions.emplace_back(id, std::move(hub));
+  impl_->sessions.push_back({id, label, std::move(hub)});
 }
 
 void ViewerServer::removeSession(const std::string& id) {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   for (auto it = impl_->sessions.begin(); it != impl_->sessions.end(); ++it)
-    if (it->first == id) {
+    if (it->id == id) {
       impl_->sessions.erase(it);
       return;
     }
@@ -353,7 +372,7 @@ void ViewerServer::removeSession(const std::string& id) {
 std::vector<std::string> ViewerServer::sessionIds() const {
   std::lock_guard<std::mutex> lock(impl_->mutex);
   std::vector<std::string> ids;
-  for (const auto& s : impl_->sessions) ids.push_back(s.first);
+  for (const auto& s : impl_->sessions) ids.push_back(s.id);
   return ids;
 }
 

@@ -10,6 +10,13 @@ void StageTimingLog::add(const StageTimes& times) {
   for (const auto& [stage, ms] : times) samples_[stage].push_back(ms);
 }
 
+StageTimes StageTimingLog::latest() const {
+  StageTimes out;
+  for (const auto& [stage, values] : samples_)
+    if (!values.empty()) out[stage] = values.back();
+  return out;
+}
+
 std::map<std::string, StageStats> StageTimingLog::summary() const {
   std::map<std::string, StageStats> out;
   for (const auto& [stage, values] : samples_) {

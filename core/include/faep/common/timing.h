@@ -39,6 +39,8 @@ class StageTimingLog {
     for (const auto& [stage, v] : other.samples_) samples_[stage].insert(samples_[stage].end(), v.begin(), v.end());
   }
   std::map<std::string, StageStats> summary() const;
+  // Each stage's most recent sample (the live viewer's "last plan" table).
+  StageTimes latest() const;
 
  private:
   std::map<std::string, std::vector<double>> samples_;

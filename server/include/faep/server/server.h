@@ -9,6 +9,8 @@
 
 namespace faep::server {
 
+class SessionObserver;
+
 struct ServerOptions {
   // Address to bind; loopback by default. Port 0 picks an ephemeral port (see Server::port()).
   std::string host = "127.0.0.1";
@@ -50,6 +52,8 @@ struct ServerOptions {
   // format "text" | "json" (JSON lines).
   std::string log_level = "info";
   std::string log_format = "text";
+  // Watches every session on the thread that owns its planner (faep serve --http: HttpView::observer()).
+  std::shared_ptr<SessionObserver> observer;
 };
 
 class Server {

@@ -14,8 +14,13 @@ namespace faep::viewer {
 struct ServerOptions {
   std::string address = "127.0.0.1";
   uint16_t port = 7448;  // 0: any free port (see ViewerServer::port())
-  // When set, /ws and /sessions.json need ?token=<token> (the page passes its own on).
+  // When set, the pages (/, /view), /sessions.json and /ws need the token, as ?token=<token> or an
+  // `Authorization: Bearer <token>` header (the page passes its own on); else 401. The scripts and
+  // styles are served to anyone (they hold no session data).
   std::string token;
+  // What / serves: the viewer of the first session (faep explore --view) or the session list
+  // ("sessions.html", faep serve --http). /view?session=ID is always the viewer.
+  std::string root_page = "index.html";
   // Where libjs-three installs three.js (served under /three/).
   std::string three_dir = "/usr/share/javascript/three";
   int max_pages = 64;
@@ -34,8 +39,9 @@ class ViewerServer {
   uint16_t port() const;
   std::string url() const;  // http://address:port/ (with ?token= when set)
 
-  // Sessions the pages may watch (/ws?session=ID; without one, the first added).
-  void addSession(const std::string& id, std::shared_ptr<ViewerHub> hub);
+  // Sessions the pages may watch (/ws?session=ID; without one, the first added); label: what the
+  // session list shows beside the id.
+  void addSession(const std::string& id, std::shared_ptr<ViewerHub> hub, const std::string& label = "");
   void removeSession(const std::string& id);
   std::vector<std::string> sessionIds() const;
 
