@@ -319,6 +319,11 @@ void Bridge::handleNotification(const client::Message& m) {
     const json& p = m.msg["params"];
     pending_traj_ = p;
     pending_activation_ = p.value("activation_stamp", p.value("start_stamp", 0.0));
+    if (p.contains("tour") && !p["samples"].empty()) {  // the tour starts where its trajectory starts
+      last_tour_ = p["tour"];
+      const json& p0 = p["samples"][0]["p"];
+      last_tour_start_ = Eigen::Vector3d(p0[0], p0[1], p0[2]);
+    }
     ++trajectories_;
     publishTrajectory(p);
   } else if (method == "status") {
@@ -429,6 +434,8 @@ void Bridge::publishQueries(double stamp) {
     markers = frontierMarkers(reply.msg["result"], frame_id_, stamp);
   const json& traj = current_traj_.is_null() ? pending_traj_ : current_traj_;
   if (!traj.is_null()) markers.markers.push_back(trajectoryMarker(traj, frame_id_, stamp));
+  if (last_tour_.is_object())
+    for (auto& m : tourMarkers(last_tour_, last_tour_start_, frame_id_, stamp)) markers.markers.push_back(m);
   if (assembler_.hasCamera()) markers.markers.push_back(frustumMarker(assembler_.camera(), last_T_W_C_, max_range_m_, frame_id_, stamp));
   marker_pub_.publish(markers);
 }

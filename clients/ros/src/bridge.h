@@ -71,6 +71,8 @@ class Bridge {
   double last_query_stamp_ = -1e300, last_diag_stamp_ = -1e300;
   json last_reply_ = json::object(), last_plan_ = nullptr, last_status_ = json::object(), current_traj_ = nullptr;
   json pending_traj_ = nullptr;
+  json last_tour_ = nullptr;  // the `tour` of the last trajectory notification that had one
+  Eigen::Vector3d last_tour_start_ = Eigen::Vector3d::Zero();  // where that trajectory starts
   double pending_activation_ = 0.0;
   Eigen::Isometry3d last_T_W_C_ = Eigen::Isometry3d::Identity();
   std::string odom_child_frame_, camera_frame_;  // from the messages: tf lookup of body_to_camera

@@ -230,6 +230,31 @@ visualization_msgs::Marker trajectoryMarker(const json& traj, const std::string&
   return m;
 }
 
+std::vector<visualization_msgs::Marker> tourMarkers(const json& tour, const Eigen::Vector3d& start,
+                                                    const std::string& frame_id, double stamp) {
+  std::vector<visualization_msgs::Marker> out;
+  auto global = baseMarker("global_tour", 102, visualization_msgs::Marker::LINE_STRIP, frame_id, stamp, 1.0f, 0.55f, 0.0f);
+  global.points.push_back(point(start));
+  for (const json& p : tour.value("global", json::array())) global.points.push_back(point(vec(p)));
+  if (global.points.size() > 1) out.push_back(global);
+  auto refined = baseMarker("refined_path", 103, visualization_msgs::Marker::LINE_STRIP, frame_id, stamp, 0.8f, 0.0f, 0.8f);
+  refined.scale.x = 0.06;
+  auto yaws = baseMarker("refined_path", 104, visualization_msgs::Marker::LINE_LIST, frame_id, stamp, 0.8f, 0.0f, 0.8f);
+  refined.points.push_back(point(start));
+  for (const json& v : tour.value("refined", json::array())) {
+    const Eigen::Vector3d p(v.at(0).get<double>(), v.at(1).get<double>(), v.at(2).get<double>());
+    const double yaw = v.at(3).get<double>();
+    refined.points.push_back(point(p));
+    yaws.points.push_back(point(p));
+    yaws.points.push_back(point(p + 0.4 * Eigen::Vector3d(std::cos(yaw), std::sin(yaw), 0)));
+  }
+  if (refined.points.size() > 1) {
+    out.push_back(refined);
+    out.push_back(yaws);
+  }
+  return out;
+}
+
 visualization_msgs::Marker frustumMarker(const json& camera, const Eigen::Isometry3d& T_W_C, double max_range_m,
                                          const std::string& frame_id, double stamp) {
   auto m = baseMarker("camera_frustum", 101, visualization_msgs::Marker::LINE_LIST, frame_id, stamp, 0.9f, 0.9f, 0.9f);

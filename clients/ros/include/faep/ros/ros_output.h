@@ -1,11 +1,13 @@
 // faep/1 replies -> ROS messages: the `trajectory` notification as MultiDOFJointTrajectory and
 // Path, setpoints sampled from it, the octomap of `map.get` as a cloud of occupied voxels, and the
-// RViz markers (frontier clusters and viewpoints of `frontiers.get`, trajectory, camera frustum).
+// RViz markers (frontier clusters and viewpoints of `frontiers.get`, the tour of the `trajectory`
+// notification, trajectory, camera frustum).
 #pragma once
 
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <vector>
 
 #include <geometry_msgs/PoseStamped.h>
 #include <geometry_msgs/TwistStamped.h>
@@ -40,6 +42,11 @@ bool occupiedCloud(const std::string& bt, const std::string& frame_id, double st
 // and the camera frustum at T_W_C (lines, max_range_m deep).
 visualization_msgs::MarkerArray frontierMarkers(const json& frontiers, const std::string& frame_id, double stamp);
 visualization_msgs::Marker trajectoryMarker(const json& traj, const std::string& frame_id, double stamp);
+// The trajectory notification's `tour` (PROTOCOL.md): the global tour from `start` (line strip, ns
+// global_tour) and the refined local path (line strip + yaw arrows, ns refined_path); none when a
+// part is empty.
+std::vector<visualization_msgs::Marker> tourMarkers(const json& tour, const Eigen::Vector3d& start,
+                                                    const std::string& frame_id, double stamp);
 visualization_msgs::Marker frustumMarker(const json& camera, const Eigen::Isometry3d& T_W_C, double max_range_m,
                                          const std::string& frame_id, double stamp);
 
