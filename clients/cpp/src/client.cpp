@@ -86,9 +86,11 @@ bool Client::send(json msg, const std::string& attachment, std::string* why) {
   return true;
 }
 
-bool Client::sendRaw(const std::string& bytes, std::string* why) {
+bool Client::sendRaw(const std::string& bytes, std::string* why) { return sendRaw(bytes.data(), bytes.size(), why); }
+
+bool Client::sendRaw(const char* data, size_t n, std::string* why) {
   boost::system::error_code ec;
-  asio::write(impl_->socket, asio::buffer(bytes), ec);
+  asio::write(impl_->socket, asio::buffer(data, n), ec);
   if (ec) {
     if (why) *why = "send failed: " + ec.message();
     return false;

@@ -258,7 +258,14 @@ void Bridge::process() {
   // The extrinsic once both frames are known (image and odometry may come in either order).
   if (!assembler_.hasBodyToCamera() && !ensureBodyToCamera(odom_child_frame_, camera_frame_)) return;
   if (!ensureSession(&why)) return;
-  for (const ReadyFrame& f : assembler_.takeReady()) sendFrame(f);
+  const double t0 = wallNow();
+  std::vector<ReadyFrame> ready = assembler_.takeReady();
+  const double t1 = wallNow();
+  for (const ReadyFrame& f : ready) {
+    wait_ms_.add(1e3 * (t0 - f.received_wall_s));  // for odometry at its stamp, or behind earlier frames
+    take_ms_.add(1e3 * (t1 - t0) / ready.size());  // checks, row packing, pose
+    sendFrame(f);
+  }
 }
 
 std::string Bridge::sendRequest(const std::string& method, const json& params, const std::string& attachment,
@@ -345,15 +352,23 @@ void Bridge::sendFrame(const ReadyFrame& f) {
     assembler_.count("frames_after_finish");
     return;
   }
+  // One write for the odometry and frame lines, one for the depth rows (from the image message
+  // when they need no packing): two system calls and no copy of the image on the way.
+  const double send_start = wallNow();
+  const std::string id = "ros-" + std::to_string(next_request_++);
+  std::string lines = json({{"method", "odometry"}, {"params", odometryParams(session_, f.odom)}}).dump();
+  lines += '\n';
+  lines += json({{"id", id}, {"method", "frame.depth"}, {"params", frameParams(session_, f)}, {"attachment_bytes", f.size()}})
+               .dump();
+  lines += '\n';
   std::string why;
-  if (!client_.notify("odometry", odometryParams(session_, f.odom), &why)) {
-    ROS_FATAL("faep server: %s", why.c_str());
+  if (!client_.sendRaw(lines, &why) || !client_.sendRaw(f.data(), f.size(), &why)) {
+    ROS_FATAL("faep server %s: %s", server_.c_str(), why.c_str());
     ::ros::shutdown();
     return;
   }
-  double sent = 0.0;
-  const std::string id = sendRequest("frame.depth", frameParams(session_, f), f.bytes, &sent);
-  if (id.empty()) return;
+  const double sent = wallNow();
+  send_ms_.add(1e3 * (sent - send_start));
   bridge_ms_.add(1e3 * (sent - f.received_wall_s));
   if (mode_ == "live") latency_ms_.add(1e3 * (sent - f.stamp));
   last_T_W_C_ = f.T_W_C;
@@ -472,6 +487,10 @@ void Bridge::publishDiagnostics(double stamp) {
   st.values.push_back(kv("rejected_total", std::to_string(total)));
   st.values.push_back(kv("bridge_ms_mean", std::to_string(bridge_ms_.mean())));
   st.values.push_back(kv("bridge_ms_max", std::to_string(bridge_ms_.max)));
+  // Where the bridge's part goes: waiting in the assembler, taking the frame, the socket writes.
+  st.values.push_back(kv("bridge_wait_ms_mean", std::to_string(wait_ms_.mean())));
+  st.values.push_back(kv("bridge_take_ms_mean", std::to_string(take_ms_.mean())));
+  st.values.push_back(kv("bridge_send_ms_mean", std::to_string(send_ms_.mean())));
   st.values.push_back(kv("latency_ms_mean", std::to_string(latency_ms_.mean())));
   st.values.push_back(kv("latency_ms_max", std::to_string(latency_ms_.max)));
   st.values.push_back(kv("latency_count", std::to_string(latency_ms_.count)));

@@ -86,6 +86,7 @@ class Bridge {
     void add(double v) { sum += v, max = std::max(max, v), ++count; }
     double mean() const { return count ? sum / count : 0.0; }
   } latency_ms_, bridge_ms_;  // header stamp -> on the socket (live); callback -> on the socket
+  Latency wait_ms_, take_ms_, send_ms_;  // bridge_ms_ in parts: callback -> taken, taking, writing
 
   FrameAssembler assembler_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;

@@ -199,7 +199,13 @@ bool FrameAssembler::release(const Pending& p, bool force, std::vector<ReadyFram
   o.stamp = p.stamp;
   ReadyFrame f;
   InputIssue issue;
-  if (!packDepthImage(*p.img, camera_, &f.bytes, &issue)) {
+  const size_t bpp = p.img->encoding == "32FC1" ? 4 : 2;
+  if (p.img->step == p.img->width * bpp && !p.img->is_bigendian &&
+      static_cast<int>(p.img->width) == camera_["width"].get<int>() &&
+      static_cast<int>(p.img->height) == camera_["height"].get<int>() &&
+      p.img->data.size() == static_cast<size_t>(p.img->step) * p.img->height) {
+    f.image = p.img;  // rows already packed: sent from the message's buffer
+  } else if (!packDepthImage(*p.img, camera_, &f.bytes, &issue)) {
     ++counters_["image." + issue.field];
     return true;  // consumed (the caller warned when the image arrived when it could)
   }

@@ -62,8 +62,24 @@ TEST(FrameAssembler, InterpolatesOdometryToTheFrameStamp) {
   EXPECT_NEAR(frames[0].odom.p_W.x(), 1.0, 1e-12);  // a quarter of the way from 0 to 4
   EXPECT_NEAR(frames[0].odom.v_W.x(), 1.0, 1e-12);
   EXPECT_NEAR(frames[0].odom.yaw_rad, M_PI / 8, 1e-9);  // slerp a quarter of 90 deg
-  EXPECT_EQ(frames[0].bytes.size(), 4u * 2 * 2);        // padding removed
+  EXPECT_EQ(frames[0].size(), 4u * 2 * 2);              // padding removed
+  EXPECT_EQ(frames[0].image, nullptr);                   // ... into a copy
   EXPECT_NEAR(frames[0].T_W_C.translation().x(), 1.0, 1e-12);
+}
+
+TEST(FrameAssembler, PackedRowsAreSentFromTheMessageWithoutACopy) {
+  FrameAssembler a = ready();
+  InputIssue is;
+  auto img = boost::make_shared<sensor_msgs::Image>(*image(1.0));
+  img->step = 4 * 2;  // no padding
+  img->data.assign(img->step * img->height, 9);
+  ASSERT_TRUE(a.addOdometry(odom(1.0, 0.0, 0.0), &is));
+  ASSERT_TRUE(a.addImage(img, 0.0, &is));
+  const auto frames = a.takeReady();
+  ASSERT_EQ(frames.size(), 1u);
+  EXPECT_EQ(frames[0].size(), 4u * 2 * 2);
+  EXPECT_EQ(frames[0].data(), reinterpret_cast<const char*>(img->data.data()));
+  EXPECT_TRUE(frames[0].bytes.empty());
 }
 
 TEST(FrameAssembler, ImageBeforeCameraInfoWaitsForIt) {

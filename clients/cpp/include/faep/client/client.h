@@ -45,6 +45,8 @@ class Client {
 
   // Sends raw bytes (tests of malformed input).
   bool sendRaw(const std::string& bytes, std::string* why);
+  // Sends n bytes from data (an attachment in a buffer the caller owns: no copy).
+  bool sendRaw(const char* data, size_t n, std::string* why);
   // A notification (no id, no reply).
   bool notify(const std::string& method, const json& params, std::string* why, const std::string& attachment = "");
   // A request; waits for its reply (result or error) and queues the notifications that arrive

@@ -42,7 +42,12 @@ struct ReadyFrame {
   std::string encoding;  // 16UC1 or 32FC1
   int width = 0;
   int height = 0;
-  std::string bytes;  // tightly packed, little endian
+  // The depth rows, tightly packed, little endian: the image's own buffer when its rows have no
+  // padding (no copy), else `bytes`.
+  sensor_msgs::ImageConstPtr image;
+  std::string bytes;
+  const char* data() const { return image ? reinterpret_cast<const char*>(image->data.data()) : bytes.data(); }
+  size_t size() const { return image ? static_cast<size_t>(image->step) * image->height : bytes.size(); }
   double received_wall_s = 0.0;  // when the image arrived (latency measures)
 };
 
