@@ -52,7 +52,9 @@ void onCreate(Connection& c, const Request& req) {
       proto::fail(ErrorClass::kSessionLimit,
                   "the server already runs " + std::to_string(c.server().sessions.size()) + " sessions (--max-sessions)",
                   {{"max_sessions", c.server().options.max_sessions}});
-    s->id = "s" + std::to_string(c.server().next_session++);
+    do s->id = randomHex128();
+    while (c.server().sessions.count(s->id));
+    s->secret = randomHex128();
     c.server().sessions[s->id] = s;
   }
   s->owner = c.weak_from_this();
@@ -66,27 +68,32 @@ void onCreate(Connection& c, const Request& req) {
     s->recorder->write("in", req.msg, "");
   }
   c.sessions().push_back(s);
+  c.server().watchFailures(s);
   s->startWorker();
   if (s->ingest) s->startPlanner();
   c.server().log.log(LogLevel::kInfo, "session.created",
                      {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}, {"planner", s->planner_name}});
   c.reply(s, id, has_id,
-          {{"session", s->id}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
+          {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
 }
 
-// Takes over a detached session (restored after a restart, or left by a vanished connection).
+// Takes over a detached session (restored after a restart, or left by a vanished connection) with
+// the secret session.create returned. A wrong id and a wrong secret get the same answer.
 void onResume(Connection& c, const Request& req) {
   const json& id = req.id;
   const bool has_id = req.has_id;
   const std::string sid = proto::getString(req.params, "params", "session");
+  const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
   std::shared_ptr<Session> s;
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     auto it = c.server().sessions.find(sid);
-    if (it != c.server().sessions.end()) s = it->second;
+    if (it != c.server().sessions.end() && !it->second->secret.empty() && constantTimeEquals(secret, it->second->secret))
+      s = it->second;
     if (!s)
-      proto::fail(ErrorClass::kSessionNotFound, "params.session: no session '" + sid + "' on this server",
+      proto::fail(ErrorClass::kSessionNotFound,
+                  "params.session, params.secret: no session of yours with this id and secret on this server",
                   {{"field", "params.session"}});
     if (!s->detached) {
       for (const auto& own : c.sessions())

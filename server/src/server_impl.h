@@ -28,7 +28,6 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   std::mutex mu;
   std::map<std::string, std::shared_ptr<Session>> sessions;
   std::set<std::shared_ptr<Connection>> connections;
-  uint64_t next_session = 1;
   std::atomic<uint64_t> next_connection{1};
   // Error replies by class over the closed connections (under mu), for the server.stopped line.
   std::map<std::string, uint64_t> error_counts;
@@ -42,6 +41,10 @@ struct Server::Impl : std::enable_shared_from_this<Server::Impl> {
   // reason: why, for the session.closed log line.
   void closeSession(const std::string& id, const std::string& reason);
   void detachSession(const std::shared_ptr<Session>& s);
+  // s's worker or planner thread threw (what) and s stopped: drop it and tell its owner
+  // (`internal_error` naming the session). Sets s->on_failure to call this.
+  void watchFailures(const std::shared_ptr<Session>& s);
+  void failSession(const std::shared_ptr<Session>& s, const std::string& what);
   // Once a second: detached sessions older than idle_timeout_s are closed.
   void tick();
   // snapshot_store.cpp: every snapshot in state_dir becomes a detached session.
