@@ -69,7 +69,8 @@ void runBagReplay(const BagReplayArgs& args, const std::string& connect) {
     if (sid.empty()) create();
     if (!cl.notify("odometry", rosbridge::odometryParams(sid, f.odom), &why)) throw CommandError(why, kExitFailure);
     client::Message reply;
-    if (!cl.call("frame.depth", rosbridge::frameParams(sid, f), &reply, &why, f.bytes)) throw CommandError(why, kExitFailure);
+    const std::string rows(f.data(), f.size());  // the image's rows (a copy: offline, no latency to save)
+    if (!cl.call("frame.depth", rosbridge::frameParams(sid, f), &reply, &why, rows)) throw CommandError(why, kExitFailure);
     ++frames;
     drain();
     if (reply.isError()) {
