@@ -67,6 +67,7 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
   }
   SessionRecipe r;
   r.create_params_json = params.dump();
+  r.observer = options.observer;
   r.mode = mode;
   r.planner_name = ro.planner;
   r.sample_rate_hz = proto::getNumberOr(params, "params", "sample_rate_hz", 20.0);
@@ -90,6 +91,7 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
 std::shared_ptr<Session> buildSession(const SessionRecipe& r) {
   auto s = std::make_shared<Session>();
   s->create_params_json = r.create_params_json;
+  s->observer = r.observer;
   s->mode = r.mode;
   s->planner_name = r.planner_name;
   s->sample_rate_hz = r.sample_rate_hz;

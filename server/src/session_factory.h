@@ -17,6 +17,7 @@ struct SessionRecipe {
   std::string mode, planner_name, create_params_json;
   double sample_rate_hz = 20.0, status_interval_s = 1.0;
   proto::json config_json;  // the effective configuration, for the reply
+  std::shared_ptr<SessionObserver> observer;  // ServerOptions::observer (faep serve --http)
 };
 SessionRecipe checkSession(const proto::json& params, const ServerOptions& options);
 // The session of a recipe (allocates its map and planner; may take a while): not yet registered,

@@ -22,6 +22,7 @@ void Session::startPlanner() {
 }
 
 void Session::requestRound(std::function<void()> round) {
+  round = observed(std::move(round));
   {
     std::lock_guard<std::mutex> lock(pmu_);
     if (pstop_) return;
@@ -31,6 +32,7 @@ void Session::requestRound(std::function<void()> round) {
 }
 
 void Session::postPlanner(std::function<void()> task) {
+  task = observed(std::move(task));
   {
     std::lock_guard<std::mutex> lock(pmu_);
     if (pstop_) return;
@@ -89,6 +91,7 @@ bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* b
 }
 
 void Session::post(std::function<void()> task) {
+  if (!ingest) task = observed(std::move(task));  // lockstep: the worker owns `planning`
   if (const size_t n = std::exchange(t_charge, 0); n > 0) {
     auto charge = std::make_shared<Charge>(&queued_bytes_, n);
     task = [charge, task = std::move(task)] { task(); };
@@ -125,6 +128,27 @@ void Session::shutdown(bool final_snapshot) {
   }
   cv_.notify_one();
   if (worker_.joinable() && worker_.get_id() != std::this_thread::get_id()) worker_.join();
+  if (observer) observer->closed(*this);
+}
+
+std::function<void()> Session::observed(std::function<void()> task) {
+  if (!observer) return task;
+  return [this, task = std::move(task)] {
+    task();
+    observe();
+  };
+}
+
+void Session::observe() {
+  {
+    std::lock_guard<std::mutex> lock(mu_), plock(pmu_);
+    if (stop_ || pstop_) return;
+  }
+  try {
+    observer->afterTask(*this);
+  } catch (const std::exception& e) {  // the viewer must never end a session
+    std::fprintf(stderr, "faep serve: session %s: viewer: %s\n", id.c_str(), e.what());
+  }
 }
 
 Session::~Session() {

@@ -28,6 +28,7 @@
 #include "faep/service/planning_session.h"
 #include "faep/server/lease.h"
 #include "recorder.h"
+#include "session_observer.h"
 
 namespace faep::server {
 
@@ -46,6 +47,7 @@ class Session {
   // Live mode only (null in lockstep): the map the worker fuses frames into.
   std::unique_ptr<service::LiveIngest> ingest;
   std::unique_ptr<Recorder> recorder;
+  std::shared_ptr<SessionObserver> observer;  // may be null (session_observer.h)
   double sample_rate_hz = 20.0;
   // Where the vehicle and the sensor may be: the map box grown by proto::kReachMarginM.
   Box3 reach;
@@ -137,6 +139,9 @@ class Session {
  private:
   void loop();
   void plannerLoop();
+  // A task of the thread that owns `planning`, followed by the observer's look (unless stopping).
+  std::function<void()> observed(std::function<void()> task);
+  void observe();
   // A thread of the session threw: log it, stop both threads (no snapshot kept), call on_failure.
   void fail(const char* thread, const std::string& what);
   // Runs job, timing it in busy_since; false (and what) when it threw.
