@@ -666,7 +666,7 @@ void setupBench(CLI::App& app) {
   auto args = std::make_shared<BenchArgs>();
   auto* sub = app.add_subcommand("bench", "Run scenes x planners x seeds and write the paper's Table I, summary and page");
   sub->add_option("--scenes", args->scenes,
-                  "Comma-separated built-in scenes (office, outdoor, maze) or scene manifest paths (absent ones are "
+                  "Comma-separated built-in scenes (office, outdoor, maze, city) or scene manifest paths (absent ones are "
                   "skipped)")
       ->capture_default_str();
   sub->add_option("--planners", args->planners,

@@ -73,7 +73,7 @@ void runExplore(const ExploreArgs& args) {
 void setupExplore(CLI::App& app) {
   auto args = std::make_shared<ExploreArgs>();
   auto* sub = app.add_subcommand("explore", "Run one simulated exploration and write its report");
-  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene manifest/file path")
+  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze, city) or a scene manifest/file path")
       ->capture_default_str();
   sub->add_option("--planner", args->planner, "Planner: classic, fuel, faep, nbvp, aeplanner, or an ablation: faep-no-sequence, "
                   "faep-no-heading, faep-no-guided, faep-no-dynamic-start")->capture_default_str();

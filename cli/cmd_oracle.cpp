@@ -98,7 +98,7 @@ void runOracleCommand(const OracleArgs& args) {
 void setupOracle(CLI::App& app) {
   auto args = std::make_shared<OracleArgs>();
   auto* sub = app.add_subcommand("oracle", "Fly the full-knowledge coverage tour of a scene and write its report");
-  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene manifest/file path")
+  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze, city) or a scene manifest/file path")
       ->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the procedural scene")->capture_default_str();
   sub->add_option("--out", args->out, "Output folder")->capture_default_str();

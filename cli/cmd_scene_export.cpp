@@ -41,7 +41,7 @@ void runSceneExport(const SceneExportArgs& args) {
 void setupSceneExport(CLI::App& app) {
   auto args = std::make_shared<SceneExportArgs>();
   auto* sub = app.add_subcommand("scene-export", "Write a scene's ground-truth voxels (header line + raw bytes)");
-  sub->add_option("--scene", args->scene, "Built-in scene or scene path")->capture_default_str();
+  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze, city) or scene path")->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the procedural scene")
       ->capture_default_str()
       ->check(integerIn(0, kMaxSeed));

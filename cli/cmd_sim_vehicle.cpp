@@ -85,7 +85,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
   // which only the simulator has, and the report's map.bt comes from it.
   map::OccupancyMap mirror(config.map, scene.exploration_box);
   std::vector<Vec3i> observable_idx;
-  for (const Vec3& p : sim::observableVoxels(scene)) observable_idx.push_back(mirror.worldToIndex(p));
+  // The same observable set as faep explore (clearance: vehicle radius + inflation).
+  const sim::ObservableSet observable = sim::observableSet(scene, config.sim.vehicle_radius_m + config.map.inflation_m);
+  for (const Vec3& p : sim::observableCentres(scene.truth, observable)) observable_idx.push_back(mirror.worldToIndex(p));
   auto coverageRatio = [&] {
     if (observable_idx.empty()) return 0.0;
     size_t known = 0;
@@ -99,6 +101,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   report.planner = options.planner;
   report.seed = options.seed;
   report.observable_voxels = observable_idx.size();
+  report.unreachable_volume_m3 = observable.unreachable_volume_m3;
   report.box_volume_m3 = scene.exploration_box.volume_m3();
   sim::DepthRendererConfig render_config;
   render_config.camera = config.sim.camera;
@@ -275,7 +278,7 @@ void setupSimVehicle(CLI::App& app) {
   auto args = std::make_shared<SimVehicleArgs>();
   auto* sub = app.add_subcommand("sim-vehicle", "Fly the simulated vehicle through a faep/1 server and write its report");
   sub->add_option("--connect", args->connect, "Server HOST:PORT")->capture_default_str();
-  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze) or a scene path")->capture_default_str();
+  sub->add_option("--scene", args->scene, "Built-in scene (office, outdoor, maze, city) or a scene path")->capture_default_str();
   sub->add_option("--planner", args->planner, "Planner of the remote session")->capture_default_str();
   sub->add_option("--seed", args->seed, "Seed of the procedural scene")
       ->capture_default_str()

@@ -40,6 +40,7 @@ json reportToJson(const sim::RunReport& r) {
   j["frames_integrated"] = r.frames_integrated;
   j["frames_rendered_ahead"] = r.frames_rendered_ahead;
   j["observable_voxels"] = r.observable_voxels;
+  j["unreachable_volume_m3"] = r.unreachable_volume_m3;
   j["box_volume_m3"] = r.box_volume_m3;
   return j;
 }
@@ -72,6 +73,7 @@ sim::RunReport reportFromJson(const json& j) {
   r.frames_integrated = j.value("frames_integrated", 0);
   r.frames_rendered_ahead = j.value("frames_rendered_ahead", 0);
   r.observable_voxels = j.value("observable_voxels", size_t{0});
+  r.unreachable_volume_m3 = j.value("unreachable_volume_m3", 0.0);
   r.box_volume_m3 = j.value("box_volume_m3", 0.0);
   return r;
 }

@@ -31,21 +31,32 @@ bool Explorer::init(std::string* why) {
   }
   session_ = std::make_unique<PlanningSession>(PlanningSessionConfig::FromRun(config_, options_, scene_.exploration_box));
   if (!session_->init(why)) return false;
-  observable_linear_.clear();
-  observable_count_ = 0;
-  for (const Vec3& p : observableVoxels(scene_)) {
-    const Vec3i idx = map().worldToIndex(p);
-    ++observable_count_;
-    if (map().isInMap(idx)) observable_linear_.push_back(map().linearIndex(idx));
-  }
-  std::sort(observable_linear_.begin(), observable_linear_.end());
+  // Coverage counts what a vehicle of this size can reach: its radius plus the map's inflation.
+  const ObservableSet set = observableSet(scene_, config_.sim.vehicle_radius_m + config_.map.inflation_m);
+  observable_count_ = set.count;
+  unreachable_volume_m3_ = set.unreachable_volume_m3;
+  observable_bits_.assign((map().voxelCount() + 63) / 64, 0);
+  const Vec3i& n = set.size;
+  for (size_t w = 0; w < set.bits.size(); ++w)
+    for (uint64_t word = set.bits[w]; word; word &= word - 1) {
+      const size_t g = (w << 6) + static_cast<size_t>(__builtin_ctzll(word));
+      const Vec3i gi(static_cast<int>(g % n.x()), static_cast<int>((g / n.x()) % n.y()),
+                     static_cast<int>(g / (static_cast<size_t>(n.x()) * n.y())));
+      const Vec3i idx = map().worldToIndex(scene_.truth.indexToWorld(gi));
+      if (!map().isInMap(idx)) continue;
+      const size_t lin = map().linearIndex(idx);
+      observable_bits_[lin >> 6] |= uint64_t{1} << (lin & 63);
+    }
   return true;
 }
 
 double Explorer::coverageRatio() const {
   if (observable_count_ == 0) return 0.0;
   size_t known = 0;
-  for (const size_t lin : observable_linear_) known += map().isKnownLinear(lin) ? 1 : 0;
+  const map::OccupancyMap& m = map();
+  for (size_t w = 0; w < observable_bits_.size(); ++w)
+    for (uint64_t word = observable_bits_[w]; word; word &= word - 1)
+      known += m.isKnownLinear((w << 6) + static_cast<size_t>(__builtin_ctzll(word))) ? 1 : 0;
   return static_cast<double>(known) / observable_count_;
 }
 
@@ -56,6 +67,7 @@ RunReport Explorer::run(const ProgressCallback& on_progress) {
   report.planner = options_.planner;
   report.seed = options_.seed;
   report.observable_voxels = observable_count_;
+  report.unreachable_volume_m3 = unreachable_volume_m3_;
   report.box_volume_m3 = scene_.exploration_box.volume_m3();
 
   DepthRendererConfig render_config;

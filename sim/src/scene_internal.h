@@ -39,5 +39,7 @@ std::string lowerExtension(const std::string& path);
 
 // Built-in procedural scenes; false when the name is not one of builtinSceneNames().
 bool buildBuiltinScene(const std::string& name, const SceneOptions& options, Scene* scene);
+// The city (scene_city.cpp).
+void buildCity(const SceneOptions& options, Scene* scene);
 
 }  // namespace faep::sim::internal

@@ -257,48 +257,4 @@ bool loadScene(const std::string& name_or_path, const SceneOptions& options, Sce
   return ok;
 }
 
-std::vector<Vec3> observableVoxels(const Scene& scene) {
-  const GroundTruth& t = scene.truth;
-  std::vector<Vec3> out;
-  const Vec3i size = t.sizeVoxels();
-  if (size.prod() == 0) return out;
-  // Index range of voxels whose centres lie in the exploration box.
-  Vec3i lo, hi;
-  for (int a = 0; a < 3; ++a) {
-    const double r = t.resolution(), o = t.bounds().min_m[a];
-    lo[a] = std::max(0, static_cast<int>(std::ceil((scene.exploration_box.min_m[a] - o) / r - 0.5 - 1e-9)));
-    hi[a] = std::min(size[a] - 1, static_cast<int>(std::floor((scene.exploration_box.max_m[a] - o) / r - 0.5 + 1e-9)));
-    if (lo[a] > hi[a]) return out;
-  }
-  auto inBox = [&](const Vec3i& i) { return (i.array() >= lo.array()).all() && (i.array() <= hi.array()).all(); };
-  const Vec3i start = t.worldToIndex(scene.start_position_W);
-  if (!inBox(start) || t.occupied(start)) return out;
-  const size_t sx = size.x(), sxy = sx * size.y();
-  auto linear = [&](const Vec3i& i) { return i.x() + sx * i.y() + sxy * i.z(); };
-  // 0 unvisited, 1 reachable free, 2 observable occupied.
-  std::vector<uint8_t> mark(static_cast<size_t>(size.prod()), 0);
-  std::vector<Vec3i> stack{start};
-  mark[linear(start)] = 1;
-  static const int kNbr[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-  while (!stack.empty()) {
-    const Vec3i c = stack.back();
-    stack.pop_back();
-    out.push_back(t.indexToWorld(c));
-    for (const auto& d : kNbr) {
-      const Vec3i n = c + Vec3i(d[0], d[1], d[2]);
-      if (!inBox(n)) continue;
-      uint8_t& m = mark[linear(n)];
-      if (m) continue;
-      if (t.occupied(n)) {
-        m = 2;
-        out.push_back(t.indexToWorld(n));
-      } else {
-        m = 1;
-        stack.push_back(n);
-      }
-    }
-  }
-  return out;
-}
-
 }  // namespace faep::sim

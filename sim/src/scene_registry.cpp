@@ -3,6 +3,6 @@
 
 namespace faep::sim {
 
-std::vector<std::string> builtinSceneNames() { return {"office", "outdoor", "maze"}; }
+std::vector<std::string> builtinSceneNames() { return {"office", "outdoor", "maze", "city"}; }
 
 }  // namespace faep::sim

@@ -306,7 +306,7 @@ TEST(SceneErrors, UnknownNameListsBuiltinsAndExtensions) {
   std::string why;
   EXPECT_FALSE(loadScene("offfice", SceneOptions{}, &s, &why));
   EXPECT_EQ(why,
-            "unknown scene \"offfice\": not a built-in scene (office, outdoor, maze) and a scene path must end in "
+            "unknown scene \"offfice\": not a built-in scene (office, outdoor, maze, city) and a scene path must end in "
             ".json, .pcd, .ply, .stl, .obj or .bt");
 }
 

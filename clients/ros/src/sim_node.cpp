@@ -188,7 +188,8 @@ int main(int argc, char** argv) {
   // The vehicle's own map of the same frames: coverage needs the ground truth only the simulator has.
   map::OccupancyMap mirror(config.map, scene.exploration_box);
   std::vector<Vec3i> observable;
-  for (const Vec3& p : sim::observableVoxels(scene)) observable.push_back(mirror.worldToIndex(p));
+  for (const Vec3& p : sim::observableVoxels(scene, config.sim.vehicle_radius_m + config.map.inflation_m))
+    observable.push_back(mirror.worldToIndex(p));
   sim::DepthRendererConfig rc;
   rc.camera = config.sim.camera;
   rc.max_range_m = config.sensing.max_range_m;

@@ -72,6 +72,9 @@ struct RunReport {
   // Frames the simulator rendered ahead on its worker and used (sim.render_ahead).
   int frames_rendered_ahead = 0;
   size_t observable_voxels = 0;
+  // Free volume inside the box the vehicle cannot reach (observableSet with clearance
+  // sim.vehicle_radius_m + map.inflation_m): not counted by coverage_ratio.
+  double unreachable_volume_m3 = 0.0;
   double box_volume_m3 = 0.0;
   std::vector<ProgressSample> progress;
   std::vector<FlownSample> flown;
@@ -112,10 +115,11 @@ class Explorer {
   RunOptions options_;
   std::unique_ptr<service::PlanningSession> session_;
   StepCallback on_step_;
-  // Observable voxels: how many, and the linear map indices of those inside the map (sorted, so
-  // the coverage count reads the map in order; a voxel outside the map is never known).
+  // Observable voxels: how many, and a bit per map voxel for those inside the map (the coverage
+  // count reads the map in order; a voxel outside the map is never known).
   size_t observable_count_ = 0;
-  std::vector<size_t> observable_linear_;
+  double unreachable_volume_m3_ = 0.0;
+  std::vector<uint64_t> observable_bits_;
 };
 
 

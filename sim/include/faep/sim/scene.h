@@ -1,5 +1,5 @@
 // Scenes: ground-truth occupancy (procedural or loaded from files), exploration box, start pose,
-// and the observable set used by coverage_ratio.
+// and the observable set used by coverage_ratio (observable.cpp).
 #pragma once
 
 #include <cstdint>
@@ -87,6 +87,11 @@ struct SceneOptions {
 //           footprints at least 1.2 m apart; start (0, -13, 1), yaw pi/2.
 //  maze:    box [-4,4]x[-4,4]x[0,2]; three corridors joined by 1.4 m openings, one with a divider
 //           wall; start (-2.8, -2.7, 1), yaw 0.
+//  city:    box [-60,60]x[-60,60]x[0,10]; ground only, a perimeter wall; 5 x 5 blocks of 18 m between
+//           5 m streets, each a solid building (one block or two with a 3 m alley, 4-12 m high), a
+//           hollow one-storey building (3.5-5 m, 0.3 m walls and roof, 1-3 doors 2-2.6 m wide and
+//           2.4 m high, a partition with a 2 m doorway) or a park (trees, benches); start on the
+//           south-west street crossing (-57.5, -57.5, 1.5), yaw pi/4.
 // Indoor scenes have a floor slab below z = 0 and a ceiling slab above the box top; walls are
 // 0.2 m thick, every opening is >= 1.3 m wide and full height; nothing is within 1 m of the start.
 std::vector<std::string> builtinSceneNames();
@@ -101,11 +106,30 @@ std::vector<std::string> builtinSceneNames();
 // box centre, or when that is within 0.5 m of an obstacle the nearest voxel centre that is not.
 bool loadScene(const std::string& name_or_path, const SceneOptions& options, Scene* scene, std::string* why);
 
-// The voxels that exploration can be expected to observe: free (= not occupied; no inflation)
-// voxels inside the exploration box (centre in the box) reachable 6-connected from the start
-// position's voxel through free voxels inside the box, plus occupied voxels inside the box
-// 6-adjacent to a reachable free voxel. Returned as ground-truth voxel centres. Empty when the
-// start voxel is occupied or outside the box.
-std::vector<Vec3> observableVoxels(const Scene& scene);
+// The voxels that exploration can be expected to observe, for a vehicle whose centre must stay
+// clearance_m from every occupied voxel centre (the simulator uses sim.vehicle_radius_m +
+// map.inflation_m; at most 7.9 voxels count):
+// 1. reached centres: voxels inside the exploration box (centre in the box) reachable 6-connected
+//    from the start position's voxel through voxels with no occupied centre closer than
+//    clearance_m (the start voxel itself always counts, when it is free and in the box);
+// 2. swept voxels: free voxels in the box within ceil(clearance_m / res) voxels (Chebyshev) of a
+//    reached centre, the space the vehicle's body can occupy;
+// 3. the swept free voxels plus the occupied voxels inside the box 6-adjacent to one of them.
+// With clearance 0 this is the voxel-level flood: every free voxel connected to the start. A hole
+// narrower than the vehicle does not let the set through. Empty when the start voxel is occupied
+// or outside the box.
+struct ObservableSet {
+  Vec3i size = Vec3i::Zero();  // the ground-truth grid
+  // One bit per ground-truth voxel, index x + size.x * (y + size.y * z).
+  std::vector<uint64_t> bits;
+  size_t count = 0;
+  // Free voxels inside the box left out (behind holes too small, enclosed, too narrow) x res^3.
+  double unreachable_volume_m3 = 0.0;
+  bool contains(const Vec3i& idx) const;
+};
+ObservableSet observableSet(const Scene& scene, double clearance_m);
+// The same set as ground-truth voxel centres (in index order).
+std::vector<Vec3> observableVoxels(const Scene& scene, double clearance_m = 0.0);
+std::vector<Vec3> observableCentres(const GroundTruth& truth, const ObservableSet& set);
 
 }  // namespace faep::sim
