@@ -1,5 +1,6 @@
-// Map micro-benchmarks: depth fusion (skip 2 and 1), OctoMap's insertPointCloud on the same points,
-// and the local ESDF update FUEL runs after each frame.
+// Map micro-benchmarks: depth fusion (skip 2 and 1; dense and sparse layouts), OctoMap's
+// insertPointCloud on the same points, the local ESDF update FUEL runs after each frame, and a sweep
+// of office frames per layout (ms per frame, map bytes per observed voxel).
 #include <benchmark/benchmark.h>
 #include <octomap/OcTree.h>
 
@@ -20,6 +21,7 @@ using faep::Pose;
 using faep::Vec3;
 using faep::map::IntegrationConfig;
 using faep::map::MapConfig;
+using faep::map::MapLayout;
 using faep::map::OccupancyMap;
 using faep::sensing::DepthEncoding;
 using faep::sensing::DepthImage;
@@ -101,15 +103,19 @@ void BM_PrepareDepth(benchmark::State& state) {
 }
 BENCHMARK(BM_PrepareDepth)->Unit(benchmark::kMillisecond);
 
+// The built-in office, seed 1 (false, with the benchmark marked as failed, when it does not load).
+bool loadOffice(benchmark::State& state, faep::sim::Scene* scene) {
+  std::string why;
+  if (faep::sim::loadScene("office", faep::sim::SceneOptions{}, scene, &why)) return true;
+  state.SkipWithError(why.c_str());
+  return false;
+}
+
 // The same on office frames rendered by the simulator (what `faep explore` prepares): eight poses
 // along the corridor and into rooms, one frame per iteration in turn.
 void BM_PrepareDepthOffice(benchmark::State& state) {
   faep::sim::Scene scene;
-  std::string why;
-  if (!faep::sim::loadScene("office", faep::sim::SceneOptions{}, &scene, &why)) {
-    state.SkipWithError(why.c_str());
-    return;
-  }
+  if (!loadOffice(state, &scene)) return;
   const faep::sim::DepthRenderer renderer(scene.truth, faep::sim::DepthRendererConfig{});
   const PinholeCamera cam = renderer.config().camera;
   const OccupancyMap map(MapConfig(), scene.exploration_box);
@@ -214,5 +220,59 @@ void BM_EsdfUpdateLocal(benchmark::State& state) {
   state.counters["explored_m3"] = map.exploredVolumeM3();
 }
 BENCHMARK(BM_EsdfUpdateLocal)->Unit(benchmark::kMillisecond);
+
+MapConfig layoutConfig(int64_t layout) {
+  MapConfig c;
+  c.layout = layout == 0 ? MapLayout::kDense : MapLayout::kSparse;
+  return c;
+}
+
+// BM_IntegrateDepth/skip:2 per map layout (0 dense, 1 sparse), the room frame fused again and again.
+void BM_IntegrateDepthLayout(benchmark::State& state) {
+  const PinholeCamera cam = benchCamera();
+  const Pose T_W_C = benchPose();
+  const DepthImage depth = roomFrame(cam, T_W_C);
+  OccupancyMap map(layoutConfig(state.range(0)), benchBox());
+  const IntegrationConfig cfg;
+  for (auto _ : state) benchmark::DoNotOptimize(map.integrateDepth(depth, cam, T_W_C, cfg).rays_cast);
+  state.counters["map_bytes"] = static_cast<double>(map.mapBytes());
+}
+BENCHMARK(BM_IntegrateDepthLayout)->ArgName("layout")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The office seen from a 2 m lattice of free positions at 1 m height, four headings each (about
+// 300 frames, rendered once); each iteration fuses them all into a fresh map of the given layout.
+// Counters: ms per frame, map bytes, known (observed) voxels and bytes per observed voxel.
+void BM_OfficeSweep(benchmark::State& state) {
+  faep::sim::Scene scene;
+  if (!loadOffice(state, &scene)) return;
+  const faep::sim::DepthRenderer renderer(scene.truth, faep::sim::DepthRendererConfig{});
+  const PinholeCamera cam = renderer.config().camera;
+  const IntegrationConfig cfg;
+  std::vector<std::pair<DepthImage, Pose>> frames;
+  const Box3& b = scene.exploration_box;
+  for (double x = b.min_m.x() + 1; x < b.max_m.x(); x += 2.0)
+    for (double y = b.min_m.y() + 1; y < b.max_m.y(); y += 2.0) {
+      if (scene.truth.collides(Vec3(x, y, 1.0), 0.4)) continue;
+      for (int k = 0; k < 4; ++k) {
+        const Pose T = faep::sensing::cameraPoseFromBody(Vec3(x, y, 1.0), k * M_PI / 2);
+        frames.emplace_back(renderer.render(T, cfg.pixel_skip), T);
+      }
+    }
+  size_t bytes = 0, known = 0;
+  for (auto _ : state) {
+    OccupancyMap map(layoutConfig(state.range(0)), scene.exploration_box);
+    for (const auto& [depth, T] : frames) benchmark::DoNotOptimize(map.integrateDepth(depth, cam, T, cfg).rays_cast);
+    bytes = map.mapBytes();
+    known = map.knownVoxelCount();
+  }
+  state.counters["frames"] = static_cast<double>(frames.size());
+  state.counters["ms_per_frame"] = benchmark::Counter(static_cast<double>(frames.size()) * 1e-3,
+                                                      benchmark::Counter::kIsIterationInvariantRate |
+                                                          benchmark::Counter::kInvert);
+  state.counters["map_MB"] = static_cast<double>(bytes) / (1 << 20);
+  state.counters["known_voxels"] = static_cast<double>(known);
+  state.counters["bytes_per_observed_voxel"] = known ? static_cast<double>(bytes) / known : 0.0;
+}
+BENCHMARK(BM_OfficeSweep)->ArgName("layout")->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace

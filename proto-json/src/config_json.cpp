@@ -13,6 +13,7 @@ using nlohmann::json;
 
 template <class B>
 void bindMap(B& b, map::MapConfig& c) {
+  b("layout", c.layout);
   b("resolution_m", c.resolution_m);
   b("margin_m", c.margin_m);
   b("p_hit", c.p_hit);
@@ -268,6 +269,7 @@ struct Writer {
   void operator()(const char* key, T& value) {
     (*out)[key] = value;
   }
+  void operator()(const char* key, map::MapLayout& value) { (*out)[key] = map::toString(value); }
   template <class F>
   void section(const char* key, F&& f) {
     Writer sub{&(*out)[key]};
@@ -310,6 +312,13 @@ struct Reader {
                                 it->get<int64_t>() <= std::numeric_limits<int>::max();
     if (!fits) return fail(key, "an integer in [-2147483648, 2147483647]", *it);
     value = static_cast<int>(it->get<int64_t>());
+  }
+  void operator()(const char* key, map::MapLayout& value) {
+    known.insert(key);
+    auto it = in->find(key);
+    if (it == in->end()) return;
+    if (!it->is_string() || !map::parseMapLayout(it->get<std::string>(), &value))
+      return fail(key, "\"dense\" or \"sparse\"", *it);
   }
   void operator()(const char* key, bool& value) {
     known.insert(key);

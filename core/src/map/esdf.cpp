@@ -128,9 +128,8 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
   for (int x = glo.x(); x <= ghi.x(); ++x) {
     for (int y = glo.y(); y <= ghi.y(); ++y) {
       const size_t base = linearIndex(Vec3i(x, y, glo.z()));
-      const int16_t* lo_odds = log_odds_.data() + base;
       for (int k = 0; k < gs.z(); ++k) {
-        const int16_t lv = lo_odds[k];
+        const int16_t lv = log_odds_.get(base + k);
         obstacle[k] = lv >= occ_fx_ || (unknown_is_obstacle && lv == kUnknownLogOdds);
       }
       edt1dBinary(obstacle.data(), gs.z(), sat, out.data());
@@ -162,9 +161,10 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
     }
     // Write back z-contiguous.
     for (int x = lo.x(); x <= hi.x(); ++x) {
-      uint16_t* dst = esdf_sq_.data() + linearIndex(Vec3i(x, y, lo.z()));
+      const size_t dst = linearIndex(Vec3i(x, y, lo.z()));
       const int* src = block.data() + (x - glo.x());
-      for (int z = 0; z < nz; ++z) dst[z] = static_cast<uint16_t>(src[static_cast<size_t>(z) * gs.x()]);
+      // store(): a sparse page that reads the value already stays unallocated.
+      for (int z = 0; z < nz; ++z) esdf_sq_.store(dst + z, static_cast<uint16_t>(src[static_cast<size_t>(z) * gs.x()]));
     }
   }
 }
@@ -172,7 +172,7 @@ void OccupancyMap::updateEsdfChunk(const Vec3i& lo, const Vec3i& hi) {
 double OccupancyMap::voxelDistance(const Vec3i& idx) const {
   // Outside the map: 0, i.e. the outside counts as obstacle.
   if (!isInMap(idx)) return 0.0;
-  return esdf_lut_m_[esdf_sq_[linearIndex(idx)]];
+  return esdf_lut_m_[esdf_sq_.get(linearIndex(idx))];
 }
 
 double OccupancyMap::esdfCorner(int x, int y, int z) const { return voxelDistance(Vec3i(x, y, z)); }

@@ -12,7 +12,7 @@
 namespace faep::map {
 
 struct MapSnapshotAccess {
-  static const std::vector<int16_t>& logOdds(const OccupancyMap& m) { return m.log_odds_; }
+  static int16_t at(const OccupancyMap& m, size_t linear) { return m.log_odds_.get(linear); }
   static void set(OccupancyMap* m, size_t linear, int16_t v) {
     m->setLogOddsFixed(linear, m->fromLinear(linear), v);
   }
@@ -44,14 +44,15 @@ std::string serializeMapSnapshot(const OccupancyMap& map) {
   for (int k = 0; k < 3; ++k) put<int32_t>(&out, map.sizeVoxels()[k]);
   put<double>(&out, map.resolution());
   for (int k = 0; k < 3; ++k) put<double>(&out, map.mapBox().min_m[k]);
-  const auto& lo = MapSnapshotAccess::logOdds(map);
-  put<uint64_t>(&out, lo.size());
+  const size_t n = map.voxelCount();
+  put<uint64_t>(&out, n);
   size_t i = 0;
-  while (i < lo.size()) {
+  while (i < n) {
+    const int16_t v = MapSnapshotAccess::at(map, i);
     size_t j = i + 1;
-    while (j < lo.size() && lo[j] == lo[i] && j - i < 0xffffffffu) ++j;
+    while (j < n && MapSnapshotAccess::at(map, j) == v && j - i < 0xffffffffu) ++j;
     put<uint32_t>(&out, static_cast<uint32_t>(j - i));
-    put<int16_t>(&out, lo[i]);
+    put<int16_t>(&out, v);
     i = j;
   }
   return out;
@@ -106,8 +107,6 @@ size_t copyMapRegion(const OccupancyMap& source, const Box3& box_W, OccupancyMap
     hi[k] = std::min(hi[k], n[k] - 1);
     if (lo[k] > hi[k]) return 0;
   }
-  const std::vector<int16_t>& from = MapSnapshotAccess::logOdds(source);
-  const std::vector<int16_t>& to = MapSnapshotAccess::logOdds(*target);
   size_t changed = 0;
   for (int x = lo.x(); x <= hi.x(); ++x)
     for (int y = lo.y(); y <= hi.y(); ++y) {
@@ -115,8 +114,9 @@ size_t copyMapRegion(const OccupancyMap& source, const Box3& box_W, OccupancyMap
       const size_t row = source.linearIndex(Vec3i(x, y, lo.z()));
       for (int z = lo.z(); z <= hi.z(); ++z) {
         const size_t i = row + static_cast<size_t>(z - lo.z());
-        if (from[i] == to[i]) continue;
-        MapSnapshotAccess::setAt(target, i, Vec3i(x, y, z), from[i]);
+        const int16_t from = MapSnapshotAccess::at(source, i);
+        if (from == MapSnapshotAccess::at(*target, i)) continue;
+        MapSnapshotAccess::setAt(target, i, Vec3i(x, y, z), from);
         ++changed;
       }
     }

@@ -1,4 +1,4 @@
-// Dense occupancy grid: config checks, construction, raycast fusion (Amanatides-Woo voxel
+// Occupancy grid: config checks, layouts, construction, raycast fusion (Amanatides-Woo voxel
 // traversal, one log-odds update per voxel and frame), obstacle inflation and the explored counter.
 #include "faep/map/occupancy_map.h"
 
@@ -34,6 +34,15 @@ int floorToInt(double v) {
 }
 
 }  // namespace
+
+const char* toString(MapLayout layout) { return layout == MapLayout::kSparse ? "sparse" : "dense"; }
+
+bool parseMapLayout(const std::string& name, MapLayout* layout) {
+  if (name == "dense") *layout = MapLayout::kDense;
+  else if (name == "sparse") *layout = MapLayout::kSparse;
+  else return false;
+  return true;
+}
 
 // ---------------------------------------------------------------------------------------------
 // Config checks. NaN fails every range test because each test is written as "inside".
@@ -103,9 +112,11 @@ OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
   const size_t n = static_cast<size_t>(size_.x()) * stride_x_;
   assert(n < (size_t{1} << 32));  // touched_ holds 32-bit indices
 
-  log_odds_.assign(n, kUnknownLogOdds);
-  inflation_count_.assign(n, 0);
-  frame_marks_.assign(n, 0);
+  voxel_count_ = n;
+  const int page_bits = config_.layout == MapLayout::kSparse ? kSparsePageBits : 0;
+  log_odds_.reset(n, page_bits, kUnknownLogOdds);
+  inflation_count_.reset(n, page_bits, 0);
+  frame_marks_.reset(n, page_bits, 0);
 
   hit_fx_ = static_cast<int>(std::lround(logit(config_.p_hit) * kLogOddsScale));
   miss_fx_ = static_cast<int>(std::lround(logit(config_.p_miss) * kLogOddsScale));
@@ -141,7 +152,7 @@ OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
   for (int i = 0; i <= esdf_sat_; ++i)
     esdf_lut_m_[i] = static_cast<float>(std::min(std::sqrt(static_cast<double>(i)) * res, config_.esdf_max_distance_m));
   // Before the first update everything is unknown: an obstacle unless unknown counts as free.
-  esdf_sq_.assign(n, config_.esdf_unknown_as_free ? esdf_sat_ : 0);
+  esdf_sq_.reset(n, page_bits, config_.esdf_unknown_as_free ? esdf_sat_ : 0);
 
   touched_.resize(1 << 16);
 }
@@ -173,7 +184,7 @@ Vec3i OccupancyMap::fromLinear(size_t linear) const {
 
 float OccupancyMap::logOdds(const Vec3i& idx) const {
   if (!isInMap(idx)) return std::numeric_limits<float>::quiet_NaN();
-  const int16_t v = log_odds_[linearIndex(idx)];
+  const int16_t v = log_odds_.get(linearIndex(idx));
   if (v == kUnknownLogOdds) return std::numeric_limits<float>::quiet_NaN();  // unknown: no value
   return static_cast<float>(v / kLogOddsScale);
 }
@@ -187,13 +198,13 @@ void OccupancyMap::setOccupancy(const Vec3i& idx, Occupancy occ) {
 }
 
 void OccupancyMap::setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t value) {
-  const int16_t old = log_odds_[linear];
-  log_odds_[linear] = value;
+  const int16_t old = log_odds_.get(linear);
+  log_odds_.store(linear, value);
   const bool was_known = old != kUnknownLogOdds;
   const bool now_known = value != kUnknownLogOdds;
-  if (was_known != now_known && isInBox(idx)) {
-    if (now_known) ++known_in_box_;
-    else --known_in_box_;
+  if (was_known != now_known) {
+    known_total_ += now_known ? 1 : -1;
+    if (isInBox(idx)) known_in_box_ += now_known ? 1 : -1;
   }
   // kUnknownLogOdds is below any threshold, so unknown never counts as occupied.
   const bool was_occ = old >= occ_fx_;
@@ -207,7 +218,8 @@ void OccupancyMap::addInflation(const Vec3i& idx, int delta) {
   for (const Vec3i& o : ball_) {
     const Vec3i q = idx + o;
     if (!interior && !isInMap(q)) continue;
-    inflation_count_[linearIndex(q)] = static_cast<uint16_t>(inflation_count_[linearIndex(q)] + delta);
+    uint16_t& c = inflation_count_.at(linearIndex(q));
+    c = static_cast<uint16_t>(c + delta);
   }
 }
 
@@ -217,11 +229,12 @@ double OccupancyMap::exploredVolumeM3() const {
 }
 
 double OccupancyMap::bytesPerVoxel() const {
-  const size_t n = log_odds_.size();
-  if (n == 0) return 0.0;
-  const size_t bytes = log_odds_.size() * sizeof(int16_t) + inflation_count_.size() * sizeof(uint16_t) +
-                       esdf_sq_.size() * sizeof(uint16_t) + frame_marks_.size() * sizeof(uint8_t);
-  return static_cast<double>(bytes) / static_cast<double>(n);
+  if (voxel_count_ == 0) return 0.0;
+  return static_cast<double>(mapBytes()) / static_cast<double>(voxel_count_);
+}
+
+size_t OccupancyMap::mapBytes() const {
+  return log_odds_.bytes() + inflation_count_.bytes() + esdf_sq_.bytes() + frame_marks_.bytes();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -282,9 +295,9 @@ OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_
     idx += c[k] * stride[k];
     end_idx += e[k] * stride[k];
   }
-  uint8_t* marks = frame_marks_.data();
-  if (skip_repeated_end && (marks[end_idx] & kMarkRayEnd)) {
-    if (hit) marks[end_idx] |= kMarkHit;  // already in touched_
+  VoxelPages<uint8_t>& marks = frame_marks_;
+  if (skip_repeated_end && (marks.get(end_idx) & kMarkRayEnd)) {
+    if (hit) marks.at(end_idx) |= kMarkHit;  // already in touched_
     return Trace::kRepeatedEnd;
   }
   for (int k = 0; k < 3; ++k) {
@@ -313,10 +326,10 @@ OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_
   uint32_t* touched = touched_.data();
   size_t count = touched_count_;
   auto mark = [&](int64_t i) {
-    const uint8_t m = marks[i];
+    uint8_t& m = marks.at(i);
     touched[count] = static_cast<uint32_t>(i);
     count += m == 0;
-    marks[i] = m | kMarkMiss;
+    m |= kMarkMiss;
   };
   mark(idx);
   double tx = tmax[0], ty = tmax[1], tz = tmax[2];
@@ -335,16 +348,17 @@ OccupancyMap::Trace OccupancyMap::traceRay(const double* s_vox, const double* e_
   }
   touched_count_ = count;
   // Any non-zero mark means "observed this frame"; a hit takes precedence over misses.
-  marks[idx] |= hit ? (kMarkRayEnd | kMarkHit) : kMarkRayEnd;
+  marks.at(idx) |= hit ? (kMarkRayEnd | kMarkHit) : kMarkRayEnd;
   return Trace::kCast;
 }
 
 void OccupancyMap::applyMarks() {
   for (size_t i = 0; i < touched_count_; ++i) {
     const uint32_t lin = touched_[i];
-    const uint8_t m = frame_marks_[lin];
-    frame_marks_[lin] = 0;
-    const int16_t old = log_odds_[lin];
+    uint8_t& mark = frame_marks_.at(lin);
+    const uint8_t m = mark;
+    mark = 0;
+    const int16_t old = log_odds_.get(lin);
     // First observation starts from the prior p = 0.5 (log-odds 0).
     const int base = old == kUnknownLogOdds ? 0 : old;
     const int v = std::clamp(base + ((m & kMarkHit) ? hit_fx_ : miss_fx_), min_fx_, max_fx_);
@@ -352,7 +366,7 @@ void OccupancyMap::applyMarks() {
     if (old == kUnknownLogOdds || (old >= occ_fx_) != (v >= occ_fx_)) {
       setLogOddsFixed(lin, fromLinear(lin), static_cast<int16_t>(v));
     } else {
-      log_odds_[lin] = static_cast<int16_t>(v);
+      log_odds_.set(lin, static_cast<int16_t>(v));
     }
   }
   touched_count_ = 0;
@@ -675,8 +689,7 @@ IntegrationResult OccupancyMap::integratePrepared(const PreparedDepth& frame) {
   for (size_t k = 0; k < frame.ray_count; ++k)
     if (traceRay(s, rays[k].e, rays[k].hit, skip_repeated) == Trace::kCast) ++result.rays_cast;
   // Hits of dropped rays (the OR commutes with the traces: these voxels are marked already).
-  uint8_t* marks = frame_marks_.data();
-  for (const uint32_t v : frame.extra_hit_voxels) marks[v] |= kMarkHit;
+  for (const uint32_t v : frame.extra_hit_voxels) frame_marks_.at(v) |= kMarkHit;
   return finishIntegration(result);
 }
 

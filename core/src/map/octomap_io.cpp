@@ -68,7 +68,7 @@ bool OccupancyMap::writeBt(std::ostream& out, std::string* why) const {
     for (int y = 0; y < size_.y(); ++y) {
       for (int z = 0; z < size_.z(); ++z) {
         const Vec3i idx(x, y, z);
-        const int16_t v = log_odds_[linearIndex(idx)];
+        const int16_t v = log_odds_.get(linearIndex(idx));
         if (v == kUnknownLogOdds) continue;
         const Vec3 c = indexToWorld(idx);
         if (!tree.setNodeValue(octomap::point3d(static_cast<float>(c.x()), static_cast<float>(c.y()),

@@ -1,5 +1,6 @@
-// Dense log-odds occupancy grid over the exploration box plus a margin, raycast fusion of depth
-// frames and point clouds (Amanatides-Woo), obstacle inflation and an exact ESDF.
+// Log-odds occupancy grid over the exploration box plus a margin, raycast fusion of depth frames and
+// point clouds (Amanatides-Woo), obstacle inflation and an exact ESDF. Storage is dense or sparse
+// (map.layout, voxel_pages.h); every query and result is the same in both.
 //
 // Semantics worth knowing (details at each declaration):
 // - A voxel is unknown until first observed; its first update starts from log-odds 0 (p = 0.5).
@@ -21,11 +22,22 @@
 #include <vector>
 
 #include "faep/common/types.h"
+#include "faep/map/voxel_pages.h"
 #include "faep/sensing/camera.h"
 
 namespace faep::map {
 
+// How the per-voxel buffers are stored. Dense: one buffer over the whole grid (memory by the box).
+// Sparse: pages of kSparsePageVoxels consecutive voxels (linear index order), allocated when a
+// voxel in them is first written (memory by the observed space; about 7 % slower integration).
+enum class MapLayout { kDense, kSparse };
+const char* toString(MapLayout layout);
+// "dense" or "sparse"; false for anything else.
+bool parseMapLayout(const std::string& name, MapLayout* layout);
+
 struct MapConfig {
+  // Storage of the voxel buffers (map.layout: "dense" | "sparse").
+  MapLayout layout = MapLayout::kDense;
   // Voxel edge length (m).
   double resolution_m = 0.1;
   // The grid covers the exploration box grown by this margin on every side (m).
@@ -187,7 +199,7 @@ class OccupancyMap {
   // Queries. Outside the map everything is unknown.
   Occupancy occupancy(const Vec3i& idx) const {
     if (!isInMap(idx)) return Occupancy::kUnknown;
-    const int16_t v = log_odds_[linearIndex(idx)];
+    const int16_t v = log_odds_.get(linearIndex(idx));
     if (v == kUnknownLogOdds) return Occupancy::kUnknown;
     return v >= occ_fx_ ? Occupancy::kOccupied : Occupancy::kFree;
   }
@@ -195,20 +207,20 @@ class OccupancyMap {
   bool isKnown(const Vec3i& idx) const { return occupancy(idx) != Occupancy::kUnknown; }
   // Occupied after growing obstacles by inflation_m (a ball, see above). False outside the map.
   // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
-  bool isInflatedOccupied(const Vec3i& idx) const { return isInMap(idx) && inflation_count_[linearIndex(idx)] > 0; }
+  bool isInflatedOccupied(const Vec3i& idx) const { return isInMap(idx) && inflation_count_.get(linearIndex(idx)) > 0; }
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
   // By linear index (the caller has checked the voxel is in the map): known free, and known free
   // outside the obstacle inflation (what the searches may fly through).
   bool isFreeLinear(size_t linear) const {
-    const int16_t v = log_odds_[linear];
+    const int16_t v = log_odds_.get(linear);
     return v != kUnknownLogOdds && v < occ_fx_;
   }
-  bool isKnownLinear(size_t linear) const { return log_odds_[linear] != kUnknownLogOdds; }
+  bool isKnownLinear(size_t linear) const { return log_odds_.get(linear) != kUnknownLogOdds; }
   bool isOccupiedLinear(size_t linear) const {
-    const int16_t v = log_odds_[linear];
+    const int16_t v = log_odds_.get(linear);
     return v != kUnknownLogOdds && v >= occ_fx_;
   }
-  bool isFreeUninflatedLinear(size_t linear) const { return inflation_count_[linear] == 0 && isFreeLinear(linear); }
+  bool isFreeUninflatedLinear(size_t linear) const { return inflation_count_.get(linear) == 0 && isFreeLinear(linear); }
   // Log-odds value of a voxel (for tests and export); NaN when unknown or outside the map.
   float logOdds(const Vec3i& idx) const;
   // Directly sets a voxel (tests, .bt import, snapshots): free = p_min, occupied = p_max.
@@ -231,6 +243,10 @@ class OccupancyMap {
   double exploredVolumeM3() const;
   // Bytes of the per-voxel buffers divided by the voxel count.
   double bytesPerVoxel() const;
+  // Bytes the voxel buffers hold (allocated pages and page tables in the sparse layout).
+  size_t mapBytes() const;
+  // Known voxels anywhere in the map (the observed space, margin included).
+  size_t knownVoxelCount() const { return known_total_; }
 
   // OctoMap export (.bt, binary: free and occupied leaves at the map resolution). Voxels map one to
   // one onto OctoMap's lattice when mapBox().min_m is a multiple of the resolution; otherwise each
@@ -240,7 +256,7 @@ class OccupancyMap {
   bool writeBt(std::ostream& out, std::string* why) const;
 
   // Added: number of voxels in the grid, and the radius (voxels) of the inflation ball.
-  size_t voxelCount() const { return log_odds_.size(); }
+  size_t voxelCount() const { return voxel_count_; }
   int inflationRadiusVoxels() const { return inflation_radius_vox_; }
 
  private:
@@ -248,6 +264,8 @@ class OccupancyMap {
   friend struct MapSnapshotAccess;
   // Implementation state (see occupancy_map.cpp). Budget: at most 8 bytes per voxel in all; this
   // layout uses 7 (2 log-odds + 2 inflation count + 2 ESDF + 1 per-frame mark).
+  // Sparse pages: 2^10 consecutive voxels (a few z columns of one x slice).
+  static constexpr int kSparsePageBits = 10;
   static constexpr int16_t kUnknownLogOdds = std::numeric_limits<int16_t>::min();
   // Fixed point: log-odds = value / kLogOddsScale.
   static constexpr double kLogOddsScale = 4096.0;
@@ -280,10 +298,11 @@ class OccupancyMap {
   size_t stride_x_ = 0;  // linear index step for +1 in x (y: size_.z(), z: 1)
 
   // Per-voxel buffers.
-  std::vector<int16_t> log_odds_;         // fixed-point log-odds or kUnknownLogOdds
-  std::vector<uint16_t> inflation_count_;  // occupied voxels within the inflation ball
-  std::vector<uint16_t> esdf_sq_;          // squared centre distance (voxels^2), saturated at esdf_sat_
-  std::vector<uint8_t> frame_marks_;       // kMarkMiss | kMarkHit of the current integration
+  size_t voxel_count_ = 0;
+  VoxelPages<int16_t> log_odds_;          // fixed-point log-odds or kUnknownLogOdds
+  VoxelPages<uint16_t> inflation_count_;  // occupied voxels within the inflation ball
+  VoxelPages<uint16_t> esdf_sq_;          // squared centre distance (voxels^2), saturated at esdf_sat_
+  VoxelPages<uint8_t> frame_marks_;       // kMarkMiss | kMarkHit of the current integration
 
   // Fixed-point sensor model.
   int hit_fx_ = 0, miss_fx_ = 0, min_fx_ = 0, max_fx_ = 0, occ_fx_ = 0;
@@ -292,6 +311,7 @@ class OccupancyMap {
   Vec3i box_lo_ = Vec3i::Zero();
   Vec3i box_hi_ = Vec3i::Constant(-1);
   size_t known_in_box_ = 0;
+  size_t known_total_ = 0;
 
   // Inflation ball offsets (|o| <= inflation_radius_vox_).
   int inflation_radius_vox_ = 0;
