@@ -42,22 +42,25 @@ TEST(HostileBudget, ACallOverThePlanningBudgetEndsItsSession) {
   const json c = create(r, p);
   ASSERT_TRUE(c.contains("result")) << c.dump().substr(0, 400);
   const std::string sid = c["result"]["session"];
-  json d = depthParams(sid, 1.0);
-  d["width"] = w;
-  d["height"] = h;
   std::string img(static_cast<size_t>(w) * h * 2, '\0');
   for (size_t i = 0; i < img.size(); i += 2) img[i + 1] = '\x3a';  // 0x3a00 mm = 14.8 m
-  r.send(withAttachment(1, "frame.depth", d, img));
+  // The budget is checked once a second: a few such frames back to back (each well over 0.05 s on
+  // any machine) keep a call running across at least one check.
+  for (int k = 1; k <= 8; ++k) {
+    json d = depthParams(sid, static_cast<double>(k));
+    d["width"] = w;
+    d["height"] = h;
+    r.send(withAttachment(k, "frame.depth", d, img));
+  }
   json m;
   bool ended = false;
-  for (int n = 0; n < 20 && r.next(&m); ++n) {
+  for (int n = 0; n < 40 && r.next(&m); ++n) {
     if (m.contains("error") && m["error"]["class"] == "internal_error") {
       EXPECT_EQ(m["error"]["data"]["session"], sid) << m.dump();
       EXPECT_NE(m["error"]["message"].get<std::string>().find("--planning-budget-s"), std::string::npos) << m.dump();
       ended = true;
       break;
     }
-    ASSERT_FALSE(m.contains("result") && m["id"] == 1) << "the frame finished within the budget: " << m.dump().substr(0, 300);
   }
   EXPECT_TRUE(ended) << "no internal_error for the session over its budget";
   expectServing(srv);
