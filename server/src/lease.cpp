@@ -2,12 +2,14 @@
 #include "faep/server/lease.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -114,22 +116,41 @@ LeaseStore::Acquire LeaseStore::acquire(const std::string& session, const std::s
       if (holder) *holder = cur;
       return Acquire::kHeld;
     }
-    // Expired (or torn by a crash mid-write): rename it away. Only one server's rename of this
-    // file succeeds; the winner checks that it renamed the lease it judged expired, and puts back
-    // a lease that someone else renewed or created in between.
-    const std::string stale = path(session) + ".stale." + owner_;
-    if (::rename(path(session).c_str(), stale.c_str()) != 0) continue;
-    std::string moved;
-    const bool same = readText(stale, &moved) && moved == text;
-    if (!same) {
-      if (::link(stale.c_str(), path(session).c_str()) != 0 && errno != EEXIST && why)
-        *why = path(session) + ": could not restore a lease taken meanwhile: " + std::strerror(errno);
-      ::unlink(stale.c_str());
-      LeaseInfo other;
-      if (holder && parseLease(moved, &other)) *holder = other;
+    // Expired (or torn by a crash mid-write). Only the holder of the takeover lock (created
+    // O_EXCL) may remove a lease file; it checks again under the lock that the lease is still the
+    // expired one, so a lease someone created meanwhile is never removed.
+    const std::string lock = path(session) + ".takeover";
+    const int lfd = ::open(lock.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+    if (lfd < 0) {
+      if (errno != EEXIST) {
+        if (why) *why = lock + ": " + std::strerror(errno);
+        return Acquire::kError;
+      }
+      // Another server is taking it over. A lock left by a server that died in the middle is
+      // removed once it is much older than a takeover takes.
+      struct stat st {};
+      if (::stat(lock.c_str(), &st) == 0 && std::difftime(std::time(nullptr), st.st_mtime) > 10.0 + 2.0 * lease_s_)
+        ::unlink(lock.c_str());
+      if (holder && parsed) *holder = cur;
       return Acquire::kHeld;
     }
-    ::unlink(stale.c_str());
+    ::close(lfd);
+    std::string again;
+    LeaseInfo now_cur;
+    const bool still = readText(path(session), &again) && again == text;
+    if (still) ::unlink(path(session).c_str());
+    const bool took = still && createExclusive(session, secret, nowUnixS() + lease_s_, &err);
+    if (!still && readText(path(session), &again) && parseLease(again, &now_cur) && holder) *holder = now_cur;
+    ::unlink(lock.c_str());
+    if (took) return Acquire::kTaken;
+    if (!err.empty()) {
+      if (why) *why = err;
+      return Acquire::kError;
+    }
+    if (!still) return Acquire::kHeld;  // it changed before we had the lock: someone else's now
+    // Removed but someone else's O_EXCL create came first: theirs.
+    if (holder) read(session, holder);
+    return Acquire::kHeld;
   }
   if (holder) read(session, holder);
   return Acquire::kHeld;

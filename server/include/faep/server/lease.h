@@ -5,14 +5,13 @@
 //
 // The file is one JSON line {"owner": ID, "expires_unix_s": T, "secret": S} (S: the session's resume
 // secret, which its snapshot beside it holds too, so that a server can tell a client with the right
-// secret "retry, another server has it" and anyone else only "not found"; mode 0600). Creation is O_CREAT|O_EXCL, a
-// renewal is write-temp + rename by the owner, a takeover of an expired lease renames it away first
-// (only one server's rename of that file succeeds) and checks that what it renamed was the expired
-// lease it judged. (A third server creating the file in the instant a mistaken rename is undone can
-// leave the second believing it holds the lease until its next renewal, lease_s / 4 later, which
-// then fails; a session is only taken over when a client resumes it, so this needs two clients
-// resuming one session on two servers at once.) Expiry is wall-clock time, so the servers' clocks must agree to well within the
-// lease length (NTP does that in a cluster).
+// secret "retry, another server has it" and anyone else only "not found"; mode 0600). Creation is
+// O_CREAT|O_EXCL, a renewal is write-temp + rename by the owner, and a takeover of an expired lease
+// happens under DIR/session-<id>.lease.takeover (O_EXCL): its holder checks that the file is still
+// the expired lease, removes it and creates its own with O_EXCL. Expiry is wall-clock time, so the
+// servers' clocks must agree to well within the lease length (NTP does that in a cluster). Left
+// open: an owner that stalls past its own expiry in the middle of a renewal could overwrite a fresh
+// takeover; renewals run every lease_s / 4, long before expiry, and one past it is refused.
 #pragma once
 
 #include <map>
