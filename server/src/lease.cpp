@@ -70,19 +70,29 @@ bool LeaseStore::read(const std::string& session, LeaseInfo* out) const {
   return readText(path(session), &text) && parseLease(text, out);
 }
 
+// Written to a temporary file first and linked into place: link() fails when the lease exists,
+// and a reader never sees a half-written lease (an O_EXCL create would be visible empty).
 bool LeaseStore::createExclusive(const std::string& session, const std::string& secret, double expires,
                                  std::string* why) {
   const std::string p = path(session);
-  const int fd = ::open(p.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0600);
+  const std::string tmp = p + ".new." + owner_;
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0600);
   if (fd < 0) {
-    if (why && errno != EEXIST) *why = p + ": " + std::strerror(errno);
+    if (why) *why = tmp + ": " + std::strerror(errno);
     return false;
   }
   const bool ok = writeAll(fd, leaseLine(owner_, expires, secret));
   ::close(fd);
   if (!ok) {
-    ::unlink(p.c_str());
-    if (why) *why = p + ": write failed";
+    ::unlink(tmp.c_str());
+    if (why) *why = tmp + ": write failed";
+    return false;
+  }
+  const int linked = ::link(tmp.c_str(), p.c_str());
+  const int err = errno;
+  ::unlink(tmp.c_str());
+  if (linked != 0) {
+    if (why && err != EEXIST) *why = p + ": " + std::strerror(err);
     return false;
   }
   std::lock_guard<std::mutex> lock(mu_);

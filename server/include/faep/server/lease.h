@@ -6,7 +6,7 @@
 // The file is one JSON line {"owner": ID, "expires_unix_s": T, "secret": S} (S: the session's resume
 // secret, which its snapshot beside it holds too, so that a server can tell a client with the right
 // secret "retry, another server has it" and anyone else only "not found"; mode 0600). Creation is
-// O_CREAT|O_EXCL, a renewal is write-temp + rename by the owner, and a takeover of an expired lease
+// write-temp + link() (fails if the lease exists; never visible half-written), a renewal is write-temp + rename by the owner, and a takeover of an expired lease
 // happens under DIR/session-<id>.lease.takeover (O_EXCL): its holder checks that the file is still
 // the expired lease, removes it and creates its own with O_EXCL. Expiry is wall-clock time, so the
 // servers' clocks must agree to well within the lease length (NTP does that in a cluster). Left
