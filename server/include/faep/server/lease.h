@@ -8,7 +8,7 @@
 // secret "retry, another server has it" and anyone else only "not found"; mode 0600). Creation is
 // write-temp + link() (fails if the lease exists; never visible half-written), a renewal is write-temp + rename by the owner, and a takeover of an expired lease
 // happens under DIR/session-<id>.lease.takeover (O_EXCL): its holder checks that the file is still
-// the expired lease, removes it and creates its own with O_EXCL. Expiry is wall-clock time, so the
+// the expired lease, removes it and creates its own (link()). Expiry is wall-clock time, so the
 // servers' clocks must agree to well within the lease length (NTP does that in a cluster). Left
 // open: an owner that stalls past its own expiry in the middle of a renewal could overwrite a fresh
 // takeover; renewals run every lease_s / 4, long before expiry, and one past it is refused.
