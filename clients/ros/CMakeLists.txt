@@ -8,6 +8,9 @@ if(BUILD_TESTING)
     set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
       ENVIRONMENT "FAEP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONUNBUFFERED=1")
   endforeach()
+  # rosbag record, started beside CPU-heavy tests (the city scene's), missed the 6 s loop twice in
+  # a row on 2 cores (no bag written): it runs alone.
+  set_tests_properties(ros_bag PROPERTIES RUN_SERIAL TRUE)
 endif()
 if(NOT FAEP_ROS)
   message(STATUS "faep ROS bridge: off (-DFAEP_ROS=OFF)")
