@@ -11,7 +11,7 @@ if(BUILD_TESTING)
   # ros_bag is DISABLED in make test (shown as "Not Run (Disabled)"): on 2026-12-17 it failed about
   # half of its runs, also alone: `rosbag record` under /use_sim_time wrote no bag (it logs "waiting
   # for valid time"), and once rosbag play gave a first trajectory of 3.218 s against 3.199 s live.
-  # Run it by hand: ctest -R ros_bag -C ros. The defect is open (issue #21).
+  # Run it by hand: FAEP_BIN_DIR=build/bin python3 clients/ros/tests/test_ros_bag.py. Open (#21).
   set_tests_properties(ros_bag PROPERTIES RUN_SERIAL TRUE DISABLED TRUE)
 endif()
 if(NOT FAEP_ROS)
