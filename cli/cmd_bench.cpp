@@ -302,6 +302,17 @@ struct Group {
     for (const auto* r : runs) c += r->report.collisions;
     return c;
   }
+  // The largest hand-over jump per quantity over the group's runs, and their count.
+  planner::HandoverMax handoverMax() const {
+    planner::HandoverMax m;
+    for (const auto* r : runs) m.merge(r->report.handover_max);
+    return m;
+  }
+  double maxOf(double sim::RunReport::*field) const {
+    double m = 0.0;
+    for (const auto* r : runs) m = std::max(m, r->report.*field);
+    return m;
+  }
   std::string terminations() const {
     std::map<std::string, int> n;
     for (const auto* r : runs) ++n[r->report.termination];
@@ -357,7 +368,9 @@ void writeTables(const std::string& out, const std::vector<Group>& groups, const
   if (!csv) throw CommandError("cannot write '" + out + "/table.csv'");
   csv << "scene,method,runs,time_avg_s,time_std_s,time_max_s,time_min_s,distance_avg_m,distance_std_m,distance_max_m,"
          "distance_min_m,coverage_avg_m3,coverage_std_m3,coverage_max_m3,coverage_min_m3,coverage_ratio_avg,"
-         "coverage_ratio_std,stops_avg,collisions_total,terminations,oracle_ratio\n";
+         "coverage_ratio_std,stops_avg,collisions_total,terminations,oracle_ratio,handover_dp_max_m,handover_dv_max_mps,"
+         "handover_da_max_mps2,handover_dyaw_max_rad,handover_dyaw_rate_max_radps,handovers,max_speed_mps,"
+         "max_acc_mps2,max_yaw_rate_radps\n";
   const std::map<std::string, double> oracle_s = oracleTimes(groups);
   auto ratioText = [&](const Group& g, int prec) {
     const double r = oracleRatio(g, oracle_s);
@@ -379,7 +392,12 @@ void writeTables(const std::string& out, const std::vector<Group>& groups, const
     for (const SummaryStats* s : {&t, &d, &c})
       csv << "," << fmt(s->mean, 3) << "," << fmt(s->std_dev, 3) << "," << fmt(s->max, 3) << "," << fmt(s->min, 3);
     csv << "," << fmt(cr.mean, 4) << "," << fmt(cr.std_dev, 4) << "," << fmt(st.mean, 2) << "," << g.collisions()
-        << "," << g.terminations() << "," << ratioText(g, 4) << "\n";
+        << "," << g.terminations() << "," << ratioText(g, 4);
+    const planner::HandoverMax h = g.handoverMax();
+    csv << "," << fmt(h.max.dp_m, 4) << "," << fmt(h.max.dv_mps, 4) << "," << fmt(h.max.da_mps2, 3) << ","
+        << fmt(h.max.dyaw_rad, 4) << "," << fmt(h.max.dyaw_rate_radps, 4) << "," << h.count << ","
+        << fmt(g.maxOf(&sim::RunReport::max_speed_mps), 3) << "," << fmt(g.maxOf(&sim::RunReport::max_acc_mps2), 3)
+        << "," << fmt(g.maxOf(&sim::RunReport::max_yaw_rate_radps), 3) << "\n";
     last_scene = g.scene;
   }
   if (!oracle_s.empty()) {
@@ -398,6 +416,19 @@ void writeTables(const std::string& out, const std::vector<Group>& groups, const
          << fmt(summarize(o.values(&sim::RunReport::coverage_ratio)).mean, 3) << " | "
          << fmt(summarize(oracleValues(o, "target_coverage")).mean, 3) << " | " << ratios << " |\n";
     }
+  }
+  md << "\n## Hand-overs and flown limits\n\nLargest jump between the trajectory flown and the one taking over, at "
+        "its activation, over all runs (bounds: 0.01 m, 0.05 m/s, 0.5 m/s², 0.02 rad, 0.05 rad/s), and the largest "
+        "flown speed, acceleration and yaw rate.\n\n"
+     << "| Scene | Method | Hand-overs | dp m | dv m/s | da m/s² | dyaw rad | dyaw rate rad/s | Speed max | Acc max | "
+        "Yaw rate max |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  for (const Group& g : groups) {
+    const planner::HandoverMax h = g.handoverMax();
+    md << "| " << g.scene << " | " << g.method << " | " << h.count << " | " << fmt(h.max.dp_m, 4) << " | "
+       << fmt(h.max.dv_mps, 4) << " | " << fmt(h.max.da_mps2, 3) << " | " << fmt(h.max.dyaw_rad, 4) << " | "
+       << fmt(h.max.dyaw_rate_radps, 4) << " | " << fmt(g.maxOf(&sim::RunReport::max_speed_mps), 3) << " | "
+       << fmt(g.maxOf(&sim::RunReport::max_acc_mps2), 3) << " | " << fmt(g.maxOf(&sim::RunReport::max_yaw_rate_radps), 3)
+       << " |\n";
   }
   if (!skipped.empty()) {
     md << "\nSkipped scenes:\n";
@@ -461,6 +492,10 @@ void writeSummaryAndPage(const std::string& out, const std::vector<Group>& group
                         {"collisions_total", g.collisions()},
                         {"terminations", g.terminations()},
                         {"stage_ms", aggregateStages(g)},
+                        {"handover_max", proto::handoverMaxToJson(g.handoverMax())},
+                        {"max_speed_mps", g.maxOf(&sim::RunReport::max_speed_mps)},
+                        {"max_acc_mps2", g.maxOf(&sim::RunReport::max_acc_mps2)},
+                        {"max_yaw_rate_radps", g.maxOf(&sim::RunReport::max_yaw_rate_radps)},
                         {"runs", runs}});
     const double ratio = oracleRatio(g, oracle_s);
     groups_j.back()["oracle_ratio"] = std::isnan(ratio) ? json(nullptr) : json(ratio);

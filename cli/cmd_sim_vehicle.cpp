@@ -18,6 +18,7 @@
 #include "commands.h"
 #include "faep/client/client.h"
 #include "faep/proto/config_json.h"
+#include "faep/proto/depth_codec.h"
 #include "faep/proto/messages.h"
 #include "faep/sim/depth_renderer.h"
 #include "faep/sim/vehicle.h"
@@ -41,6 +42,8 @@ struct SimVehicleArgs {
   std::string token;
   // On a lost connection, reconnect and session.resume for up to this long (s; 0: fail at once).
   double reconnect_s = 0.0;
+  // Wire encoding of the depth frames: 16UC1 (raw) or 16UC1+zstd (lossless, faep/1.1).
+  std::string depth_encoding = "16UC1";
 };
 
 proto::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
@@ -59,6 +62,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
     for (const auto& n : known) names += (names.empty() ? "" : ", ") + n;
     throw CommandError("--planner '" + args.planner + "': unknown planner; known: " + names);
   }
+  proto::DepthWireEncoding wire;
+  if (!proto::parseDepthEncoding(args.depth_encoding, &wire) || wire.pixels != sensing::DepthEncoding::k16UC1)
+    throw CommandError("--depth-encoding '" + args.depth_encoding + "' must be 16UC1 or 16UC1+zstd");
   // --connect A[,B...]: a fleet's servers; the first that answers takes the session, and after a
   // lost connection the vehicle resumes it on whichever answers (cycling through the list).
   std::vector<std::pair<std::string, uint16_t>> servers;
@@ -212,6 +218,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
 
   int step = 0;
   double t = 0.0;
+  size_t depth_bytes_sent = 0;  // depth payload on the wire (after --depth-encoding)
   const auto live_start = std::chrono::steady_clock::now();
   for (;; ++step) {
     if (live_finished) break;
@@ -238,11 +245,14 @@ void runSimVehicle(const SimVehicleArgs& args) {
     json fp = {{"session", sid},
                {"stamp", t},
                {"pose", proto::poseToJson(T_W_C, /*as_matrix=*/true)},  // lossless: same map as in-process
-               {"encoding", depth.encoding == sensing::DepthEncoding::k16UC1 ? "16UC1" : "32FC1"},
+               {"encoding", args.depth_encoding},
                {"width", depth.width_px},
                {"height", depth.height_px}};
     client::Message reply;
-    const std::string depth_bytes(depth.data.begin(), depth.data.end());
+    sw.restart();
+    const std::string depth_bytes = wire.zstd ? proto::compressDepth(depth) : std::string(depth.data.begin(), depth.data.end());
+    const double encode_ms = sw.elapsedMs();
+    depth_bytes_sent += depth_bytes.size();
     while (!cl.notify("odometry", odom, &why) || !cl.call("frame.depth", fp, &reply, &why, depth_bytes)) reconnect(why);
     if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump(), kExitFailure);
     mirror.integrateDepth(depth, config.sim.camera, T_W_C, config.sensing);
@@ -252,6 +262,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     StageTimes frame_times;
     for (auto it = r["stage_ms"].begin(); it != r["stage_ms"].end(); ++it) frame_times[it.key()] = it.value();
     frame_times["render"] = render_ms;
+    if (wire.zstd) frame_times["encode"] = encode_ms;  // raw frames are only copied
     timings.add(frame_times);
     last_volume = r["explored_volume_m3"].get<double>();
     last_frontiers = r["frontier_count"].get<int>();
@@ -271,6 +282,10 @@ void runSimVehicle(const SimVehicleArgs& args) {
       if (it == received.end()) throw CommandError("reply names a trajectory that was never sent", kExitFailure);
       vehicle.setPending(it->second, plan["activation_stamp"].get<double>());
       ++report.replans;
+      continue;
+    }
+    if (status == "late") {  // dropped by the server's policy (never sent): it plans again
+      ++report.late_plans;
       continue;
     }
     const std::string term = r["termination"].is_null() ? "" : r["termination"].get<std::string>();
@@ -305,6 +320,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
   cl.close();
   writeRunFiles(args.out, report, mirror, proto::configToJson(config).dump());
   if (reconnects > 0) std::ofstream(args.out + "/reconnects.json") << failovers.dump(2) << "\n";
+  std::printf("depth frames: %zu bytes as %s (%.0f bytes per simulated second)\n", depth_bytes_sent,
+              args.depth_encoding.c_str(), t > 0 ? depth_bytes_sent / t : 0.0);
   std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions, %d reconnects; report: %s/report.json\n",
               scene.name.c_str(), args.connect.c_str(), report.termination.c_str(), report.exploration_time_s,
               report.flight_distance_m, report.coverage_ratio, report.collisions, reconnects, args.out.c_str());
@@ -334,6 +351,10 @@ void setupSimVehicle(CLI::App& app) {
                   "After a lost connection, reconnect and session.resume for up to this long (0: fail)")
       ->capture_default_str()
       ->check(numberIn(0, 3600));
+  sub->add_option("--depth-encoding", args->depth_encoding,
+                  "Depth frames on the wire: 16UC1 (raw) or 16UC1+zstd (lossless compressed)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"16UC1", "16UC1+zstd"}));
   sub->callback([args] { runSimVehicle(*args); });
 }
 

@@ -34,6 +34,15 @@ add_test(NAME protocol_examples_validate
 add_test(NAME protocol_recording_validate
   COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/validate_messages.py
           --recording ${CMAKE_CURRENT_SOURCE_DIR}/data/recordings/maze_4s.ndjson)
+# The page against itself and the server: every trajectory example from its control points, every
+# error example from the request above it (a faep serve on loopback, stopped by the script).
+add_test(NAME protocol_page_trajectories
+  COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/check_page.py
+          --trajectories ${CMAKE_SOURCE_DIR}/proto-json/PROTOCOL.md)
+add_test(NAME protocol_page_errors
+  COMMAND ${FAEP_PYTHON} ${CMAKE_SOURCE_DIR}/proto-json/tools/check_page.py
+          --errors ${CMAKE_SOURCE_DIR}/proto-json/PROTOCOL.md ${CMAKE_BINARY_DIR}/bin/faep)
+set_tests_properties(protocol_page_errors PROPERTIES TIMEOUT 120)
 # The Python client's own tests (they start faep serve themselves; the README's example and
 # examples/explore_maze.py each fly the maze to no_frontier).
 add_test(NAME python_client_unittest

@@ -177,6 +177,7 @@ void bindHeading(B& b, planner::PlannerConfig& c) {
   b("knot_span_s", c.heading.knot_span_s);
   b("gamma_smooth", c.heading.gamma_smooth);
   b("gamma_start", c.heading.gamma_start);
+  b("hard_start", c.heading.hard_start);
   b("gamma_end", c.heading.gamma_end);
   b("gamma_feasi", c.heading.gamma_feasi);
   b("gamma_middle", c.heading.gamma_middle);
@@ -395,6 +396,22 @@ bool applyConfigFile(const std::string& path, service::RunConfig* config, std::s
     return false;
   }
   return true;
+}
+
+json handoverMaxToJson(const planner::HandoverMax& h) {
+  return {{"dp_m", h.max.dp_m},       {"dv_mps", h.max.dv_mps},     {"da_mps2", h.max.da_mps2},
+          {"dyaw_rad", h.max.dyaw_rad}, {"dyaw_rate_radps", h.max.dyaw_rate_radps}, {"count", h.count}};
+}
+
+planner::HandoverMax handoverMaxFromJson(const json& j) {
+  planner::HandoverMax h;
+  h.max.dp_m = j.value("dp_m", 0.0);
+  h.max.dv_mps = j.value("dv_mps", 0.0);
+  h.max.da_mps2 = j.value("da_mps2", 0.0);
+  h.max.dyaw_rad = j.value("dyaw_rad", 0.0);
+  h.max.dyaw_rate_radps = j.value("dyaw_rate_radps", 0.0);
+  h.count = j.value("count", 0);
+  return h;
 }
 
 }  // namespace faep::proto

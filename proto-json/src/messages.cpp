@@ -192,6 +192,15 @@ sensing::PinholeCamera getCamera(const json& c, const std::string& where) {
   cam.fy_px = getNumberIn(c, where, "fy", ranges::kFocalLength);
   cam.cx_px = getNumber(c, where, "cx");
   cam.cy_px = getNumber(c, where, "cy");
+  // Named as the request names them (params.camera.cx), not as the configuration does.
+  if (!(cam.cx_px >= 0 && cam.cx_px <= cam.width_px))
+    fail(ErrorClass::kInvalidParams,
+         where + ".cx = " + std::to_string(cam.cx_px) + " must be in [0, " + where + ".width = " + std::to_string(cam.width_px) + "]",
+         {{"field", where + ".cx"}, {"value", cam.cx_px}, {"min", 0}, {"max", cam.width_px}});
+  if (!(cam.cy_px >= 0 && cam.cy_px <= cam.height_px))
+    fail(ErrorClass::kInvalidParams,
+         where + ".cy = " + std::to_string(cam.cy_px) + " must be in [0, " + where + ".height = " + std::to_string(cam.height_px) + "]",
+         {{"field", where + ".cy"}, {"value", cam.cy_px}, {"min", 0}, {"max", cam.height_px}});
   std::string why;
   if (!cam.IsValid(&why)) fail(ErrorClass::kInvalidParams, where + ": " + why, {{"field", where}});
   return cam;

@@ -1,6 +1,8 @@
 // The run report codec (report_json.h): every RunReport field but the progress and flown samples.
 #include "faep/proto/report_json.h"
 
+#include "faep/proto/config_json.h"
+
 namespace faep::proto {
 
 using nlohmann::json;
@@ -35,6 +37,7 @@ json reportToJson(const sim::RunReport& r) {
   j["max_speed_mps"] = r.max_speed_mps;
   j["max_acc_mps2"] = r.max_acc_mps2;
   j["max_yaw_rate_radps"] = r.max_yaw_rate_radps;
+  j["handover_max"] = handoverMaxToJson(r.handover_max);
   j["wall_time_s"] = r.wall_time_s;
   j["realtime_factor"] = r.realtime_factor;
   j["frames_integrated"] = r.frames_integrated;
@@ -68,6 +71,7 @@ sim::RunReport reportFromJson(const json& j) {
   r.max_speed_mps = j.value("max_speed_mps", 0.0);
   r.max_acc_mps2 = j.value("max_acc_mps2", 0.0);
   r.max_yaw_rate_radps = j.value("max_yaw_rate_radps", 0.0);
+  if (j.contains("handover_max")) r.handover_max = handoverMaxFromJson(j.at("handover_max"));
   r.wall_time_s = j.value("wall_time_s", 0.0);
   r.realtime_factor = j.value("realtime_factor", 0.0);
   r.frames_integrated = j.value("frames_integrated", 0);

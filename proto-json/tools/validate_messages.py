@@ -40,7 +40,7 @@ class Checker:
         self.failures = 0
         self.checked = 0
 
-    def validate(self, instance, ref, where):
+    def validate(self, instance, ref, where, quiet=False):
         file, _, pointer = ref.partition("#")
         schema = self.store.get(BASE + file)
         if schema is None:
@@ -52,15 +52,16 @@ class Checker:
         validator = jsonschema.Draft202012Validator(target, resolver=resolver)
         errors = sorted(validator.iter_errors(instance), key=lambda e: list(e.path))
         self.checked += 1
-        for e in errors[:3]:
+        for e in [] if quiet else errors[:3]:
             print("%s: %s: %s at %s" % (where, ref, e.message[:300], "/".join(str(p) for p in e.path)))
         if errors:
             self.failures += 1
 
     def protocol(self, path):
         text = open(path).read()
-        blocks = re.findall(r"(<!--\s*schema:\s*(\S+)\s*-->\s*)?```json\n(.*?)```", text, re.S)
-        for i, (_, ref, body) in enumerate(blocks):
+        # "<!-- schema: invalid FILE#POINTER -->": an example of a wrong request, which must not validate.
+        blocks = re.findall(r"(<!--\s*schema:\s*(invalid\s+)?(\S+)\s*-->\s*)?```json\n(.*?)```", text, re.S)
+        for i, (_, invalid, ref, body) in enumerate(blocks):
             where = "%s example %d" % (os.path.basename(path), i + 1)
             if not ref:
                 print("%s: no <!-- schema: ... --> line above it" % where)
@@ -71,6 +72,15 @@ class Checker:
             except ValueError as e:
                 print("%s: not JSON: %s" % (where, e))
                 self.failures += 1
+                continue
+            if invalid:
+                before = self.failures
+                self.validate(instance, ref, where, quiet=True)
+                if self.failures == before:
+                    print("%s: marked invalid but validates against %s" % (where, ref))
+                    self.failures += 1
+                else:
+                    self.failures = before
                 continue
             self.validate(instance, ref, where)
 

@@ -58,11 +58,12 @@ void Connection::startOnStrand(const std::string& refusal) {
   }
   armHelloTimer();
   armIdleTimer();
-  json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.points", "attachments", "base64",
+  json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.depth:16UC1+zstd", "frame.depth:32FC1+zstd", "frame.points", "attachments", "base64",
                "map.get:octomap-bt", "frontiers.get", "record"};
   json hello = {{"method", "hello"},
                 {"params",
                  {{"protocol", proto::kProtocolName},
+                  {"protocols", proto::acceptedProtocols()},
                   {"server", "faep"},
                   {"version", server_->options.server_version},
                   {"capabilities", caps},
@@ -361,6 +362,10 @@ void Connection::cleanup() {
   // crash-safe; on a server stop they are snapshotted by the stop itself.
   for (const auto& s : sessions_) {
     if (server_->stopping) continue;
+    {
+      std::lock_guard<std::mutex> lock(server_->mu);  // taken over by a resume (dispatch.cpp) meanwhile
+      if (s->owner.lock().get() != this) continue;
+    }
     if (!server_->options.state_dir.empty()) server_->detachSession(s);
     else server_->closeSession(s->id, "connection closed: " + close_reason_);
   }

@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "faep/proto/known_fields.h"
 #include "faep/proto/version.h"
 #include "faep/server/secrets.h"
 #include "faep/service/recording.h"
@@ -28,17 +29,21 @@ void onHello(Connection& c, const Request& req) {
   const json& params = req.params;
   if (proto::has(params, "protocol")) {
     const std::string p = proto::getString(params, "params", "protocol");
-    if (p != proto::kProtocolName)
-      proto::fail(ErrorClass::kInvalidParams, "params.protocol: server speaks " + std::string(proto::kProtocolName) + ", not " + p,
-                  {{"field", "params.protocol"}});
+    if (!proto::isAcceptedProtocol(p))
+      proto::fail(ErrorClass::kInvalidParams,
+                  "params.protocol: server speaks " + std::string(proto::kProtocolName) + " and " + proto::kProtocolNameV1 +
+                      ", not " + p,
+                  {{"field", "params.protocol"}, {"accepted", proto::acceptedProtocols()}});
   }
+  // The reply speaks the version the client named (faep/1 clients get faep/1).
+  const std::string agreed = proto::has(params, "protocol") ? params["protocol"].get<std::string>() : proto::kProtocolName;
   if (!c.server().options.token.empty()) {
     const std::string t = proto::has(params, "token") ? proto::getString(params, "params", "token") : "";
     if (!constantTimeEquals(t, c.server().options.token))
       proto::fail(ErrorClass::kUnauthorized, "params.token: missing or wrong", {{"field", "params.token"}});
     c.setAuthenticated();
   }
-  c.send({{"id", req.id}, {"result", {{"protocol", proto::kProtocolName}, {"version", c.server().options.server_version}}}});
+  c.send({{"id", req.id}, {"result", {{"protocol", agreed}, {"version", c.server().options.server_version}}}});
 }
 
 // Registers s (built by buildSession) for c and answers; on c's strand.
@@ -130,9 +135,10 @@ void onCreate(Connection& c, const Request& req) {
   });
 }
 
-// c takes over s (detached until now): answer with where the server's copy ends.
-void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json& id, bool has_id) {
+// c takes over s: answer with where the server's copy ends (msg: the request, for the recording).
+void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json& id, bool has_id, const json& msg) {
   s->owner = c.weak_from_this();
+  if (s->recorder) s->recorder->write("in", msg, "");  // its reply is recorded: so is the request
   c.sessions().push_back(s);
   c.server().log.log(LogLevel::kInfo, "session.resumed", {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}});
   auto self = c.shared_from_this();
@@ -146,9 +152,13 @@ void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json&
   });
 }
 
-// A detached session of this server's table, taken with its secret (throws the documented errors).
-void resumeLocal(Connection& c, const std::string& sid, const std::string& secret, const json& id, bool has_id) {
+// A session of this server's table, taken with its secret (throws the documented errors): a
+// detached one, or (faep/1.1) one a live connection holds, which is a connection the client lost
+// (half-open): that connection forgets it.
+void resumeLocal(Connection& c, const std::string& sid, const std::string& secret, const json& id, bool has_id,
+                 const json& msg) {
   std::shared_ptr<Session> s;
+  std::shared_ptr<Connection> previous;
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     auto it = c.server().sessions.find(sid);
@@ -162,26 +172,31 @@ void resumeLocal(Connection& c, const std::string& sid, const std::string& secre
       for (const auto& own : c.sessions())
         if (own == s) proto::fail(ErrorClass::kWrongState, "params.session: '" + sid + "' is already this connection's",
                                   {{"field", "params.session"}});
-      proto::fail(ErrorClass::kWrongState, "params.session: '" + sid + "' belongs to a live connection",
-                  {{"field", "params.session"}});
+      previous = s->owner.lock();
     }
     s->detached = false;
+    s->owner = c.weak_from_this();
   }
-  attachResumed(c, s, id, has_id);
+  if (previous) {
+    previous->forgetSession(s);
+    c.server().log.log(LogLevel::kInfo, "session.taken_over", {{"session", s->id}, {"connection", c.id()}, {"from", previous->id()}});
+  }
+  attachResumed(c, s, id, has_id, msg);
 }
 
-// Takes over a detached session (restored after a restart, or left by a vanished connection) with
-// the secret session.create returned. A wrong id and a wrong secret get the same answer. Servers
-// sharing the state dir (fleet.cpp) take the lease and may read the snapshot file: on a
-// background thread, never on the I/O thread.
+// Takes over a session (restored after a restart, left by a vanished connection, or held by a
+// half-open one) with the secret session.create returned. A wrong id and a wrong secret get the
+// same answer. Servers sharing the state dir (fleet.cpp) take the lease and may read the snapshot
+// file: on a background thread, never on the I/O thread.
 void onResume(Connection& c, const Request& req) {
   const json id = req.id;
   const bool has_id = req.has_id;
+  const json msg = req.msg;
   const std::string sid = proto::getString(req.params, "params", "session");
   const std::string secret = proto::has(req.params, "secret") ? proto::getString(req.params, "params", "secret") : "";
-  if (!c.server().leases) return resumeLocal(c, sid, secret, id, has_id);
+  if (!c.server().leases) return resumeLocal(c, sid, secret, id, has_id, msg);
   auto conn = c.shared_from_this();
-  c.server().jobs->post([conn, sid, secret, id, has_id] {
+  c.server().jobs->post([conn, sid, secret, id, has_id, msg] {
     std::shared_ptr<Session> s;
     bool attached = false;
     try {
@@ -193,10 +208,10 @@ void onResume(Connection& c, const Request& req) {
       conn->send(errorReply(id, proto::makeError(ErrorClass::kInternalError, std::string("session.resume: ") + e.what())));
       return;
     }
-    conn->post([conn, s, attached, sid, secret, id, has_id] {
-      if (attached) return attachResumed(*conn, s, id, has_id);
+    conn->post([conn, s, attached, sid, secret, id, has_id, msg] {
+      if (attached) return attachResumed(*conn, s, id, has_id, msg);
       try {
-        resumeLocal(*conn, sid, secret, id, has_id);  // a live connection's: its wrong_state answers
+        resumeLocal(*conn, sid, secret, id, has_id, msg);  // held by a (half-open) connection here
       } catch (const proto::ProtocolError& e) {
         conn->send(errorReply(id, e.error));
       }
@@ -211,12 +226,40 @@ void onList(Connection& c, const Request& req) {
                     {"state", s->exploring_flag ? "exploring" : "idle"}, {"frames", s->frames.load()},
                     {"replans", s->replans.load()}});
   size_t total;
+  // faep/1.1: the detached sessions whose secret the client names (params.secrets), which
+  // session.resume takes over; nothing is revealed about sessions that are not the client's.
+  std::vector<std::string> secrets;
+  if (proto::has(req.params, "secrets")) {
+    const json& a = req.params["secrets"];
+    if (!a.is_array() || a.size() > 64)
+      proto::fail(ErrorClass::kInvalidParams, "params.secrets: expected an array of at most 64 secrets", {{"field", "params.secrets"}});
+    for (size_t i = 0; i < a.size(); ++i) {
+      if (!a[i].is_string())
+        proto::fail(ErrorClass::kInvalidParams, "params.secrets[" + std::to_string(i) + "]: expected a string", {{"field", "params.secrets"}});
+      secrets.push_back(a[i].get<std::string>());
+    }
+  }
+  auto named = [&](const std::string& secret) {
+    bool hit = false;
+    for (const auto& x : secrets) hit = (!secret.empty() && constantTimeEquals(x, secret)) || hit;
+    return hit;
+  };
+  json detached = json::array();
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     total = c.server().sessions.size();
+    const auto now = std::chrono::steady_clock::now();
+    for (const auto& [sid, s] : c.server().sessions)
+      if (s->detached && named(s->secret))
+        detached.push_back({{"session", sid}, {"mode", s->mode}, {"planner", s->planner_name},
+                            {"frames", s->frames.load()},
+                            {"detached_s", std::chrono::duration<double>(now - s->detached_since).count()}});
   }
-  c.send({{"id", req.id}, {"result", {{"sessions", list}, {"server_sessions", total}}}});
+  c.send({{"id", req.id}, {"result", {{"sessions", list}, {"detached", detached}, {"server_sessions", total}}}});
 }
+
+// faep/1.1: a round trip that touches no session (liveness, latency).
+void onPing(Connection& c, const Request& req) { c.send({{"id", req.id}, {"result", {{"pong", true}}}}); }
 
 void onServerStats(Connection& c, const Request& req) {
   size_t sessions, connections;
@@ -237,7 +280,7 @@ using ConnectionMethod = void (*)(Connection& c, const Request& req);
 // Methods that need no session (hello is also the only one allowed before authentication).
 const std::map<std::string, ConnectionMethod>& connectionMethods() {
   static const std::map<std::string, ConnectionMethod> kMethods = {
-      {"session.create", onCreate}, {"session.list", onList}, {"session.resume", onResume}};
+      {"session.create", onCreate}, {"session.list", onList}, {"session.resume", onResume}, {"ping", onPing}};
   return kMethods;
 }
 
@@ -255,6 +298,14 @@ void handleMessage(Connection& c, FramedMessage& m) {
   const json& msg = m.msg;
   const json id = msg.contains("id") ? msg["id"] : json();
   const bool has_id = msg.contains("id");
+  // An error caused by a notification (no id to tie it to) names its method and stamp (faep/1.1).
+  auto tagged = [&](proto::Error e) {
+    if (has_id || !msg.contains("method")) return e;
+    if (!e.data.is_object()) e.data = json::object();
+    e.data["method"] = msg["method"];
+    if (msg.contains("params") && msg["params"].is_object() && msg["params"].contains("stamp")) e.data["stamp"] = msg["params"]["stamp"];
+    return e;
+  };
   try {
     if (has_id && !(id.is_number_integer() || id.is_string()))
       proto::fail(ErrorClass::kInvalidRequest, "id must be an integer or a string", {{"field", "id"}});
@@ -265,6 +316,7 @@ void handleMessage(Connection& c, FramedMessage& m) {
     if (!params.is_object())
       proto::fail(ErrorClass::kInvalidParams, std::string("params: expected an object, got ") + params.type_name(),
                   {{"field", "params"}});
+    proto::checkKnownParams(method, params);  // faep/1.1: an unknown field is an error naming it
     const Request req{msg, method, id, has_id, params, m.attachment};
     if (method == "hello") return onHello(c, req);
     if (!c.server().options.token.empty() && !c.authenticated())
@@ -283,10 +335,10 @@ void handleMessage(Connection& c, FramedMessage& m) {
     Session::chargeNextPost(0);
   } catch (const proto::ProtocolError& e) {
     Session::chargeNextPost(0);
-    c.send(errorReply(id, e.error));
+    c.send(errorReply(id, tagged(e.error)));
   } catch (const std::exception& e) {
     Session::chargeNextPost(0);
-    c.send(errorReply(id, proto::makeError(ErrorClass::kInternalError, e.what())));
+    c.send(errorReply(id, tagged(proto::makeError(ErrorClass::kInternalError, e.what()))));
   }
 }
 

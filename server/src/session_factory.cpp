@@ -26,7 +26,7 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
       proto::fail(ErrorClass::kInvalidConfig, "params.config: " + why, {{"field", "params.config"}});
   }
   service::RunOptions ro;
-  ro.planner = proto::has(params, "planner") ? proto::getString(params, "params", "planner") : "classic";
+  ro.planner = proto::has(params, "planner") ? proto::getString(params, "params", "planner") : "faep";
   const std::string mode = proto::has(params, "mode") ? proto::getString(params, "params", "mode") : "lockstep";
   if (mode != "live" && mode != "lockstep")
     proto::fail(ErrorClass::kInvalidParams, "params.mode: must be \"live\" or \"lockstep\", got \"" + mode + "\"",
@@ -52,8 +52,7 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
   }
   if (proto::has(params, "body_to_camera")) cfg.T_B_C = proto::getPose(params, "params", "body_to_camera");
   std::string why;
-  if (!run.IsValid(&why) || !cfg.IsValid(&why))
-    proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
+  if (!run.IsValid(&why)) proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
   {
     const double res = cfg.map.resolution_m;
     double voxels = 1.0;
@@ -64,6 +63,14 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
                       " voxels ((box + margin) / resolution^3), more than the server's limit of " +
                       std::to_string(options.max_map_voxels) + " (--max-map-voxels)",
                   {{"field", "params.exploration_box"}, {"voxels", voxels}, {"limit_voxels", options.max_map_voxels}});
+  }
+  // Errors name the request's field: the box and the camera are params, the rest is configuration.
+  if (!cfg.IsValid(&why)) {
+    if (why.rfind("exploration_box", 0) == 0)
+      proto::fail(ErrorClass::kInvalidParams, "params." + why, {{"field", "params.exploration_box"}});
+    if (why.rfind("camera.", 0) == 0)
+      proto::fail(ErrorClass::kInvalidParams, "params." + why, {{"field", "params.camera"}});
+    proto::fail(ErrorClass::kInvalidConfig, why, {{"field", "params.config"}});
   }
   SessionRecipe r;
   r.create_params_json = params.dump();

@@ -24,6 +24,8 @@
 #include <string>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "faep/service/live_ingest.h"
 #include "faep/service/planning_session.h"
 #include "faep/server/lease.h"
@@ -81,6 +83,7 @@ class Session {
   bool finished = false;
   std::string termination, termination_detail;
   int64_t next_traj_id = 1;
+  nlohmann::json last_trajectory;  // the newest trajectory notification's params (trajectory.current)
   double next_status_stamp = 0.0;
   double last_stamp = 0.0;
   std::chrono::steady_clock::time_point odom_wall;

@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "dispatch.h"
+#include "faep/proto/config_json.h"
+#include "faep/proto/depth_codec.h"
 #include "faep/proto/ranges.h"
 #include "server_impl.h"
 #include "session_modes.h"
@@ -19,6 +21,7 @@ using proto::json;
 
 namespace {
 
+// Stamps of a session must not decrease (equal is fine: odometry, then the frame of that stamp).
 void onClose(Connection& c, const std::shared_ptr<Session>& s, const Request& req) {
   const json& id = req.id;
   const bool has_id = req.has_id;
@@ -60,11 +63,12 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
   const Pose T_W_C = proto::getPose(params, "params", "pose");
   const std::string enc = proto::getString(params, "params", "encoding");
   sensing::DepthImage img;
-  if (enc == "16UC1") img.encoding = sensing::DepthEncoding::k16UC1;
-  else if (enc == "32FC1") img.encoding = sensing::DepthEncoding::k32FC1;
-  else
-    proto::fail(ErrorClass::kBadFrame, "params.encoding: must be \"16UC1\" or \"32FC1\", got \"" + enc + "\"",
+  proto::DepthWireEncoding wire;
+  if (!proto::parseDepthEncoding(enc, &wire))
+    proto::fail(ErrorClass::kBadFrame,
+                "params.encoding: must be \"16UC1\", \"32FC1\", \"16UC1+zstd\" or \"32FC1+zstd\", got \"" + enc + "\"",
                 {{"field", "params.encoding"}});
+  img.encoding = wire.pixels;
   img.width_px = static_cast<int>(proto::getInt(params, "params", "width", 1, 8192));
   img.height_px = static_cast<int>(proto::getInt(params, "params", "height", 1, 8192));
   const auto& cam = s->planning->config().camera;
@@ -81,15 +85,19 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
     bytes.swap(attachment);
   }
   const size_t expect = static_cast<size_t>(img.width_px) * img.height_px * img.bytesPerPixel();
-  if (bytes.size() != expect)
+  const char* data_field = proto::has(params, "data") ? "params.data" : "attachment_bytes";
+  if (wire.zstd) {
+    std::string why;
+    if (!proto::decodeDepth(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), wire, &img, &why))
+      proto::fail(ErrorClass::kBadFrame, std::string(data_field) + ": " + why, {{"field", data_field}});
+  } else if (bytes.size() != expect)
     proto::fail(ErrorClass::kBadFrame,
                 "image data is " + std::to_string(bytes.size()) + " bytes; " + std::to_string(img.width_px) + " x " +
                     std::to_string(img.height_px) + " " + enc + " needs " + std::to_string(expect),
-                {{"field", proto::has(params, "data") ? "params.data" : "attachment_bytes"},
-                 {"expected_bytes", expect}, {"got_bytes", bytes.size()}});
+                {{"field", data_field}, {"expected_bytes", expect}, {"got_bytes", bytes.size()}});
   proto::checkWithin(T_W_C.translation(), s->reach, "params.pose.position");
   s->acceptStamp(stamp);
-  img.data.assign(bytes.begin(), bytes.end());
+  if (!wire.zstd) img.data.assign(bytes.begin(), bytes.end());
   s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id]() mutable {
     if (s->ingest) return afterLiveFrame(*self, s, stamp, s->ingest->integrateDepth(img, T_W_C), id, has_id);
     const service::FrameUpdate u = s->planning->integrateDepth(img, T_W_C);
@@ -226,6 +234,7 @@ void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Requ
                   {{"session", s->id}, {"frames", p.framesIntegrated()}, {"replans", p.replans()},
                    {"plan_failures", p.planFailures()}, {"explored_volume_m3", p.map().exploredVolumeM3()},
                    {"frontier_count", p.planner().frontierCount()}, {"queue_depth", s->queueDepth()},
+                   {"late_plans", p.latePlans()}, {"handover_max", proto::handoverMaxToJson(p.handoverMax())},
                    {"stage_ms", proto::stageStatsToJson(p.timings().summary())}});
       return;
     }
@@ -242,8 +251,26 @@ void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Requ
                   {{"session", s->id}, {"frames", frames}, {"planner_frames", p.framesIntegrated()},
                    {"replans", p.replans()}, {"plan_failures", p.planFailures()},
                    {"explored_volume_m3", p.map().exploredVolumeM3()}, {"frontier_count", p.planner().frontierCount()},
-                   {"queue_depth", queue_depth}, {"stage_ms", proto::stageStatsToJson(stages)}});
+                   {"queue_depth", queue_depth}, {"late_plans", p.latePlans()},
+                   {"handover_max", proto::handoverMaxToJson(p.handoverMax())},
+                   {"stage_ms", proto::stageStatsToJson(stages)}});
     });
+  });
+}
+
+// faep/1.1: the newest trajectory sent (the one flown, or the one taking over at its
+// activation_stamp), so that a client that lost it in a disconnect can fly on; null before any.
+void onTrajectoryCurrent(Connection& c, const std::shared_ptr<Session>& s, const Request& req) {
+  auto self = c.shared_from_this();
+  const json& id = req.id;
+  const bool has_id = req.has_id;
+  s->post([self, s, id, has_id] {
+    json t;
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      t = s->last_trajectory;
+    }
+    self->reply(s, id, has_id, {{"session", s->id}, {"trajectory", t}});
   });
 }
 
@@ -253,7 +280,8 @@ const std::map<std::string, SessionMethod>& sessionMethods() {
   static const std::map<std::string, SessionMethod> kMethods = {
       {"session.close", onClose}, {"odometry", onOdometry},       {"frame.depth", onFrameDepth},
       {"frame.points", onFramePoints}, {"explore.start", onExplore}, {"explore.stop", onExplore},
-      {"map.get", onMapGet},          {"frontiers.get", onFrontiersGet}, {"stats", onSessionStats}};
+      {"map.get", onMapGet},          {"frontiers.get", onFrontiersGet}, {"stats", onSessionStats},
+      {"trajectory.current", onTrajectoryCurrent}};
   return kMethods;
 }
 

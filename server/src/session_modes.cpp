@@ -90,7 +90,7 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
   double stamp = 0.0, t = 0.0;
   {
     std::lock_guard<std::mutex> lock(s->shared_mu);
-    if (!s->exploring || s->finished) return;
+    if (!s->exploring || s->finished || !s->have_odom) return;  // no plan before the first odometry
     stamp = t = s->last_stamp;
     if (s->have_odom) {
       // The live clock: the last odometry stamp plus the wall time since it arrived.
@@ -120,6 +120,10 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
     json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
     tp["session"] = s->id;
     if (const planner::PlanView* pv = p.planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      s->last_trajectory = tp;
+    }
     c.send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
   }
   std::lock_guard<std::mutex> lock(s->shared_mu);
@@ -141,7 +145,8 @@ void afterFrame(Connection& c, const std::shared_ptr<Session>& s, double stamp, 
   json result = {{"stamp", stamp}, {"explored_volume_m3", u.explored_volume_m3}, {"frontier_count", u.frontier_count},
                  {"rays_cast", u.rays_cast}, {"stage_ms", proto::stageTimesToJson(u.stage_ms)}, {"plan", nullptr},
                  {"termination", nullptr}};
-  if (s->exploring && !s->finished) {
+  // No plan before the first odometry: the planner would start from a state nobody sent.
+  if (s->exploring && !s->finished && s->have_odom) {
     const service::StepResult r = s->planning->step(stamp);
     if (r.planned) {
       json plan = {{"status", planner::toString(r.plan.status)}, {"message", r.plan.message},
@@ -157,6 +162,7 @@ void afterFrame(Connection& c, const std::shared_ptr<Session>& s, double stamp, 
         json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
         tp["session"] = s->id;
         if (const planner::PlanView* pv = s->planning->planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
+        s->last_trajectory = tp;
         c.send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
         plan["trajectory_id"] = tid;
         plan["activation_stamp"] = r.activation_s;

@@ -117,11 +117,12 @@ FrameUpdate PlanningSession::absorbMapUpdate(const Box3& box_W, int frames, doub
   return out;
 }
 
-// Whether two trajectories agree at time t (position, velocity and yaw): switching there is seamless.
-static bool sameState(const planner::Trajectory* a, const planner::Trajectory* b, double t) {
-  if (a == nullptr || b == nullptr) return false;
-  const planner::TrajectoryPoint x = a->sample(t), y = b->sample(t);
-  return (x.p_W - y.p_W).norm() < 1e-6 && (x.v_W - y.v_W).norm() < 1e-6 && std::fabs(x.yaw_rad - y.yaw_rad) < 1e-6;
+planner::TrajectoryPoint PlanningSession::commandAt(double t) const {
+  if (current_) return current_->sample(t);
+  planner::TrajectoryPoint hold;  // no trajectory yet: the vehicle holds where odometry put it
+  hold.p_W = state_.p_W;
+  hold.yaw_rad = state_.yaw_rad;
+  return hold;
 }
 
 StepResult PlanningSession::step(double t) {
@@ -131,6 +132,7 @@ StepResult PlanningSession::step(double t) {
     return out;
   }
   if (pending_ && t >= pending_activation_s_) {
+    handover_max_.add(planner::handoverDelta(commandAt(pending_activation_s_), pending_->sample(pending_activation_s_)));
     current_ = pending_;
     pending_.reset();
   }
@@ -155,23 +157,29 @@ StepResult PlanningSession::step(double t) {
   if (config_.compute_time == ComputeTimeMode::kFixed) charged_s = config_.compute_time_fixed_s;
   planner_->setLastPlanningTime(charged_s);
   const double ready_s = t + charged_s;
-  if (out.plan.status == planner::PlanStatus::kOk && ready_s > out.plan.trajectory->startTimeS() + 1e-9) {
-    const bool holding = (current_ == nullptr || t >= current_->endTimeS()) && state_.v_W.norm() < 1e-3;
-    if (holding && out.plan.trajectory->startsAtRest(1e-3)) {
-      // From hover a plan may start whenever it is ready: shift it instead of jumping into it.
-      out.plan.trajectory = out.plan.trajectory->shifted(ready_s);
-    } else if (planner_->dropLatePlans()) {
-      // FAEP: planning took longer than the start offset; drop the plan and plan again.
-      ++late_plans_;
-      out.dropped_late = true;
-      return out;
-    } else if (!sameState(current_.get(), out.plan.trajectory.get(), ready_s)) {
-      ++late_plans_;  // flown from ready_s on: the vehicle jumps from its old trajectory onto this one
+  if (out.plan.status == planner::PlanStatus::kOk) {
+    const planner::Trajectory& plan = *out.plan.trajectory;
+    switch (planner::classifyLatePlan(commandAt(plan.startTimeS()), commandAt(ready_s), plan, ready_s)) {
+      case planner::LatePlan::kOnTime: break;
+      case planner::LatePlan::kShift:
+        // From hover a plan may start whenever it is ready: shift it instead of jumping into it.
+        out.plan.trajectory = plan.shifted(ready_s);
+        break;
+      case planner::LatePlan::kDrop:
+        // Planning outlasted the start offset while the vehicle moves: flying the plan from when it
+        // is ready would jump. Drop it (never sent); the planner's next offset covers the time.
+        ++late_plans_;
+        out.dropped_late = true;
+        out.plan.status = planner::PlanStatus::kLate;
+        out.plan.message = "dropped: ready at " + std::to_string(ready_s) + " s, after its start at " +
+                           std::to_string(plan.startTimeS()) + " s";
+        out.plan.trajectory.reset();
+        return out;
     }
   }
   if (out.plan.status == planner::PlanStatus::kOk) {
     pending_ = out.plan.trajectory;
-    pending_activation_s_ = std::max(ready_s, pending_->startTimeS());
+    pending_activation_s_ = std::max({ready_s, pending_->startTimeS(), t});
     out.activation_s = pending_activation_s_;
     ++replans_;
     last_success_s_ = t;
@@ -220,6 +228,7 @@ bool PlanningSession::restore(const PolicySnapshot& p, const std::string& map_bl
   late_plans_ = p.late_plans;
   current_.reset();
   pending_.reset();
+  handover_max_ = planner::HandoverMax{};
   // The frontier structure is rebuilt from the restored map, as if the whole map had just changed.
   planner_->onMapUpdate(*map_, map_->mapBox());
   esdf_dirty_ = map_->mapBox();

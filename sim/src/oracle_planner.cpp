@@ -71,7 +71,6 @@ class OraclePlanner final : public planner::ExplorationPlanner {
   }
 
   void setLastPlanningTime(double seconds) override { last_planning_time_s_ = seconds; }
-  bool dropLatePlans() const override { return true; }
   int frontierCount() const override { return static_cast<int>(tour_->viewpoints.size() - next_); }
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
 

@@ -14,8 +14,8 @@ SimulatedVehicle::SimulatedVehicle(const GroundTruth& truth, const SimConfig& si
 }
 
 void SimulatedVehicle::setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s) {
-  pending_ = std::move(trajectory);
-  pending_activation_s_ = activation_s;
+  while (!pending_.empty() && pending_.back().first >= activation_s) pending_.pop_back();
+  pending_.emplace_back(activation_s, std::move(trajectory));
 }
 
 planner::VehicleState SimulatedVehicle::stateAt(const planner::VehicleState& prev, bool first, double t,
@@ -52,10 +52,11 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
   std::vector<planner::VehicleState> out;
   planner::VehicleState state = state_;
   bool first = first_;
-  bool switched = false;
+  const planner::Trajectory* active = current_.get();
+  size_t next = 0;
   for (const double t : times) {
-    switched = switched || (pending_ && t >= pending_activation_s_);
-    state = stateAt(state, first, t, switched ? pending_.get() : current_.get());
+    for (; next < pending_.size() && t >= pending_[next].first; ++next) active = pending_[next].second.get();
+    state = stateAt(state, first, t, active);
     first = false;
     out.push_back(state);
   }
@@ -63,9 +64,19 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
 }
 
 void SimulatedVehicle::advance(double t) {
-  if (pending_ && t >= pending_activation_s_) {
-    current_ = pending_;
-    pending_.reset();
+  while (!pending_.empty() && t >= pending_.front().first) {
+    // The hand-over, measured between the commands at the activation stamp (hovering: the state).
+    const auto& [activation_s, next] = pending_.front();
+    planner::TrajectoryPoint old_cmd;
+    if (current_) {
+      old_cmd = current_->sample(activation_s);
+    } else {
+      old_cmd.p_W = state_.p_W;
+      old_cmd.yaw_rad = state_.yaw_rad;
+    }
+    report_->handover_max.add(planner::handoverDelta(old_cmd, next->sample(activation_s)));
+    current_ = next;
+    pending_.pop_front();
   }
   const Vec3 prev_p = state_.p_W;
   const double dt = dt_s_;

@@ -253,21 +253,21 @@ TEST_F(ServerTest, ClientResumeSessionReportsTheErrorClass) {
   EXPECT_FALSE(b.resumeSession("s1", "", &res, &why, &cls));
   EXPECT_EQ(cls, "invalid_params");
   EXPECT_NE(why.find("secret"), std::string::npos) << why;
-  // A session its own connection still holds cannot be taken over, even with its secret; without
-  // the secret it is not b's to know about.
+  // Without the secret a session is not b's to know about; with it (faep/1.1) b takes it over from
+  // a (the connection the client lost), and a cannot resume it back without the secret either.
   Message created = call(a, "session.create",
                          {{"exploration_box", {{"min", {-4, -4, 0}}, {"max", {4, 4, 2}}}},
                           {"camera", {{"width", 8}, {"height", 6}, {"fx", 4.767}, {"fy", 5.196}, {"cx", 4}, {"cy", 3}}}});
   ASSERT_TRUE(created.msg.contains("result")) << created.msg.dump();
   const std::string sa = created.msg["result"]["session"], secret = created.msg["result"]["secret"];
-  EXPECT_FALSE(b.resumeSession(sa, secret, &res, &why, &cls));
-  EXPECT_EQ(cls, "wrong_state") << why;
   EXPECT_FALSE(b.resumeSession(sa, "0123", &res, &why, &cls));
   EXPECT_EQ(cls, "session_not_found") << why;
+  EXPECT_TRUE(b.resumeSession(sa, secret, &res, &why, &cls)) << why;
+  EXPECT_FALSE(b.resumeSession(sa, secret, &res, &why, &cls));  // already b's
+  EXPECT_EQ(cls, "wrong_state") << why;
   // Reconnecting gives up after the timeout with the last failure.
   EXPECT_FALSE(b.reconnectAndResume("127.0.0.1", server_->port(), "", "s999", "0123", 0.2, &res, &why, 50));
   EXPECT_NE(why.find("session_not_found"), std::string::npos) << why;
-  EXPECT_TRUE(call(a, "session.close", {{"session", sa}}).msg.contains("result"));
 }
 
 TEST_F(ServerTest, SessionLimit) {

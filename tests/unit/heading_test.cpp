@@ -257,8 +257,10 @@ TEST(Heading, EquationTenByHand) {
   // FAEP Eq. (10) without active feasibility terms: 0 -> 1 rad over 4 s (mean rate 0.25 rad/s,
   // far below 1 rad/s), at rest at both ends. Start and end carry the same weight, so the
   // solution is point-symmetric about (T/2, 0.5): yaw(2 s) = 0.5, yaw(t) + yaw(4 - t) = 1; the
-  // soft ends hold within 1e-2 rad of 0 and 1 with zero rates.
+  // soft ends hold within 1e-2 rad of 0 and 1 with zero rates. (The paper's soft start: our default
+  // hard start, HeadingConfig::hard_start, pins yaw(0) and its rate exactly; checked below.)
   HeadingConfig cfg;
+  cfg.hard_start = false;
   const YawPlan p = planYaw(0.0, 1.0, 4.0, cfg);
   ASSERT_TRUE(p.ok()) << p.message;
   const auto rate = p.yaw.derivative();
@@ -268,6 +270,12 @@ TEST(Heading, EquationTenByHand) {
   EXPECT_NEAR(p.yaw.evaluate(4.0)(0), 1.0, 1e-2);
   EXPECT_NEAR(rate.evaluate(0.0)(0), 0.0, 1e-2);
   EXPECT_NEAR(rate.evaluate(4.0)(0), 0.0, 1e-2);
+  // The hard start holds the start exactly (yaw 0, rate 0) where the soft one came within 1e-2.
+  HeadingConfig hard;
+  const YawPlan h = planYaw(0.0, 1.0, 4.0, hard);
+  ASSERT_TRUE(h.ok()) << h.message;
+  EXPECT_NEAR(h.yaw.evaluate(0.0)(0), 0.0, 1e-12);
+  EXPECT_NEAR(h.yaw.derivative().evaluate(0.0)(0), 0.0, 1e-12);
   // The same yaw at both ends: every term is zero at q = const, the unique minimum.
   const YawPlan flat = planYaw(0.7, 0.7, 2.0, cfg);
   ASSERT_TRUE(flat.ok());

@@ -32,7 +32,7 @@ TEST(TourExplorationPlanner, FuelSwitchesOffEveryFaepFeature) {
   EXPECT_FALSE(fuel.config().tour.small_area_priority);
   EXPECT_FALSE(fuel.config().motion.guided_search);
   EXPECT_FALSE(fuel.config().heading_two_stage);
-  EXPECT_FALSE(fuel.dropLatePlans());
+  EXPECT_FALSE(fuel.config().replan.adaptive_start);
   // FUEL's own motion and yaw: far viewpoints without a search, the 12-span look-ahead yaw.
   EXPECT_FALSE(fuel.config().motion.far_goal_search);
   EXPECT_TRUE(fuel.config().heading.look_ahead);
@@ -45,7 +45,7 @@ TEST(TourExplorationPlanner, FuelSwitchesOffEveryFaepFeature) {
   EXPECT_FALSE(faep.config().tour.consistency_inside_max);
   EXPECT_TRUE(faep.config().motion.guided_search);
   EXPECT_FALSE(faep.config().heading_two_stage);
-  EXPECT_TRUE(faep.dropLatePlans());
+  EXPECT_TRUE(faep.config().replan.adaptive_start);
   EXPECT_TRUE(faep.config().motion.far_goal_search);  // the guided search also to a cut goal
   EXPECT_FALSE(faep.config().heading.look_ahead);     // Eq. (10) alone, also single-stage
   // limits override the limits inside the motion and heading configs.

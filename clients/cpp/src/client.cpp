@@ -66,7 +66,7 @@ bool Client::connect(const std::string& host, uint16_t port, std::string* why, c
     return false;
   }
   server_hello_ = hello.msg["params"];
-  json params = {{"protocol", "faep/1"}, {"client", "faep-cpp"}};
+  json params = {{"protocol", "faep/1.1"}, {"client", "faep-cpp"}};  // faep/1.1 (proto::kProtocolName)
   if (!token.empty()) params["token"] = token;
   json result;
   return callOk("hello", params, &result, why);

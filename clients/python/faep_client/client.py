@@ -4,7 +4,7 @@ import collections
 import json
 import socket
 
-PROTOCOL = "faep/1"
+PROTOCOL = "faep/1.1"
 
 try:  # numpy is optional: depth frames may be bytes or numpy arrays.
     import numpy as _np  # noqa: F401

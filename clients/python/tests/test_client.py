@@ -40,7 +40,7 @@ class ClientTest(unittest.TestCase):
 
     def test_hello_and_sessions(self):
         with self.client() as c:
-            self.assertEqual(c.server_hello["protocol"], "faep/1")
+            self.assertEqual(c.server_hello["protocol"], "faep/1.1")
             s = c.create_session(BOX, camera=CAM)
             self.assertIn(s.id, [x["session"] for x in c.sessions()])
             s.close()
@@ -193,12 +193,10 @@ class ResumeTest(unittest.TestCase):
             self.assertEqual(e.exception.cls, "wrong_state")
             self.assertEqual(e.exception.data["field"], "params.session")
             self.assertIn("already this connection's", str(e.exception))
-            with self.client() as c:
-                with self.assertRaises(FaepError) as e:
-                    c.resume_session(sid, secret)
-                self.assertEqual(e.exception.cls, "wrong_state")
-                self.assertIn("belongs to a live connection", str(e.exception))
-            r.close()
+            with self.client() as c:  # faep/1.1: the secret takes it over from b (a lost connection)
+                taken = c.resume_session(sid, secret)
+                self.assertEqual(taken.resumed["frames"], 2)
+                taken.close()
 
     def test_resume_errors(self):
         with self.client() as c:

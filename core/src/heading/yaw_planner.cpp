@@ -143,6 +143,30 @@ Probe basisAt(double t, double dt, int nseg, bool deriv) {
   return p;
 }
 
+// Hard start (HeadingConfig::hard_start): yaw(0) = (q0 + 4 q1 + q2) / 6 = y0 and
+// yaw'(0) = (q2 - q0) / (2 dt) = r0 give q0 = 3 y0 - 2 q1 - dt r0, q2 = 3 y0 - 2 q1 + dt r0, so the
+// free variables are z = (q1, q3, ..., q_{N-1}). eliminateStart rewrites A q = b as A' z = b'.
+void eliminateStart(double y0, double r0, double dt, Eigen::MatrixXd* A, Eigen::VectorXd* b) {
+  const int N = static_cast<int>(A->cols());
+  const Eigen::VectorXd a0 = A->col(0), a1 = A->col(1), a2 = A->col(2);
+  *b -= a0 * (3 * y0 - dt * r0) + a2 * (3 * y0 + dt * r0);
+  Eigen::MatrixXd R(A->rows(), N - 2);
+  R.col(0) = a1 - 2 * a0 - 2 * a2;
+  R.rightCols(N - 3) = A->rightCols(N - 3);
+  *A = std::move(R);
+}
+
+// The full control points from z (see eliminateStart).
+Eigen::VectorXd startControlPoints(double y0, double r0, double dt, const Eigen::VectorXd& z) {
+  const int N = static_cast<int>(z.size()) + 2;
+  Eigen::VectorXd q(N);
+  q(1) = z(0);
+  q(0) = 3 * y0 - 2 * z(0) - dt * r0;
+  q(2) = 3 * y0 - 2 * z(0) + dt * r0;
+  q.tail(N - 3) = z.tail(N - 3);
+  return q;
+}
+
 struct Target {
   Probe probe;
   double value;
@@ -173,8 +197,10 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
   const double dt = T / nseg;
   const int N = nseg + 3;
   std::vector<Target> targets;
-  targets.push_back({basisAt(0, dt, nseg, false), yaw0, cfg.gamma_start});
-  targets.push_back({basisAt(0, dt, nseg, true), rate0, cfg.gamma_start});
+  if (!cfg.hard_start) {
+    targets.push_back({basisAt(0, dt, nseg, false), yaw0, cfg.gamma_start});
+    targets.push_back({basisAt(0, dt, nseg, true), rate0, cfg.gamma_start});
+  }
   targets.push_back({basisAt(T, dt, nseg, false), yaw_n, cfg.gamma_end});
   targets.push_back({basisAt(T, dt, nseg, true), 0.0, cfg.gamma_end});
   if (has_middle) targets.push_back({basisAt(t_m, dt, nseg, false), yaw_m, cfg.gamma_middle});
@@ -226,6 +252,7 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
       A(r, i + 2) = wf / (dt * dt);
       b(r++) = wf * acc_sign[i] * a_lim;
     }
+    if (cfg.hard_start) eliminateStart(yaw0, rate0, dt, &A, &b);
     if (waypoints.empty()) {
       q = A.colPivHouseholderQr().solve(b);
     } else {
@@ -234,22 +261,24 @@ YawPlan solveYaw(double yaw0, double rate0, double yaw_n, double T, bool has_mid
       // at most 4 neighbouring control points, so the normal equations are banded: sparse LDLT.
       std::vector<Eigen::Triplet<double>> trip;
       trip.reserve(static_cast<size_t>(rows) * 16);
-      Eigen::VectorXd atb = Eigen::VectorXd::Zero(N);
+      Eigen::VectorXd atb = Eigen::VectorXd::Zero(A.cols());
       std::vector<int> nz;
       for (int i = 0; i < rows; ++i) {
         nz.clear();
-        for (int j = 0; j < N; ++j)
+        for (int j = 0; j < A.cols(); ++j)
           if (A(i, j) != 0.0) nz.push_back(j);
         for (int j : nz) {
           atb(j) += A(i, j) * b(i);
           for (int k : nz) trip.emplace_back(j, k, A(i, j) * A(i, k));
         }
       }
-      Eigen::SparseMatrix<double> ata(N, N);
+      const int nv = static_cast<int>(A.cols());
+      Eigen::SparseMatrix<double> ata(nv, nv);
       ata.setFromTriplets(trip.begin(), trip.end());
       Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt(ata);
       q = ldlt.info() == Eigen::Success ? Eigen::VectorXd(ldlt.solve(atb)) : A.colPivHouseholderQr().solve(b);
     }
+    if (cfg.hard_start) q = startControlPoints(yaw0, rate0, dt, q);
     if (!q.allFinite()) {
       plan.status = HeadingStatus::kOptimizerError;
       plan.message = "yaw least squares produced non-finite control points";
@@ -331,6 +360,17 @@ YawPlan planTwoStageHeading(const HeadingDecision& d, double yaw0, double yaw_n,
   p.yaw_middle_rad = ym;
   p.t_middle_s = t_m;
   return p;
+}
+
+motion::UniformBspline stretchYaw(const motion::UniformBspline& yaw, double factor, const HeadingConfig& cfg,
+                                  double yaw0, double rate0) {
+  Eigen::MatrixXd cp = yaw.controlPoints();
+  const double dt = yaw.knotSpanS() * factor;
+  if (cfg.hard_start && cp.cols() >= 4) {
+    cp(0, 0) = 3 * yaw0 - 2 * cp(0, 1) - dt * rate0;
+    cp(0, 2) = 3 * yaw0 - 2 * cp(0, 1) + dt * rate0;
+  }
+  return motion::UniformBspline(cp, yaw.degree(), dt);
 }
 
 }  // namespace faep::heading

@@ -2,6 +2,7 @@
 #include "faep/planner/classic_planner.h"
 
 #include "faep/common/time_steps.h"
+#include "faep/planner/braking.h"
 
 #include <algorithm>
 #include <cmath>
@@ -13,8 +14,11 @@ std::shared_ptr<PiecewiseTrajectory> timeParametrisePolyline(const std::vector<V
                                                              const Limits& limits) {
   auto traj = std::make_shared<PiecewiseTrajectory>(start_time_s);
   double yaw = start_yaw_rad;
-  // Rest-to-rest cubic: peak rate 1.5 d / T, peak acceleration 6 d / T^2.
+  // Rest-to-rest cubic: peak rate 1.5 d / T, peak acceleration 6 d / T^2 (turns). Straight
+  // segments start and end with zero acceleration (addSmoothStraight): peak speed 2 d / T, peak
+  // acceleration 8 d / T^2.
   auto cubicTime = [](double d, double vmax, double amax) { return std::max(1.5 * d / vmax, std::sqrt(6.0 * d / amax)); };
+  auto smoothTime = [](double d, double vmax, double amax) { return std::max(2.0 * d / vmax, std::sqrt(8.0 * d / amax)); };
   auto turnTo = [&](const Vec3& p, double target_yaw) {
     const double delta = wrapAngle(target_yaw - yaw);
     if (std::fabs(delta) < 1e-3) return;
@@ -30,15 +34,11 @@ std::shared_ptr<PiecewiseTrajectory> timeParametrisePolyline(const std::vector<V
     // the turn time to every segment; the path lies in known free space either way.)
     double delta = 0.0;
     if (d.head<2>().norm() > 0.05) delta = wrapAngle(std::atan2(d.y(), d.x()) - yaw);
-    const double T = std::max(cubicTime(len, limits.max_vel_mps, limits.max_acc_mps2),
+    if (std::fabs(delta) <= 1e-3) delta = 0.0;
+    const double T = std::max(smoothTime(len, limits.max_vel_mps, limits.max_acc_mps2),
                               cubicTime(std::fabs(delta), limits.yaw_rate_max_radps, limits.yaw_acc_max_radps2));
-    traj->addStraight(path_W[i - 1], path_W[i], yaw, T);
-    if (std::fabs(delta) > 1e-3) {
-      PiecewiseTrajectory::Segment seg = traj->segments().back();
-      seg.yaw_coeffs = Eigen::Vector4d(yaw, 0.0, 3.0 * delta / (T * T), -2.0 * delta / (T * T * T));
-      traj->replaceLastSegment(seg);
-      yaw += delta;
-    }
+    traj->addSmoothStraight(path_W[i - 1], path_W[i], yaw, delta, T);
+    yaw += delta;
   }
   const Vec3 end = path_W.empty() ? Vec3::Zero() : path_W.back();
   turnTo(end, final_yaw_rad);
@@ -61,6 +61,10 @@ static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, 
                      [&](double t) { return motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W)); });
 }
 
+double ClassicPlanner::startOffsetS() const {
+  return adaptiveStartOffset(last_planning_time_s_, config_.replan.rho, config_.replan.t_min_s);  // FAEP Eq. (15)
+}
+
 bool ClassicPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
   if (current == nullptr || state.t_s >= current->endTimeS()) return true;
   if (!remainderSafe(map, *current, state.t_s)) return true;
@@ -73,20 +77,30 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   Stopwatch sw;
   result.frontier_count = frontierCount();
 
-  // Target covered mid-flight: finish the segment being flown (it ends at rest), then replan.
+  // Mid-flight (target covered, or the rest of the path blocked): finish the segment being flown
+  // (it ends at rest) when it is clear, then replan; when it is not, brake (an emergency stop
+  // within the acceleration limit, from the state the vehicle will have when the stop starts).
   const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
-  if (piecewise != nullptr && state.t_s < current->endTimeS() && !target_reached_only_ &&
-      remainderSafe(map, *current, state.t_s)) {
+  if (piecewise != nullptr && state.t_s < current->endTimeS()) {
     auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
     double t = piecewise->startTimeS();
     for (const auto& seg : piecewise->segments()) {
       cut->addSegment(seg);
       t += seg.duration_s;
-      if (t >= state.t_s) break;
+      // Cut where the vehicle is at rest: the end of a straight (its three pieces) or of a turn.
+      const double T = seg.duration_s;
+      const Eigen::Vector4d dtp(0, 1, 2 * T, 3 * T * T), ddtp(0, 0, 2, 6 * T);
+      const bool at_rest = (seg.pos_coeffs * dtp).norm() < 1e-9 && (seg.pos_coeffs * ddtp).norm() < 1e-9;
+      if (t >= state.t_s && at_rest) break;
     }
     target_reached_only_ = true;
     result.status = PlanStatus::kOk;
-    result.trajectory = cut;
+    if (remainderSafe(map, *cut, state.t_s)) {
+      result.trajectory = cut;
+    } else {
+      const double t_start = std::min(state.t_s + startOffsetS(), current->endTimeS());
+      result.trajectory = brakingTrajectory(current->sample(t_start), t_start, config_.limits);
+    }
     result.stage_ms["total"] = sw.elapsedMs();
     return result;
   }

@@ -205,11 +205,15 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   }
   // Still over after the re-plans (the soft terms pull back each time): stretch the last plan in
   // time, which divides every rate by the same factor and keeps its start and end yaw.
-  if (yaw.ok()) {
+  // Re-pinning the start (hard start) after a stretch moves the first spans' rates: stretch again
+  // until the hull is within the limit.
+  // (The re-pinned first spans move towards the start rate by 1 / factor per stretch.)
+  for (int i = 0; i < 30 && yaw.ok(); ++i) {
     const double peak = peakRate(yaw.yaw);
-    if (peak > heading_config.yaw_rate_max_radps)
-      yaw.yaw = motion::UniformBspline(yaw.yaw.controlPoints(), yaw.yaw.degree(),
-                                       yaw.yaw.knotSpanS() * peak / heading_config.yaw_rate_max_radps);
+    if (peak <= heading_config.yaw_rate_max_radps) break;
+    const double factor = peak / heading_config.yaw_rate_max_radps;
+    yaw.yaw = heading::stretchYaw(yaw.yaw, i == 0 ? factor : std::max(factor, 1.1), heading_config, req.yaw_rad,
+                                  req.yaw_rate_radps);
   }
   out.stage_ms["heading"] = sw.elapsedMs();
   if (!yaw.ok()) {

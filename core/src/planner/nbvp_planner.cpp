@@ -390,7 +390,9 @@ PlanResult NbvPlanner::plan(const map::OccupancyMap& map, const VehicleState& st
   req.yaw_rad = state.yaw_rad;
   req.yaw_rate_radps = state.yaw_rate_radps;
   if (current != nullptr) {
-    const double t_start = state.t_s + config_.replan.start_offset_s;
+    // FUEL's offset, grown when planning takes longer (a late plan is dropped; see the policy).
+    const double t_start =
+        state.t_s + std::max(config_.replan.start_offset_s, config_.replan.rho * last_planning_time_s_);
     if (t_start < current->endTimeS()) {
       const TrajectoryPoint s = current->sample(t_start);
       req.start_time_s = t_start;

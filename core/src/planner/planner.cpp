@@ -97,6 +97,7 @@ const char* toString(PlanStatus s) {
     case PlanStatus::kNoFrontier: return "no_frontier";
     case PlanStatus::kNoPath: return "no_path";
     case PlanStatus::kFailed: return "failed";
+    case PlanStatus::kLate: return "late";
   }
   return "unknown";
 }

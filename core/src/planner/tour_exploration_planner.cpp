@@ -5,6 +5,7 @@
 
 #include "faep/tour/cost_terms.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -64,7 +65,9 @@ void TourExplorationPlanner::refreshFrontiers(const map::OccupancyMap& map, Stag
 double TourExplorationPlanner::startOffsetS() const {
   if (adaptive_start_)
     return adaptiveStartOffset(last_planning_time_s_, config_.replan.rho, config_.replan.t_min_s);  // FAEP Eq. (15)
-  return config_.replan.start_offset_s;
+  // FUEL's fixed offset, grown (like Eq. (15)) when planning takes longer: a plan that is ready
+  // after its start time cannot be flown without a jump (the policy drops it).
+  return std::max(config_.replan.start_offset_s, config_.replan.rho * last_planning_time_s_);
 }
 
 bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state,

@@ -35,6 +35,36 @@ void PiecewiseTrajectory::addStraight(const Vec3& a_W, const Vec3& b_W, double y
   addSegment(s);
 }
 
+Eigen::Vector4d shiftCubic(const Eigen::Vector4d& c, double s) {
+  return Eigen::Vector4d(c(0) + c(1) * s + c(2) * s * s + c(3) * s * s * s, c(1) + 2 * c(2) * s + 3 * c(3) * s * s,
+                         c(2) + 3 * c(3) * s, c(3));
+}
+
+void PiecewiseTrajectory::addSmoothStraight(const Vec3& a_W, const Vec3& b_W, double yaw0, double dyaw, double T) {
+  if (!(T > 0)) {
+    addStraight(a_W, b_W, yaw0 + dyaw, 0.0);
+    return;
+  }
+  const double d = (b_W - a_W).norm();
+  const Vec3 u = d > 0 ? Vec3((b_W - a_W) / d) : Vec3::Zero();
+  const double A = 8.0 * d / (T * T), j = 4.0 * A / T;
+  const Eigen::Vector4d yaw = restToRestCubic(yaw0, yaw0 + dyaw, T);
+  const double starts[3] = {0.0, T / 4, 3 * T / 4}, durations[3] = {T / 4, T / 2, T / 4}, jerks[3] = {j, -j, j};
+  Eigen::Vector4d s(0, 0, 0, 0);  // the scalar profile along u, as a cubic of the current piece
+  for (int k = 0; k < 3; ++k) {
+    if (k > 0) s = shiftCubic(s, durations[k - 1]);
+    s(3) = jerks[k] / 6.0;
+    Segment seg;
+    seg.duration_s = durations[k];
+    for (int i = 0; i < 3; ++i) seg.pos_coeffs.row(i) = (u[i] * s).transpose();
+    seg.pos_coeffs(0, 0) += a_W[0];
+    seg.pos_coeffs(1, 0) += a_W[1];
+    seg.pos_coeffs(2, 0) += a_W[2];
+    seg.yaw_coeffs = shiftCubic(yaw, starts[k]);
+    addSegment(seg);
+  }
+}
+
 TrajectoryPoint PiecewiseTrajectory::sample(double t_s) const {
   TrajectoryPoint out;
   if (segments_.empty()) return out;

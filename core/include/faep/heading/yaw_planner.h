@@ -46,6 +46,11 @@ struct HeadingConfig {
   double gamma_feasi = 200.0;
   double gamma_middle = 200.0;
   double feasibility_margin = 0.95;
+  // The start yaw and yaw rate as hard constraints (the first and third control points follow
+  // from the second) instead of the soft gamma2 term: a plan taking over from the trajectory being
+  // flown must continue its heading exactly (hand-over continuity, issue #20). gamma_start is
+  // used only when this is off.
+  bool hard_start = true;
   // FUEL's look-ahead (planYawExplore with lookfwd; the fuel planner only, FAEP's Eq. (10) has no
   // waypoints): on the single-stage heading, soft yaw
   // waypoints every knot_span_s face the position look_ahead_s ahead on the trajectory, except in
@@ -167,5 +172,11 @@ YawPlan planYaw(double yaw0_rad, double yaw_end_rad, double duration_s, const He
 YawPlan planTwoStageHeading(const HeadingDecision& decision, double yaw0_rad, double yaw_n_rad, double t_real_s,
                             const HeadingConfig& config, double yaw_rate0_radps = 0.0,
                             const std::vector<YawWaypoint>& waypoints = {});
+
+// The yaw spline slowed down by `factor` (> 1: every rate divided by it, same start and end yaw).
+// With config.hard_start, the first and third control points are then re-pinned so that the
+// start yaw and rate stay yaw0 / yaw_rate0 exactly.
+motion::UniformBspline stretchYaw(const motion::UniformBspline& yaw, double factor, const HeadingConfig& config,
+                                  double yaw0_rad, double yaw_rate0_radps);
 
 }  // namespace faep::heading

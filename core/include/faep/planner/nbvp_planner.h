@@ -89,6 +89,7 @@ class NbvPlanner final : public ExplorationPlanner {
   bool wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
   PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
   bool needsEsdf() const override { return true; }
+  void setLastPlanningTime(double seconds) override { last_planning_time_s_ = seconds; }
   // AEPlanner's frontier clusters (its global step's candidates); NBVP keeps none: always 0.
   int frontierCount() const override { return static_cast<int>(finder_.frontiers().size()); }
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
@@ -134,6 +135,7 @@ class NbvPlanner final : public ExplorationPlanner {
   ExhaustionCounter exhaustion_;
   int gain_evaluations_ = 0;
   int exact_recounts_ = 0;
+  double last_planning_time_s_ = 0.0;
 };
 
 }  // namespace faep::planner

@@ -141,7 +141,9 @@ struct VehicleState {
   double yaw_rate_radps = 0.0;
 };
 
-enum class PlanStatus { kOk, kNoFrontier, kNoPath, kFailed };
+// kLate: the plan succeeded but was ready after its start time while the vehicle moved; the
+// replanning policy dropped it (sim::PlanningSession::step), it is never flown or sent.
+enum class PlanStatus { kOk, kNoFrontier, kNoPath, kFailed, kLate };
 const char* toString(PlanStatus s);
 
 // What the last successful tour plan decided, for viewers: the global tour (the best viewpoint of
@@ -178,12 +180,10 @@ class ExplorationPlanner {
 
   // Whether the planner queries the ESDF (then the caller brings it up to date before plan()).
   virtual bool needsEsdf() const { return false; }
-  // The caller reports the planning time charged for the last plan() call (FAEP's adaptive start
-  // uses it; measured, zero or fixed as the run decides).
+  // The caller reports the planning time charged for the last plan() call (measured, zero or
+  // fixed as the run decides): FAEP's adaptive start (Eq. (15)) uses it, and every planner starts
+  // its next plan at least rho times that far ahead, so that a late plan is not late again.
   virtual void setLastPlanningTime(double seconds) {}
-  // Whether a trajectory whose planning took longer than its start offset must be dropped (FAEP)
-  // rather than joined late.
-  virtual bool dropLatePlans() const { return false; }
   virtual int frontierCount() const = 0;
   virtual const frontier::FrontierFinder& frontiers() const = 0;
   // The last tour decision (planners without a tour: null).

@@ -29,7 +29,6 @@ class TourExplorationPlanner final : public ExplorationPlanner {
   PlanResult plan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) override;
   bool needsEsdf() const override { return true; }
   void setLastPlanningTime(double seconds) override { last_planning_time_s_ = seconds; }
-  bool dropLatePlans() const override { return adaptive_start_; }
   int frontierCount() const override { return static_cast<int>(finder_.frontiers().size()); }
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
   const PlanView* lastPlanView() const override { return plan_view_.plan_id > 0 ? &plan_view_ : nullptr; }

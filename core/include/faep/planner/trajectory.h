@@ -31,6 +31,9 @@ class Trajectory {
   bool startsAtRest(double tol = 1e-6) const;
 };
 
+// A cubic c0 + c1 t + c2 t^2 + c3 t^3 re-expanded around t = s (its Taylor coefficients at s).
+Eigen::Vector4d shiftCubic(const Eigen::Vector4d& c, double s);
+
 // Piecewise-polynomial trajectory: consecutive segments, each a cubic in position per axis and a
 // cubic in yaw (unwrapped), over its own duration.
 class PiecewiseTrajectory final : public Trajectory {
@@ -44,12 +47,15 @@ class PiecewiseTrajectory final : public Trajectory {
 
   explicit PiecewiseTrajectory(double start_time_s) : start_time_s_(start_time_s) {}
   void addSegment(const Segment& segment);
-  // Replaces the last segment by one of the same duration.
-  void replaceLastSegment(const Segment& segment) { segments_.back() = segment; }
   // A segment at rest at p_W turning yaw from yaw0 to yaw1 (unwrapped) with a cubic profile.
   void addTurn(const Vec3& p_W, double yaw0_rad, double yaw1_rad, double duration_s);
   // A straight rest-to-rest segment with a cubic position profile, holding yaw.
   void addStraight(const Vec3& a_W, const Vec3& b_W, double yaw_rad, double duration_s);
+  // A straight segment from rest to rest with zero acceleration at both ends (so that it joins
+  // a hover without an acceleration step), as three cubic segments of T/4, T/2, T/4: the
+  // acceleration ramps 0 -> A -> -A -> 0 with A = 8 d / T^2, peak speed 2 d / T (d = |b - a|). The
+  // yaw turns from yaw0 by dyaw on a rest-to-rest cubic over T.
+  void addSmoothStraight(const Vec3& a_W, const Vec3& b_W, double yaw0_rad, double dyaw_rad, double duration_s);
 
   double startTimeS() const override { return start_time_s_; }
   double durationS() const override { return total_s_; }

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "faep/planner/handover.h"
 #include "faep/service/run_config.h"
 
 namespace faep::proto {
@@ -16,5 +17,10 @@ nlohmann::json configToJson(const service::RunConfig& config);
 bool applyConfigJson(const nlohmann::json& override_json, service::RunConfig* config, std::string* why);
 // Reads a JSON file and applies it (errors name the file).
 bool applyConfigFile(const std::string& path, service::RunConfig* config, std::string* why);
+
+// A run's or session's hand-over maxima: {dp_m, dv_mps, da_mps2, dyaw_rad, dyaw_rate_radps,
+// count} (report.json and the server's session `stats`).
+nlohmann::json handoverMaxToJson(const planner::HandoverMax& h);
+planner::HandoverMax handoverMaxFromJson(const nlohmann::json& j);
 
 }  // namespace faep::proto

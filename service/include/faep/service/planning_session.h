@@ -11,6 +11,7 @@
 
 #include "faep/common/timing.h"
 #include "faep/map/occupancy_map.h"
+#include "faep/planner/handover.h"
 #include "faep/planner/planner.h"
 #include "faep/sensing/camera.h"
 #include "faep/service/run_config.h"
@@ -59,7 +60,8 @@ struct StepResult {
   // When the trajectory may start flying (>= its start time; later when compute time is charged).
   double activation_s = 0.0;
   double plan_wall_ms = 0.0;
-  // The plan succeeded but took longer than its start offset, and the planner drops such plans.
+  // The plan succeeded but was ready after its start while the vehicle moved: dropped, never to
+  // be sent (plan.status is then kLate, plan.trajectory null).
   bool dropped_late = false;
   // Set when the session ended: "no_frontier" or "stuck" (then termination_detail says why).
   std::string termination;
@@ -107,7 +109,9 @@ class PlanningSession {
   FrameUpdate absorbMapUpdate(const Box3& box_W, int frames, double copy_ms);
 
   // The replanning policy at time t_s: activates a pending trajectory whose time has come, then
-  // plans when nothing is pending, the retry delay has passed and the planner wants to.
+  // plans when nothing is pending, the retry delay has passed and the planner wants to. A plan
+  // ready after its start time (compute time charged) is shifted when the vehicle hovers where it
+  // starts, and dropped otherwise (planner::classifyLatePlan); activation >= max(ready, start, t_s).
   StepResult step(double t_s);
 
   // Snapshot and restore: the policy's timers and counters, and the map (map_snapshot.h). restore()
@@ -128,9 +132,14 @@ class PlanningSession {
   int planFailures() const { return plan_failures_; }
   int latePlans() const { return late_plans_; }
   int framesIntegrated() const { return frames_; }
+  // The hand-overs so far: the trajectory taking over against the one it replaced (or the hold
+  // state), at its activation time.
+  const planner::HandoverMax& handoverMax() const { return handover_max_; }
 
  private:
   FrameUpdate finishUpdate(const map::IntegrationResult& integ, double integrate_ms);
+  // What the vehicle is commanded at t: the current trajectory, or the hold at the odometry.
+  planner::TrajectoryPoint commandAt(double t) const;
 
   PlanningSessionConfig config_;
   std::unique_ptr<map::OccupancyMap> map_;
@@ -142,6 +151,7 @@ class PlanningSession {
   std::string termination_;
   StageTimingLog timings_;
   int replans_ = 0, plan_failures_ = 0, frames_ = 0, late_plans_ = 0;
+  planner::HandoverMax handover_max_;
   Box3 esdf_dirty_ = Box3::Empty();  // map changes the ESDF has not seen yet
 };
 

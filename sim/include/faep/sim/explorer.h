@@ -10,6 +10,7 @@
 
 #include "faep/common/timing.h"
 #include "faep/map/occupancy_map.h"
+#include "faep/planner/handover.h"
 #include "faep/planner/planner.h"
 #include "faep/sensing/camera.h"
 #include "faep/service/run_config.h"
@@ -57,15 +58,17 @@ struct RunReport {
   int collisions = 0;
   int replans = 0;
   int plan_failures = 0;
-  // Plans whose planning outlasted their start offset: dropped and replanned (FAEP), or flown from
-  // when they were ready with a jump from the old trajectory (FUEL, classic). Plans from hover are
-  // shifted to when they are ready instead and do not count.
+  // Plans whose planning outlasted their start offset while the vehicle moved: dropped and
+  // replanned (every planner; the next start offset covers the planning time). Plans from hover
+  // are shifted to when they are ready instead and do not count.
   int late_plans = 0;
   int stops = 0;
   std::map<std::string, StageStats> stage_ms;
   double max_speed_mps = 0.0;
   double max_acc_mps2 = 0.0;
   double max_yaw_rate_radps = 0.0;
+  // The largest jumps between the trajectory flown and the one taking over, at its activation.
+  planner::HandoverMax handover_max;
   double wall_time_s = 0.0;
   double realtime_factor = 0.0;
   int frames_integrated = 0;

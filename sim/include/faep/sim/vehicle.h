@@ -3,6 +3,7 @@
 // (perfectly, or with a first-order lag) and measures the flight into a RunReport.
 #pragma once
 
+#include <deque>
 #include <memory>
 #include <vector>
 
@@ -19,9 +20,12 @@ class SimulatedVehicle {
   SimulatedVehicle(const GroundTruth& truth, const SimConfig& sim, const Vec3& p_W, double yaw_rad, double dt_s,
                    RunReport* report);
 
-  // The trajectory to fly from activation_s on (replaces an earlier pending one).
+  // The trajectory to fly from activation_s on. Trajectories wait in activation order (live
+  // servers may send the next one before this one is active); one activating no later than a
+  // waiting one supersedes it.
   void setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s);
-  // Moves to time t: activates the pending trajectory when due, tracks the command and records
+  // Moves to time t: activates the pending trajectory when due (measuring the hand-over into
+  // report.handover_max), tracks the command and records
   // distance, peak speed / acceleration (finite differences of velocity, so a jump between
   // trajectories shows) / yaw rate, stops (speed < 0.1 m/s for > 0.5 s), collisions, the path.
   void advance(double t);
@@ -47,8 +51,8 @@ class SimulatedVehicle {
   double dt_s_;
   RunReport* report_;
   planner::VehicleState state_;
-  std::shared_ptr<const planner::Trajectory> current_, pending_;
-  double pending_activation_s_ = 0.0;
+  std::shared_ptr<const planner::Trajectory> current_;
+  std::deque<std::pair<double, std::shared_ptr<const planner::Trajectory>>> pending_;  // (activation, trajectory)
   bool first_ = true;
   bool in_collision_ = false;
   double slow_since_s_ = -1.0;
