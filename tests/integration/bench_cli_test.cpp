@@ -131,7 +131,21 @@ TEST(BenchCli, OracleRowAndRatio) {
   std::getline(csv, oracle_row);
   EXPECT_NE(header.find(",oracle_ratio"), std::string::npos) << header;
   EXPECT_EQ(oracle_row.rfind("maze,oracle,1,", 0), 0u) << oracle_row;
-  EXPECT_EQ(oracle_row.substr(oracle_row.rfind(',') + 1), "1.0000") << oracle_row;
+  // The oracle_ratio column, found by its header (later columns may follow it).
+  auto cell = [](const std::string& line, size_t column) {
+    std::istringstream in(line);
+    std::string c;
+    for (size_t i = 0; i <= column && std::getline(in, c, ','); ++i) {
+    }
+    return c;
+  };
+  size_t ratio_column = 0;
+  {
+    std::istringstream in(header);
+    std::string name;
+    while (std::getline(in, name, ',') && name != "oracle_ratio") ++ratio_column;
+  }
+  EXPECT_EQ(cell(oracle_row, ratio_column), "1.0000") << header << "\n" << oracle_row;
   const json s = json::parse(readText(dir / "summary.json"));
   ASSERT_EQ(s["groups"].size(), 2u);
   const json& faep = s["groups"][0];

@@ -61,6 +61,11 @@ static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, 
                      [&](double t) { return motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W)); });
 }
 
+// Commanded still: no speed, acceleration or yaw rate (1e-3).
+static bool isAtRest(const TrajectoryPoint& x) {
+  return x.v_W.norm() <= 1e-3 && x.a_W.norm() <= 1e-3 && std::fabs(x.yaw_rate_radps) <= 1e-3;
+}
+
 double ClassicPlanner::startOffsetS() const {
   return adaptiveStartOffset(last_planning_time_s_, config_.replan.rho, config_.replan.t_min_s);  // FAEP Eq. (15)
 }
@@ -80,8 +85,11 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   // Mid-flight (target covered, or the rest of the path blocked): finish the segment being flown
   // (it ends at rest) when it is clear, then replan; when it is not, brake (an emergency stop
   // within the acceleration limit, from the state the vehicle will have when the stop starts).
+  // Commanded at rest (e.g. holding after a stop) there is nothing to brake: a hold where the
+  // path is blocked would repeat forever, so plan a new path from here instead.
   const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
-  if (piecewise != nullptr && state.t_s < current->endTimeS()) {
+  if (piecewise != nullptr && state.t_s < current->endTimeS() &&
+      !(isAtRest(current->sample(state.t_s)) && !remainderSafe(map, *current, state.t_s))) {
     auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
     double t = piecewise->startTimeS();
     for (const auto& seg : piecewise->segments()) {
