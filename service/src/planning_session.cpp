@@ -1,6 +1,8 @@
 // The per-vehicle planning session (map + planner + replanning policy); see planning_session.h.
 #include "faep/service/planning_session.h"
 
+#include "faep/common/stamps.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -131,12 +133,12 @@ StepResult PlanningSession::step(double t) {
     out.termination = termination_;
     return out;
   }
-  if (pending_ && t >= pending_activation_s_) {
+  if (pending_ && stampReached(t, pending_activation_s_)) {
     handover_max_.add(planner::handoverDelta(commandAt(pending_activation_s_), pending_->sample(pending_activation_s_)));
     current_ = pending_;
     pending_.reset();
   }
-  if (pending_ || t < next_retry_s_) return out;
+  if (pending_ || !stampReached(t, next_retry_s_)) return out;
   if (!planner_->wantsReplan(*map_, state_, current_.get())) return out;
   Stopwatch sw;
   if (planner_->needsEsdf() && !esdf_dirty_.empty()) {

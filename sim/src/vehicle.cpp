@@ -1,6 +1,8 @@
 // The simulated vehicle; see vehicle.h.
 #include "faep/sim/vehicle.h"
 
+#include "faep/common/stamps.h"
+
 #include <algorithm>
 #include <cmath>
 
@@ -55,7 +57,7 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
   const planner::Trajectory* active = current_.get();
   size_t next = 0;
   for (const double t : times) {
-    for (; next < pending_.size() && t >= pending_[next].first; ++next) active = pending_[next].second.get();
+    for (; next < pending_.size() && stampReached(t, pending_[next].first); ++next) active = pending_[next].second.get();
     state = stateAt(state, first, t, active);
     first = false;
     out.push_back(state);
@@ -64,7 +66,7 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
 }
 
 void SimulatedVehicle::advance(double t) {
-  while (!pending_.empty() && t >= pending_.front().first) {
+  while (!pending_.empty() && stampReached(t, pending_.front().first)) {
     // The hand-over, measured between the commands at the activation stamp (hovering: the state).
     const auto& [activation_s, next] = pending_.front();
     planner::TrajectoryPoint old_cmd;

@@ -23,7 +23,9 @@ class RosLoopTest(unittest.TestCase):
         ros = h.Ros(sim_time=True)
         try:
             server = ros.serve()
-            ros.bridge(server, planner=PLANNER)
+            # Samples at the camera rate fall on the frame stamps, so the simulator (which flies a
+            # Hermite curve through them) renders from the planned poses, as `faep explore` does.
+            ros.bridge(server, planner=PLANNER, sample_rate_hz=30.0)
             report = os.path.join(ros.tmp, "report.json")
             sim = ros.sim(scene=SCENE, report=report, time_limit_s=600)
             self.assertEqual(h.wait_exit(sim, 1500), 0, ros.log("faep_ros_sim"))

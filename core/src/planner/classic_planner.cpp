@@ -1,6 +1,7 @@
 // The classic nearest-frontier planner (the "Classic frontier" baseline of FUEL's benchmark).
 #include "faep/planner/classic_planner.h"
 
+#include "faep/common/stamps.h"
 #include "faep/common/time_steps.h"
 #include "faep/planner/braking.h"
 
@@ -71,7 +72,7 @@ double ClassicPlanner::startOffsetS() const {
 }
 
 bool ClassicPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
-  if (current == nullptr || state.t_s >= current->endTimeS()) return true;
+  if (current == nullptr || stampReached(state.t_s, current->endTimeS())) return true;
   if (!remainderSafe(map, *current, state.t_s)) return true;
   if (!target_reached_only_ && finder_.isCovered(map, target_uid_)) return true;
   return false;
@@ -88,7 +89,7 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   // Commanded at rest (e.g. holding after a stop) there is nothing to brake: a hold where the
   // path is blocked would repeat forever, so plan a new path from here instead.
   const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
-  if (piecewise != nullptr && state.t_s < current->endTimeS() &&
+  if (piecewise != nullptr && !stampReached(state.t_s, current->endTimeS()) &&
       !(isAtRest(current->sample(state.t_s)) && !remainderSafe(map, *current, state.t_s))) {
     auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
     double t = piecewise->startTimeS();

@@ -2,6 +2,7 @@
 // papers' descriptions: Bircher et al., ICRA 2016; Selin et al., RA-L 2019).
 #include "faep/planner/nbvp_planner.h"
 
+#include "faep/common/stamps.h"
 #include "faep/common/time_steps.h"
 
 #include <algorithm>
@@ -203,7 +204,7 @@ StageTimes NbvPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3& upd
 bool NbvPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
   if (current == nullptr) return true;
   const ReplanConfig& r = config_.replan;
-  if (current->endTimeS() - state.t_s < r.end_threshold_s) return true;
+  if (current->endTimeS() - state.t_s - kStampToleranceS < r.end_threshold_s) return true;
   const double horizon = std::min(current->endTimeS(), state.t_s + r.safety_horizon_s);
   return !forEachTime(state.t_s, horizon, 0.05,
                       [&](double t) { return motion::isTraversable(map, map.worldToIndex(current->sample(t).p_W)); });

@@ -3,6 +3,7 @@
 
 #include "faep/common/time_steps.h"
 
+#include "faep/common/stamps.h"
 #include "faep/tour/cost_terms.h"
 
 #include <algorithm>
@@ -74,8 +75,9 @@ bool TourExplorationPlanner::wantsReplan(const map::OccupancyMap& map, const Veh
                                          const Trajectory* current) {
   if (current == nullptr) return true;
   const ReplanConfig& r = config_.replan;
-  const double flown = state.t_s - current->startTimeS();
-  const double remaining = current->endTimeS() - state.t_s;
+  // Thresholds met within a stamp's rounding count as met (faep/common/stamps.h).
+  const double flown = state.t_s - current->startTimeS() + kStampToleranceS;
+  const double remaining = current->endTimeS() - state.t_s - kStampToleranceS;
   const double end_threshold = adaptive_start_ ? r.faep_end_threshold_s : r.end_threshold_s;
   if (remaining < end_threshold) return true;
   if (flown > r.covered_threshold_s &&
