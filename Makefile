@@ -35,8 +35,8 @@ demo-view: build-faep
 	@$(FAEP) explore --scene office --planner faep --seed 1 --out out/demo --view 127.0.0.1:7448 --linger-s 3600
 	@echo "report: out/demo/report.json  (page: out/demo/report.html)"
 
-# A failing test runs once more (--repeat until-pass:2): ros_bag failed once in four full runs on
-# 2026-12-17 (rosbag record wrote no bag); a test that fails twice fails the suite.
+# A failing test runs once more (--repeat until-pass:2): tests that start servers and ROS nodes
+# can miss a deadline on a loaded 2-core host; a test that fails twice fails the suite.
 test: build
 	@cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS) --repeat until-pass:2
 

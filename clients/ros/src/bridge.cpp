@@ -194,8 +194,15 @@ void Bridge::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
 
 bool Bridge::ensureBodyToCamera(const std::string& body_frame, const std::string& camera_frame) {
   if (body_frame.empty() || camera_frame.empty()) return false;
+  // Polled in wall time: under /use_sim_time a lockstep simulator holds /clock until this frame is
+  // answered, so a sim-time timeout would never expire (the tf listener fills the buffer on its own thread).
   std::string err;
-  if (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), ::ros::Duration(0.5), &err)) {
+  const ::ros::WallTime give_up = ::ros::WallTime::now() + ::ros::WallDuration(tf_waited_ ? 0.0 : 2.0);
+  tf_waited_ = true;  // only the first frame waits; later ones check and move on
+  while (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), &err) && ::ros::WallTime::now() < give_up &&
+         ::ros::ok())
+    ::ros::WallDuration(0.01).sleep();
+  if (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), &err)) {
     ROS_WARN_THROTTLE(5, "tf %s -> %s not available (%s); set ~body_to_camera when there is no tf", body_frame.c_str(),
                       camera_frame.c_str(), err.c_str());
     return false;

@@ -91,6 +91,7 @@ class Bridge {
   FrameAssembler assembler_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  bool tf_waited_ = false;  // the camera extrinsic has been awaited once (ensureBodyToCamera)
   ::ros::Subscriber image_sub_, info_sub_, odom_sub_, cloud_sub_;
   ::ros::Publisher traj_pub_, path_pub_, pose_pub_, twist_pub_, map_pub_, marker_pub_, diag_pub_, result_pub_;
   ::ros::ServiceServer start_srv_, stop_srv_;

@@ -152,9 +152,13 @@ bool FrameAssembler::addOdometry(const nav_msgs::Odometry& m, InputIssue* issue)
     return fail(issue, "header.stamp", num(s.stamp) + " is older than the last odometry's " + num(odom_.back().stamp));
   }
   odom_.push_back(s);
-  // Keep what the waiting frames may still need (one sample before the oldest).
-  const double keep_from = pending_.empty() ? s.stamp : pending_.front().stamp;
-  while (odom_.size() > 2 && odom_[1].stamp <= keep_from) odom_.pop_front();
+  // Keep what waiting frames, and frames still on their way (images arrive after odometry of the
+  // same stamp), may need: one sample before the oldest frame that can still come; bounded in count.
+  const double keep_from = pending_.empty() ? last_frame_stamp_ : pending_.front().stamp;
+  while (odom_.size() > 2 && (odom_[1].stamp <= keep_from || odom_.size() > options_.max_odometry_samples)) {
+    if (odom_[1].stamp > keep_from) ++counters_["odometry_dropped_unused"];
+    odom_.pop_front();
+  }
   return true;
 }
 

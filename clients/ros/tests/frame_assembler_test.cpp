@@ -67,6 +67,36 @@ TEST(FrameAssembler, InterpolatesOdometryToTheFrameStamp) {
   EXPECT_NEAR(frames[0].T_W_C.translation().x(), 1.0, 1e-12);
 }
 
+// rosbag play of a bag recorded under sim time can deliver several odometry messages before the
+// (larger) image of the first stamp: the odometry at the image's stamp must still be there.
+TEST(FrameAssembler, OdometryAheadOfTheFirstImageIsKeptForIt) {
+  FrameAssembler a = ready();
+  InputIssue is;
+  for (int k = 0; k < 5; ++k) ASSERT_TRUE(a.addOdometry(odom(k * 0.1, k * 1.0), &is));
+  ASSERT_TRUE(a.addImage(image(0.0), 0.0, &is));
+  ASSERT_TRUE(a.addImage(image(0.15), 0.0, &is));
+  const auto frames = a.takeReady();
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_NEAR(frames[0].odom.p_W.x(), 0.0, 1e-12);
+  EXPECT_NEAR(frames[1].odom.p_W.x(), 1.5, 1e-9);
+  EXPECT_EQ(a.counters().count("frames_before_first_odometry"), 0u);
+}
+
+TEST(FrameAssembler, OdometryWithoutImagesStaysBounded) {
+  AssemblerOptions o;
+  o.max_odometry_samples = 10;
+  FrameAssembler a(o);
+  a.setBodyToCamera(Eigen::Isometry3d::Identity());
+  InputIssue is;
+  ASSERT_TRUE(a.addCameraInfo(info(), &is));
+  for (int k = 0; k < 100; ++k) ASSERT_TRUE(a.addOdometry(odom(k * 0.01, k * 0.01), &is));
+  ASSERT_TRUE(a.addImage(image(0.95), 0.0, &is));
+  const auto frames = a.takeReady();
+  ASSERT_EQ(frames.size(), 1u);  // the newest samples were kept
+  EXPECT_NEAR(frames[0].odom.p_W.x(), 0.95, 1e-9);
+  EXPECT_EQ(a.counters().at("odometry_dropped_unused"), 90);
+}
+
 TEST(FrameAssembler, PackedRowsAreSentFromTheMessageWithoutACopy) {
   FrameAssembler a = ready();
   InputIssue is;

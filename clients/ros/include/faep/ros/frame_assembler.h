@@ -56,6 +56,8 @@ struct AssemblerOptions {
   bool twist_in_world = true;
   // Frames waiting for odometry beyond this many are released with the newest odometry (counted).
   size_t max_pending_frames = 30;
+  // Odometry kept for frames still to come (10 s at 200 Hz); the oldest beyond it is dropped (counted).
+  size_t max_odometry_samples = 2000;
 };
 
 // Yaw of a body quaternion (rotation about world z of the body x axis).
