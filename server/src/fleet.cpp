@@ -99,9 +99,8 @@ void Server::Impl::collectOrphans() {
   if (!service::listSnapshots(options.state_dir, &files, &err)) return;
   const auto now = fs::file_time_type::clock::now();
   for (const auto& f : files) {
-    const std::string name = fs::path(f).filename().string();  // session-<id>.snap
-    if (name.size() < 14) continue;
-    const std::string id = name.substr(8, name.size() - 13);
+    const std::string id = service::sessionOfSnapshotPath(f);
+    if (id.empty()) continue;
     {
       std::lock_guard<std::mutex> lock(mu);
       if (sessions.count(id)) continue;

@@ -119,6 +119,15 @@ std::string snapshotPath(const std::string& state_dir, const std::string& sessio
   return state_dir + "/session-" + session + ".snap";
 }
 
+std::string sessionOfSnapshotPath(const std::string& path) {
+  static const std::string kPrefix = "session-", kSuffix = ".snap";
+  const std::string name = std::filesystem::path(path).filename().string();
+  if (name.size() <= kPrefix.size() + kSuffix.size() || name.rfind(kPrefix, 0) != 0 ||
+      name.compare(name.size() - kSuffix.size(), kSuffix.size(), kSuffix) != 0)
+    return "";
+  return name.substr(kPrefix.size(), name.size() - kPrefix.size() - kSuffix.size());
+}
+
 bool writeSnapshot(const std::string& path, const SessionSnapshot& snapshot, const map::OccupancyMap& map,
                    std::string* why) {
   const std::string header = headerJson(snapshot).dump() + "\n";

@@ -13,6 +13,7 @@
 
 #include "faep/map/map_snapshot.h"
 #include "faep/service/planning_session.h"
+#include "faep/service/snapshot.h"
 #include "faep/sim/depth_renderer.h"
 #include "faep/sim/vehicle.h"
 
@@ -101,6 +102,13 @@ Outcome flyMaze(int snapshot_after, int lost_after) {
 // inflation; that viewpoint was the planner's pick (the first one farther than 0.75 m), A* found
 // it blocked three plans in a row and the cluster, reachable through its other viewpoints, was
 // set aside.
+TEST(SnapshotFiles, SessionIdOfAPathIsTheInverseOfSnapshotPath) {
+  EXPECT_EQ(service::snapshotPath("/d", "abc"), "/d/session-abc.snap");
+  EXPECT_EQ(service::sessionOfSnapshotPath(service::snapshotPath("/var/x", "0f3e")), "0f3e");
+  for (const char* not_one : {"/d/session-.snap", "/d/session-a.snap.tmp", "/d/other-a.snap", "/d/session-a.sna", "x"})
+    EXPECT_EQ(service::sessionOfSnapshotPath(not_one), "") << not_one;
+}
+
 TEST(SessionRestore, MazeExplorationRestoredMidFlightFinishes) {
   const std::pair<int, int> crashes[] = {{703, 710}, {734, 735}};
   for (const auto& [snapshot_after, lost_after] : crashes) {

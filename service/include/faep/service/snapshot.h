@@ -29,6 +29,8 @@ struct SessionSnapshot {
 
 // The file of a session in the state folder: <state_dir>/session-<id>.snap.
 std::string snapshotPath(const std::string& state_dir, const std::string& session);
+// The session id of a snapshot file (the inverse of snapshotPath); "" when the name is not one.
+std::string sessionOfSnapshotPath(const std::string& path);
 
 // Writes path atomically (a temporary file beside it, fsync, rename, fsync the folder).
 bool writeSnapshot(const std::string& path, const SessionSnapshot& snapshot, const map::OccupancyMap& map,
