@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@ namespace {
 using nlohmann::json;
 
 constexpr const char* kFormat = "faep-session-snapshot/1";
+constexpr int kPartialSnapshotAgeS = 300;  // listSnapshots: a partial snapshot older than this is a crash's
 
 json vec3Json(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 Vec3 vec3From(const json& j) { return Vec3(j.at(0).get<double>(), j.at(1).get<double>(), j.at(2).get<double>()); }
@@ -163,9 +165,14 @@ bool listSnapshots(const std::string& state_dir, std::vector<std::string>* files
   for (const auto& e : fs::directory_iterator(state_dir)) {
     const std::string name = e.path().filename().string();
     if (name.size() > 9 && name.rfind("session-", 0) == 0 && e.path().extension() == ".snap") found.push_back(e.path());
-    // A snapshot of ours cut short by a crash (session-<id>.snap.tmp); nobody else's files.
-    if (name.rfind("session-", 0) == 0 && name.size() > 13 && name.compare(name.size() - 9, 9, ".snap.tmp") == 0)
-      fs::remove(e.path(), ec);
+    // A snapshot cut short by a crash (session-<id>.snap.tmp), nobody else's files; only once
+    // untouched for kPartialSnapshotAgeS: a younger one may be a write in progress (this server's
+    // keeper, another fleet server), which deleting would make fail.
+    if (name.rfind("session-", 0) == 0 && name.size() > 13 && name.compare(name.size() - 9, 9, ".snap.tmp") == 0) {
+      const auto mtime = fs::last_write_time(e.path(), ec);
+      if (!ec && fs::file_time_type::clock::now() - mtime > std::chrono::seconds(kPartialSnapshotAgeS))
+        fs::remove(e.path(), ec);
+    }
   }
   std::sort(found.begin(), found.end());
   files->clear();

@@ -104,7 +104,9 @@ TEST_F(LeaseTest, ExactlyOneOfManyRacingServersTakesAnExpiredLease) {
     for (auto& s : stores) valid += s->valid(sid) ? 1 : 0;
     EXPECT_EQ(valid, 1);
     for (auto& s : stores) {
-      if (s->valid(sid)) EXPECT_EQ(on_disk.owner, s->owner());
+      if (s->valid(sid)) {
+        EXPECT_EQ(on_disk.owner, s->owner());
+      }
     }
   }
 }

@@ -7,6 +7,10 @@
 // flies on with the trajectory it had. The exploration must still finish.
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
 #include <memory>
 #include <string>
 #include <vector>
@@ -107,6 +111,27 @@ TEST(SnapshotFiles, SessionIdOfAPathIsTheInverseOfSnapshotPath) {
   EXPECT_EQ(service::sessionOfSnapshotPath(service::snapshotPath("/var/x", "0f3e")), "0f3e");
   for (const char* not_one : {"/d/session-.snap", "/d/session-a.snap.tmp", "/d/other-a.snap", "/d/session-a.sna", "x"})
     EXPECT_EQ(service::sessionOfSnapshotPath(not_one), "") << not_one;
+}
+
+// A partial snapshot may be a write in progress (the keeper thread, another fleet server): only an
+// old one is a crash's leftover. Deleting a fresh one made that write fail (CrashRestore, 2026-12-17).
+TEST(SnapshotFiles, ListingRemovesOnlyStalePartialSnapshots) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("faep_snapfiles_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  for (const char* f : {"session-a.snap", "session-b.snap.tmp", "session-c.snap.tmp", "notes.tmp"})
+    std::ofstream(dir / f) << "x";
+  fs::last_write_time(dir / "session-c.snap.tmp", fs::file_time_type::clock::now() - std::chrono::hours(1));
+  std::vector<std::string> files;
+  std::string why;
+  ASSERT_TRUE(service::listSnapshots(dir.string(), &files, &why)) << why;
+  ASSERT_EQ(files.size(), 1u);
+  EXPECT_EQ(service::sessionOfSnapshotPath(files[0]), "a");
+  EXPECT_TRUE(fs::exists(dir / "session-b.snap.tmp"));  // fresh: maybe being written
+  EXPECT_FALSE(fs::exists(dir / "session-c.snap.tmp"));  // an hour old: a crash's
+  EXPECT_TRUE(fs::exists(dir / "notes.tmp"));            // not ours
+  fs::remove_all(dir);
 }
 
 TEST(SessionRestore, MazeExplorationRestoredMidFlightFinishes) {

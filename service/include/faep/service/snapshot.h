@@ -40,7 +40,8 @@ bool writeSnapshot(const std::string& path, const SessionSnapshot& snapshot, con
 bool readSnapshot(const std::string& path, SessionSnapshot* snapshot, std::string* map_blob, std::string* why);
 
 // Creates state_dir when missing (false with why), removes the temporary files of snapshots a crash
-// cut short, and lists the session snapshots in it, sorted by name.
+// cut short (untouched for 5 min: younger ones may be writes in progress), and lists the session
+// snapshots in it, sorted by name.
 bool listSnapshots(const std::string& state_dir, std::vector<std::string>* files, std::string* why);
 
 }  // namespace faep::service
