@@ -29,6 +29,8 @@ struct SessionSnapshot {
 
 // The file of a session in the state folder: <state_dir>/session-<id>.snap.
 std::string snapshotPath(const std::string& state_dir, const std::string& session);
+// The session id of a snapshot file (the inverse of snapshotPath); "" when the name is not one.
+std::string sessionOfSnapshotPath(const std::string& path);
 
 // Writes path atomically (a temporary file beside it, fsync, rename, fsync the folder).
 bool writeSnapshot(const std::string& path, const SessionSnapshot& snapshot, const map::OccupancyMap& map,
@@ -38,7 +40,8 @@ bool writeSnapshot(const std::string& path, const SessionSnapshot& snapshot, con
 bool readSnapshot(const std::string& path, SessionSnapshot* snapshot, std::string* map_blob, std::string* why);
 
 // Creates state_dir when missing (false with why), removes the temporary files of snapshots a crash
-// cut short, and lists the session snapshots in it, sorted by name.
+// cut short (untouched for 5 min: younger ones may be writes in progress), and lists the session
+// snapshots in it, sorted by name.
 bool listSnapshots(const std::string& state_dir, std::vector<std::string>* files, std::string* why);
 
 }  // namespace faep::service
