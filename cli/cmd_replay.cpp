@@ -8,6 +8,7 @@
 
 #include "commands.h"
 #include "faep/client/client.h"
+#include "faep/proto/depth_codec.h"
 #include "faep/proto/messages.h"
 #include "faep/server/server.h"
 #include "replay_bag.h"
@@ -65,6 +66,25 @@ bool sameJson(const json& a, const json& b, double tol, const std::string& where
   return true;
 }
 
+// The bytes an "in" record's message was sent with: attachment_b64 as sent (both formats), or
+// attachment_zstd_b64 (faep-recording/2), decompressed to exactly the message's attachment_bytes.
+std::string recordedAttachment(const json& rec, const std::string& where) {
+  std::string att;
+  if (rec.contains("attachment_b64") &&
+      !(rec["attachment_b64"].is_string() && proto::base64Decode(rec["attachment_b64"].get<std::string>(), &att)))
+    throw CommandError(where + ": bad attachment_b64 (expected base64 text)");
+  if (!rec.contains("attachment_zstd_b64")) return att;
+  std::string z, why;
+  if (!(rec["attachment_zstd_b64"].is_string() && proto::base64Decode(rec["attachment_zstd_b64"].get<std::string>(), &z)))
+    throw CommandError(where + ": bad attachment_zstd_b64 (expected base64 text)");
+  const json& declared = rec["msg"].is_object() && rec["msg"].contains("attachment_bytes") ? rec["msg"]["attachment_bytes"] : json();
+  if (!declared.is_number_unsigned())
+    throw CommandError(where + ": attachment_zstd_b64 without msg.attachment_bytes (the size it decompresses to)");
+  if (!proto::zstdDecompressExact(z, declared.get<size_t>(), &att, &why))
+    throw CommandError(where + ": attachment_zstd_b64: " + why);
+  return att;
+}
+
 void runReplay(const ReplayArgs& args) {
   std::ifstream in(args.file);
   if (!in) throw CommandError("cannot read " + args.file);
@@ -79,7 +99,9 @@ void runReplay(const ReplayArgs& args) {
     json rec = json::parse(line, nullptr, false);
     if (rec.is_discarded()) throw CommandError(args.file + ":" + std::to_string(n) + ": not JSON");
     if (rec.contains("format")) {
-      if (rec["format"] != "faep-recording/1") throw CommandError(args.file + ": unknown format " + rec["format"].dump());
+      if (rec["format"] != "faep-recording/2" && rec["format"] != "faep-recording/1")
+        throw CommandError(args.file + ": unknown format " + rec["format"].dump() +
+                           "; expected \"faep-recording/2\" or \"faep-recording/1\"");
       recorded_session = rec.value("session", "");
       continue;
     }
@@ -87,10 +109,7 @@ void runReplay(const ReplayArgs& args) {
     const json& msg = rec["msg"];
     if (dir == "in") {
       inputs.push_back(msg);
-      std::string att;
-      if (rec.contains("attachment_b64") && !proto::base64Decode(rec["attachment_b64"].get<std::string>(), &att))
-        throw CommandError(args.file + ":" + std::to_string(n) + ": bad attachment_b64");
-      attachments.push_back(att);
+      attachments.push_back(recordedAttachment(rec, args.file + ":" + std::to_string(n)));
     } else if (dir == "out" && msg.value("method", "") == "trajectory") {
       recorded_traj.push_back(msg["params"]);
     }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -44,7 +45,23 @@ struct SimVehicleArgs {
   double reconnect_s = 0.0;
   // Wire encoding of the depth frames: 16UC1 (raw) or 16UC1+zstd (lossless, faep/1.1).
   std::string depth_encoding = "16UC1";
+  // full: the camera's frame; decimated: the frame the server advertises (session.create's
+  // result.frame: every pixel_skip-th column and row), a quarter of the bytes at pixel_skip 2.
+  std::string frame = "full";
+  // sampled: render only the pixels the map uses (the rest 0); all: every pixel, as a real camera.
+  std::string camera_pixels = "sampled";
 };
+
+// The frame of session.create's result.frame from a full one: pixel (i, j) = full (i * skip, j * skip).
+sensing::DepthImage decimate(const sensing::DepthImage& full, int skip, int width_px, int height_px) {
+  sensing::DepthImage d = sensing::DepthImage::Make(width_px, height_px, full.encoding);
+  const size_t bpp = full.bytesPerPixel();
+  for (int j = 0; j < height_px; ++j)
+    for (int i = 0; i < width_px; ++i)
+      std::memcpy(&d.data[(static_cast<size_t>(j) * width_px + i) * bpp],
+                  &full.data[(static_cast<size_t>(j) * skip * full.width_px + static_cast<size_t>(i) * skip) * bpp], bpp);
+  return d;
+}
 
 proto::json vec(const Vec3& v) { return {v.x(), v.y(), v.z()}; }
 
@@ -103,6 +120,11 @@ void runSimVehicle(const SimVehicleArgs& args) {
   if (!cl.callOk("session.create", create, &created, &why)) throw CommandError(why, kExitFailure);
   const std::string sid = created["session"];
   const std::string secret = created.value("secret", "");  // for session.resume after a lost connection
+  const bool decimated = args.frame == "decimated";
+  const json frame_spec = created.value("frame", json());
+  if (decimated && !(frame_spec.is_object() && frame_spec.contains("width") && frame_spec.contains("pixel_skip")))
+    throw CommandError("--frame decimated: the server's session.create result has no `frame` (an older server?)",
+                       kExitFailure);
   if (!cl.callOk("explore.start", {{"session", sid}}, nullptr, &why)) throw CommandError(why, kExitFailure);
   // The vehicle's own copy of the map, fed the same frames: coverage needs the ground truth,
   // which only the simulator has, and the report's map.bt comes from it.
@@ -132,7 +154,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   sim::DepthRenderer renderer(scene.truth, render_config);
   const Pose T_B_C = sensing::defaultBodyToCamera();
   const double dt = 1.0 / config.sim.camera_rate_hz;
-  StageTimingLog timings;
+  StageTimingLog timings, wire_timings;
   std::map<int64_t, std::shared_ptr<const planner::Trajectory>> received;
 
   sim::SimulatedVehicle vehicle(scene.truth, config.sim, scene.start_position_W, scene.start_yaw_rad, dt, &report);
@@ -237,8 +259,13 @@ void runSimVehicle(const SimVehicleArgs& args) {
     // Sense; the server maps and plans.
     const Pose T_W_C = sensing::cameraPoseFromBody(state.p_W, state.yaw_rad, T_B_C);
     Stopwatch sw;
-    const sensing::DepthImage depth = renderer.render(T_W_C, config.sensing.pixel_skip);
+    const sensing::DepthImage depth = renderer.render(T_W_C, args.camera_pixels == "all" ? 1 : config.sensing.pixel_skip);
     const double render_ms = sw.elapsedMs();
+    sw.restart();
+    const sensing::DepthImage sent = decimated ? decimate(depth, frame_spec["pixel_skip"].get<int>(), frame_spec["width"].get<int>(),
+                                                          frame_spec["height"].get<int>())
+                                               : sensing::DepthImage();
+    const sensing::DepthImage& wire_image = decimated ? sent : depth;
     json odom = {{"session", sid},       {"stamp", t},           {"position", vec(state.p_W)},
                  {"velocity", vec(state.v_W)}, {"acceleration", vec(state.a_W)}, {"yaw", state.yaw_rad},
                  {"yaw_rate", state.yaw_rate_radps}};
@@ -246,12 +273,12 @@ void runSimVehicle(const SimVehicleArgs& args) {
                {"stamp", t},
                {"pose", proto::poseToJson(T_W_C, /*as_matrix=*/true)},  // lossless: same map as in-process
                {"encoding", args.depth_encoding},
-               {"width", depth.width_px},
-               {"height", depth.height_px}};
+               {"width", wire_image.width_px},
+               {"height", wire_image.height_px}};
     client::Message reply;
-    sw.restart();
-    const std::string depth_bytes = wire.zstd ? proto::compressDepth(depth) : std::string(depth.data.begin(), depth.data.end());
-    const double encode_ms = sw.elapsedMs();
+    const std::string depth_bytes =
+        wire.zstd ? proto::compressDepth(wire_image) : std::string(wire_image.data.begin(), wire_image.data.end());
+    const double encode_ms = sw.elapsedMs();  // decimation + compression (or the copy of a raw frame)
     depth_bytes_sent += depth_bytes.size();
     while (!cl.notify("odometry", odom, &why) || !cl.call("frame.depth", fp, &reply, &why, depth_bytes)) reconnect(why);
     if (reply.isError()) throw CommandError("frame.depth: " + reply.msg["error"].dump(), kExitFailure);
@@ -262,7 +289,11 @@ void runSimVehicle(const SimVehicleArgs& args) {
     StageTimes frame_times;
     for (auto it = r["stage_ms"].begin(); it != r["stage_ms"].end(); ++it) frame_times[it.key()] = it.value();
     frame_times["render"] = render_ms;
-    if (wire.zstd) frame_times["encode"] = encode_ms;  // raw frames are only copied
+    // The wire's own stages go to wire.json: report.json stays the one of faep explore.
+    wire_timings.add("encode", encode_ms);
+    if (frame_times.count("decode")) wire_timings.add("decode", frame_times["decode"]);
+    if (frame_times.count("decode")) wire_timings.add("decode_integrate", frame_times["decode"] + frame_times["integrate"]);
+    frame_times.erase("decode");
     timings.add(frame_times);
     last_volume = r["explored_volume_m3"].get<double>();
     last_frontiers = r["frontier_count"].get<int>();
@@ -320,6 +351,13 @@ void runSimVehicle(const SimVehicleArgs& args) {
   cl.close();
   writeRunFiles(args.out, report, mirror, proto::configToJson(config).dump());
   if (reconnects > 0) std::ofstream(args.out + "/reconnects.json") << failovers.dump(2) << "\n";
+  // What the stream cost: payload bytes, the wire stages per frame, and the server's session stats
+  // (bytes_in / bytes_out) just before the close.
+  const json wire_report = {{"depth_encoding", args.depth_encoding}, {"frame", args.frame},
+                            {"camera_pixels", args.camera_pixels}, {"depth_bytes_sent", depth_bytes_sent},
+                            {"frames", report.frames_integrated}, {"exploration_time_s", t},
+                            {"stage_ms", proto::stageStatsToJson(wire_timings.summary())}, {"session_stats", stats}};
+  std::ofstream(args.out + "/wire.json") << wire_report.dump(2) << "\n";
   std::printf("depth frames: %zu bytes as %s (%.0f bytes per simulated second)\n", depth_bytes_sent,
               args.depth_encoding.c_str(), t > 0 ? depth_bytes_sent / t : 0.0);
   std::printf("%s via %s: %s after %.1f s, %.1f m flown, coverage %.3f, %d collisions, %d reconnects; report: %s/report.json\n",
@@ -355,6 +393,14 @@ void setupSimVehicle(CLI::App& app) {
                   "Depth frames on the wire: 16UC1 (raw) or 16UC1+zstd (lossless compressed)")
       ->capture_default_str()
       ->check(CLI::IsMember({"16UC1", "16UC1+zstd"}));
+  sub->add_option("--frame", args->frame,
+                  "full: the camera's frames; decimated: the frame the server advertises (session.create result.frame)")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"full", "decimated"}));
+  sub->add_option("--camera-pixels", args->camera_pixels,
+                  "sampled: render only the pixels sensing.pixel_skip uses (the rest 0); all: every pixel, as a camera")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"sampled", "all"}));
   sub->callback([args] { runSimVehicle(*args); });
 }
 

@@ -35,6 +35,34 @@ std::string compressDepth(const sensing::DepthImage& image, int level) {
   return out;
 }
 
+std::string zstdCompress(const std::string& bytes, int level) {
+  std::string out(ZSTD_compressBound(bytes.size()), '\0');
+  const size_t n = ZSTD_compress(out.data(), out.size(), bytes.data(), bytes.size(), level);
+  if (ZSTD_isError(n)) return {};
+  out.resize(n);
+  return out;
+}
+
+bool zstdDecompressExact(const std::string& z, size_t expect_bytes, std::string* out, std::string* why) {
+  const unsigned long long content = ZSTD_getFrameContentSize(z.data(), z.size());
+  if (content == ZSTD_CONTENTSIZE_ERROR) {
+    if (why) *why = "not a zstd frame";
+    return false;
+  }
+  if (content != ZSTD_CONTENTSIZE_UNKNOWN && content != expect_bytes) {
+    if (why) *why = "zstd frame holds " + std::to_string(content) + " bytes, expected " + std::to_string(expect_bytes);
+    return false;
+  }
+  out->assign(expect_bytes, '\0');  // the declared size; a longer frame fails on this bound
+  const size_t n = ZSTD_decompress(out->data(), expect_bytes, z.data(), z.size());
+  if (ZSTD_isError(n) || n != expect_bytes) {
+    if (why) *why = ZSTD_isError(n) ? std::string("zstd: ") + ZSTD_getErrorName(n)
+                                    : "zstd frame holds " + std::to_string(n) + " bytes, expected " + std::to_string(expect_bytes);
+    return false;
+  }
+  return true;
+}
+
 bool decodeDepth(const uint8_t* data, size_t size, const DepthWireEncoding& encoding, sensing::DepthImage* image,
                  std::string* why) {
   const size_t want = static_cast<size_t>(image->width_px) * image->height_px * image->bytesPerPixel();

@@ -210,6 +210,13 @@ json cameraToJson(const sensing::PinholeCamera& c) {
   return {{"width", c.width_px}, {"height", c.height_px}, {"fx", c.fx_px}, {"fy", c.fy_px}, {"cx", c.cx_px}, {"cy", c.cy_px}};
 }
 
+json frameSpecToJson(const sensing::PinholeCamera& camera, int pixel_skip, double rate_hz) {
+  json f = cameraToJson(camera.decimatedBy(pixel_skip));
+  f["pixel_skip"] = pixel_skip;
+  f["rate_hz"] = rate_hz;
+  return f;
+}
+
 Box3 getBox(const json& obj, const std::string& where, const char* key) {
   const json& b = field(obj, where, key);
   const std::string p = path(where, key);

@@ -4,7 +4,7 @@
   validate_messages.py --protocol PROTOCOL.md       every ```json example, against the schema named
                                                     in the <!-- schema: FILE#POINTER --> line above it
   validate_messages.py --recording FILE [FILE...]   every line of session recordings
-                                                    (format faep-recording/1, see PROTOCOL.md)
+                                                    (format faep-recording/2 or /1, see PROTOCOL.md)
   validate_messages.py --transcript FILE [FILE...]  the server's messages in a client transcript
 
 Exit status 0 when everything validates; the failures are listed otherwise.
@@ -95,8 +95,11 @@ class Checker:
                 self.validate(rec, "recording.json", where)
                 if "format" in rec:
                     continue
-                if "attachment_b64" in rec:
-                    base64.b64decode(rec["attachment_b64"], validate=True)
+                for key in ("attachment_b64", "attachment_zstd_b64"):
+                    if key in rec:
+                        raw = base64.b64decode(rec[key], validate=True)
+                        if key == "attachment_zstd_b64" and raw[:4] != b"\x28\xb5\x2f\xfd":
+                            raise SystemExit("%s: attachment_zstd_b64 is not a zstd frame" % where)
                 msg = rec["msg"]
                 ref = message_schema(msg, rec["dir"], methods)
                 if not (outgoing_only and rec["dir"] == "in"):

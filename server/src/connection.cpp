@@ -58,7 +58,8 @@ void Connection::startOnStrand(const std::string& refusal) {
   }
   armHelloTimer();
   armIdleTimer();
-  json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.depth:16UC1+zstd", "frame.depth:32FC1+zstd", "frame.points", "attachments", "base64",
+  json caps = {"lockstep", "live", "frame.depth:16UC1", "frame.depth:32FC1", "frame.depth:16UC1+zstd", "frame.depth:32FC1+zstd",
+               "frame.depth:decimated", "frame.points", "attachments", "base64",
                "map.get:octomap-bt", "frontiers.get", "record"};
   json hello = {{"method", "hello"},
                 {"params",
@@ -95,6 +96,7 @@ void Connection::send(json msg, std::string attachment, bool droppable, const st
     o.line.session = msg["params"].value("session", "");
   }
   o.line.data = frame(std::move(msg), attachment);
+  if (record_for) record_for->bytes_out += o.line.data.size();
   auto self = shared_from_this();
   asio::post(strand_, [self, o = std::move(o)]() mutable { self->enqueue(std::move(o)); });
 }

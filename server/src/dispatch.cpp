@@ -96,7 +96,9 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
                      {{"session", s->id}, {"connection", c.id()}, {"mode", s->mode}, {"planner", s->planner_name}});
   c.reply(s, req.id, req.has_id,
           {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
-           {"map_box", proto::boxToJson(s->planning->map().mapBox())}});
+           {"map_box", proto::boxToJson(s->planning->map().mapBox())},
+           {"frame", proto::frameSpecToJson(s->planning->config().camera, s->planning->config().sensing.pixel_skip,
+                                            config_json["sim"].value("camera_rate_hz", 30.0))}});
 }
 
 // The params' checks and the limit first (a refused request allocates nothing), then the session
@@ -306,6 +308,12 @@ void handleMessage(Connection& c, FramedMessage& m) {
     if (msg.contains("params") && msg["params"].is_object() && msg["params"].contains("stamp")) e.data["stamp"] = msg["params"]["stamp"];
     return e;
   };
+  std::shared_ptr<Session> session;  // the message's, once known (its bytes count in its stats)
+  auto sendError = [&](const proto::Error& e) {
+    json reply = errorReply(id, tagged(e));
+    if (session) session->bytes_out += reply.dump(-1, ' ', false, json::error_handler_t::replace).size() + 1;
+    c.send(std::move(reply));
+  };
   try {
     if (has_id && !(id.is_number_integer() || id.is_string()))
       proto::fail(ErrorClass::kInvalidRequest, "id must be an integer or a string", {{"field", "id"}});
@@ -327,7 +335,8 @@ void handleMessage(Connection& c, FramedMessage& m) {
     const auto session_method = sessionMethods().find(method);
     if (session_method == sessionMethods().end())
       proto::fail(ErrorClass::kMethodNotFound, "unknown method '" + method + "'", {{"method", method}});
-    auto session = findSession(c, params);
+    session = findSession(c, params);
+    session->bytes_in += m.line_bytes + 1 + m.attachment.size();
     if (session->recorder) session->recorder->write("in", msg, m.attachment);
     // What this message posts counts against the connection's incoming budget until it has run.
     Session::chargeNextPost(m.line_bytes + m.attachment.size());
@@ -335,10 +344,10 @@ void handleMessage(Connection& c, FramedMessage& m) {
     Session::chargeNextPost(0);
   } catch (const proto::ProtocolError& e) {
     Session::chargeNextPost(0);
-    c.send(errorReply(id, tagged(e.error)));
+    sendError(e.error);
   } catch (const std::exception& e) {
     Session::chargeNextPost(0);
-    c.send(errorReply(id, tagged(proto::makeError(ErrorClass::kInternalError, e.what()))));
+    sendError(proto::makeError(ErrorClass::kInternalError, e.what()));
   }
 }
 

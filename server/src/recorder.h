@@ -1,5 +1,5 @@
-// A session's recording, encoded: every message in or out becomes one faep-recording/1 line
-// (PROTOCOL.md, "Recordings"). Not here: the file's order and clock (service::RecordingFile), sockets.
+// A session's recording, encoded: every message in or out becomes one faep-recording/2 line
+// (PROTOCOL.md, "Recordings"; raw attachments zstd-compressed). Not here: the file's order and clock (service::RecordingFile), sockets.
 #pragma once
 
 #include <string>
@@ -8,6 +8,9 @@
 #include "faep/service/recording.h"
 
 namespace faep::server {
+
+// The format the recorder writes; `faep replay` also reads faep-recording/1 (attachments in base64 as sent).
+inline constexpr const char* kRecordingFormat = "faep-recording/2";
 
 class Recorder {
  public:

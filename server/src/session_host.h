@@ -99,6 +99,9 @@ class Session {
   std::atomic<int> frames{0};
   std::atomic<int> replans{0};
   std::atomic<bool> exploring_flag{false};
+  // stats' bytes_in / bytes_out: the lines (with newline) and attachments of the messages
+  // addressed to this session, and of its replies, errors and notifications as queued to send.
+  std::atomic<uint64_t> bytes_in{0}, bytes_out{0};
   // Called on the session's thread when its worker or planner thread threw (what): the session is
   // already stopped; the server drops it and tells its owner (set by whoever registers the session).
   std::function<void(const std::string& what)> on_failure;

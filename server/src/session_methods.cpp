@@ -71,12 +71,20 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
   img.encoding = wire.pixels;
   img.width_px = static_cast<int>(proto::getInt(params, "params", "width", 1, 8192));
   img.height_px = static_cast<int>(proto::getInt(params, "params", "height", 1, 8192));
+  // The session camera's size, or the decimated frame of session.create's result.frame.
   const auto& cam = s->planning->config().camera;
-  if (img.width_px != cam.width_px || img.height_px != cam.height_px)
+  const int skip = s->planning->config().sensing.pixel_skip;
+  const auto dec = cam.decimatedBy(skip);
+  if (!(img.width_px == cam.width_px && img.height_px == cam.height_px) &&
+      !(img.width_px == dec.width_px && img.height_px == dec.height_px))
     proto::fail(ErrorClass::kBadFrame,
                 "params.width x params.height = " + std::to_string(img.width_px) + " x " + std::to_string(img.height_px) +
-                    " does not match the session camera " + std::to_string(cam.width_px) + " x " + std::to_string(cam.height_px),
-                {{"field", "params.width"}});
+                    " does not match the session camera " + std::to_string(cam.width_px) + " x " + std::to_string(cam.height_px) +
+                    " nor its frame decimated by pixel_skip " + std::to_string(skip) + " (result.frame of session.create) " +
+                    std::to_string(dec.width_px) + " x " + std::to_string(dec.height_px),
+                {{"field", img.width_px != cam.width_px && img.width_px != dec.width_px ? "params.width" : "params.height"},
+                 {"got", {img.width_px, img.height_px}},
+                 {"expected", {{cam.width_px, cam.height_px}, {dec.width_px, dec.height_px}}}});
   std::string bytes;
   if (proto::has(params, "data")) {
     if (!params["data"].is_string() || !proto::base64Decode(params["data"].get<std::string>(), &bytes))
@@ -86,6 +94,7 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
   }
   const size_t expect = static_cast<size_t>(img.width_px) * img.height_px * img.bytesPerPixel();
   const char* data_field = proto::has(params, "data") ? "params.data" : "attachment_bytes";
+  Stopwatch decode_sw;  // the reply's stage_ms.decode: zstd decoding, or the raw bytes' copy
   if (wire.zstd) {
     std::string why;
     if (!proto::decodeDepth(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), wire, &img, &why))
@@ -98,9 +107,11 @@ void onFrameDepth(Connection& c, const std::shared_ptr<Session>& s, const Reques
   proto::checkWithin(T_W_C.translation(), s->reach, "params.pose.position");
   s->acceptStamp(stamp);
   if (!wire.zstd) img.data.assign(bytes.begin(), bytes.end());
-  s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id]() mutable {
-    if (s->ingest) return afterLiveFrame(*self, s, stamp, s->ingest->integrateDepth(img, T_W_C), id, has_id);
-    const service::FrameUpdate u = s->planning->integrateDepth(img, T_W_C);
+  const double decode_ms = decode_sw.elapsedMs();
+  s->post([self, s, stamp, T_W_C, img = std::move(img), id, has_id, decode_ms]() mutable {
+    service::FrameUpdate u = s->ingest ? s->ingest->integrateDepth(img, T_W_C) : s->planning->integrateDepth(img, T_W_C);
+    u.stage_ms["decode"] = decode_ms;
+    if (s->ingest) return afterLiveFrame(*self, s, stamp, u, id, has_id);
     afterFrame(*self, s, stamp, u, id, has_id);
   });
 }
@@ -235,6 +246,7 @@ void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Requ
                    {"plan_failures", p.planFailures()}, {"explored_volume_m3", p.map().exploredVolumeM3()},
                    {"frontier_count", p.planner().frontierCount()}, {"queue_depth", s->queueDepth()},
                    {"late_plans", p.latePlans()}, {"handover_max", proto::handoverMaxToJson(p.handoverMax())},
+                   {"bytes_in", s->bytes_in.load()}, {"bytes_out", s->bytes_out.load()},
                    {"stage_ms", proto::stageStatsToJson(p.timings().summary())}});
       return;
     }
@@ -253,6 +265,7 @@ void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Requ
                    {"explored_volume_m3", p.map().exploredVolumeM3()}, {"frontier_count", p.planner().frontierCount()},
                    {"queue_depth", queue_depth}, {"late_plans", p.latePlans()},
                    {"handover_max", proto::handoverMaxToJson(p.handoverMax())},
+                   {"bytes_in", s->bytes_in.load()}, {"bytes_out", s->bytes_out.load()},
                    {"stage_ms", proto::stageStatsToJson(stages)}});
     });
   });

@@ -580,10 +580,13 @@ void OccupancyMap::prepareDepth(const sensing::DepthImage& depth, const sensing:
     out->counts.message = why;
     return;
   }
-  if (depth.width_px != camera.width_px || depth.height_px != camera.height_px) {
+  const sensing::PinholeCamera decimated = camera.decimatedBy(config.pixel_skip);
+  const bool full = depth.width_px == camera.width_px && depth.height_px == camera.height_px;
+  if (!full && (depth.width_px != decimated.width_px || depth.height_px != decimated.height_px)) {
     std::ostringstream os;
     os << "depth image is " << depth.width_px << "x" << depth.height_px << " but the camera is "
-       << camera.width_px << "x" << camera.height_px;
+       << camera.width_px << "x" << camera.height_px << " (decimated by pixel_skip " << config.pixel_skip << ": "
+       << decimated.width_px << "x" << decimated.height_px << ")";
     out->counts.ok = false;
     out->counts.message = os.str();
     return;
@@ -632,8 +635,11 @@ void OccupancyMap::prepareRows(const sensing::DepthImage& depth, PreparedDepth* 
   PrepareInput in;
   in.data = depth.data.data();
   in.is16 = depth.encoding == sensing::DepthEncoding::k16UC1;
-  in.width_px = camera.width_px;
-  in.step = config.pixel_skip;
+  // A decimated frame holds just the sampled pixels: step 1 over its own rows; the rays stay the
+  // full camera's (column_x, row_y), so it maps exactly as the full frame.
+  const bool full = depth.width_px == camera.width_px && depth.height_px == camera.height_px;
+  in.width_px = depth.width_px;
+  in.step = full ? config.pixel_skip : 1;
   in.column_x = frame->column_x.data();
   in.ncols = frame->column_x.size();
   in.row_y = frame->row_y.data();

@@ -34,6 +34,18 @@ bool PinholeCamera::project(const Vec3& p_C, double* u_px, double* v_px) const {
 double PinholeCamera::halfFovXRad() const { return std::atan(std::max(cx_px, width_px - cx_px) / fx_px); }
 double PinholeCamera::halfFovYRad() const { return std::atan(std::max(cy_px, height_px - cy_px) / fy_px); }
 
+PinholeCamera PinholeCamera::decimatedBy(int skip) const {
+  if (skip <= 1) return *this;
+  PinholeCamera d = *this;
+  d.width_px = (width_px + skip - 1) / skip;
+  d.height_px = (height_px + skip - 1) / skip;
+  d.fx_px = fx_px / skip;
+  d.fy_px = fy_px / skip;
+  d.cx_px = cx_px / skip;
+  d.cy_px = cy_px / skip;
+  return d;
+}
+
 bool DepthImage::IsValid(std::string* why) const {
   std::ostringstream os;
   if (width_px <= 0 || height_px <= 0) {

@@ -29,6 +29,9 @@ struct PinholeCamera {
   // Horizontal / vertical half-angles of the FOV (rad).
   double halfFovXRad() const;
   double halfFovYRad() const;
+  // The camera of a frame that keeps every skip-th column and row from (0, 0): pixel (i, j) is
+  // pixel (i * skip, j * skip) here; ceil(width / skip) x ceil(height / skip), f / skip, c / skip.
+  PinholeCamera decimatedBy(int skip) const;
 };
 
 enum class DepthEncoding { k16UC1, k32FC1 };  // 16UC1: mm, 0 = no return. 32FC1: m, 0/NaN = no return.

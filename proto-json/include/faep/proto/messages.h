@@ -77,6 +77,9 @@ json poseToJson(const Pose& T, bool as_matrix);
 
 sensing::PinholeCamera getCamera(const json& obj, const std::string& where);
 json cameraToJson(const sensing::PinholeCamera& c);
+// The frame a session needs (session.create's result.frame): the camera decimated by pixel_skip
+// (PinholeCamera::decimatedBy), pixel_skip and the frame rate the configuration assumes.
+json frameSpecToJson(const sensing::PinholeCamera& camera, int pixel_skip, double rate_hz);
 Box3 getBox(const json& obj, const std::string& where, const char* key);
 json boxToJson(const Box3& b);
 
