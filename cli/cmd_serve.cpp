@@ -36,6 +36,8 @@ struct ServeArgs {
   size_t max_incoming_bytes = 256u << 20;
   double hello_timeout_s = 10.0;
   int max_unauthenticated = 16;
+  int max_consecutive_errors = 100;
+  int max_sessions_per_connection = 4;
   double planning_budget_s = 60.0;
   std::string state_dir;
   double snapshot_interval_s = 1.0;
@@ -119,6 +121,8 @@ void runServe(const ServeArgs& args) {
   o.max_incoming_bytes = args.max_incoming_bytes;
   o.hello_timeout_s = args.hello_timeout_s;
   o.max_unauthenticated = args.max_unauthenticated;
+  o.max_consecutive_errors = args.max_consecutive_errors;
+  o.max_sessions_per_connection = args.max_sessions_per_connection;
   o.planning_budget_s = args.planning_budget_s;
   o.state_dir = args.state_dir;
   o.snapshot_interval_s = args.snapshot_interval_s;
@@ -225,6 +229,14 @@ void setupServe(CLI::App& app) {
                   "With a token: connections waiting for their hello (at most --max-connections - 1); one more is refused")
       ->capture_default_str()
       ->check(integerIn(1, 100000));
+  sub->add_option("--max-consecutive-errors", args->max_consecutive_errors,
+                  "Refused messages in a row after which a connection gets `too_many_errors` and is closed (0: never)")
+      ->capture_default_str()
+      ->check(integerIn(0, 1000000000));
+  sub->add_option("--max-sessions-per-connection", args->max_sessions_per_connection,
+                  "Sessions one connection may hold; one more session.create answers `session_limit` (0: only --max-sessions)")
+      ->capture_default_str()
+      ->check(integerIn(0, 100000));
   sub->add_option("--planning-budget-s", args->planning_budget_s,
                   "A session call (a frame, a planning round) running longer ends the session with internal_error (0: none)")
       ->capture_default_str()

@@ -29,6 +29,7 @@ int errorCode(ErrorClass c) {
     case ErrorClass::kOverloaded: return -32011;
     case ErrorClass::kRateLimited: return -32012;
     case ErrorClass::kConnectionLimit: return -32013;
+    case ErrorClass::kTooManyErrors: return -32014;
   }
   return -32603;
 }
@@ -53,6 +54,7 @@ const char* errorClassName(ErrorClass c) {
     case ErrorClass::kOverloaded: return "overloaded";
     case ErrorClass::kRateLimited: return "rate_limited";
     case ErrorClass::kConnectionLimit: return "connection_limit";
+    case ErrorClass::kTooManyErrors: return "too_many_errors";
   }
   return "internal_error";
 }

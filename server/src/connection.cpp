@@ -1,6 +1,6 @@
-// One client connection (connection.h): greeting, reading through the framer, the outgoing queue
-// (Outbox) and the incoming budget, the hello deadline, idle and rate limits, close. Not here: the
-// method handlers (dispatch.cpp).
+// One client connection (connection.h): greeting, reading through the framer in bounded turns, the
+// outgoing queue (Outbox) and the incoming budget, the hello deadline, idle, rate and refusal
+// limits, close. Not here: the method handlers (dispatch.cpp).
 #include "connection.h"
 
 #include <algorithm>
@@ -17,6 +17,10 @@ namespace asio = boost::asio;
 using asio::ip::tcp;
 using proto::ErrorClass;
 using proto::json;
+
+// Messages handled per turn of a connection before its strand yields the I/O thread: a client
+// that floods junk or requests gets its share, never the thread (issue #19).
+constexpr size_t kMessagesPerTurn = 16;
 
 Connection::Connection(std::shared_ptr<Server::Impl> server, tcp::socket socket)
     : server_(std::move(server)),
@@ -78,7 +82,9 @@ void Connection::startOnStrand(const std::string& refusal) {
                     {"max_request_rate_hz", server_->options.max_request_rate_hz},
                     {"max_outgoing_bytes", server_->options.max_outgoing_bytes},
                     {"max_incoming_bytes", server_->options.max_incoming_bytes},
-                    {"hello_timeout_s", server_->options.hello_timeout_s}}}}}};
+                    {"hello_timeout_s", server_->options.hello_timeout_s},
+                    {"max_consecutive_errors", server_->options.max_consecutive_errors},
+                    {"max_sessions_per_connection", server_->options.max_sessions_per_connection}}}}}};
   server_->log.log(LogLevel::kInfo, "connection.accepted", {{"connection", id_}, {"peer", peer_}});
   send(hello);
   read();
@@ -101,14 +107,17 @@ void Connection::send(json msg, std::string attachment, bool droppable, const st
 
 void Connection::sendAndClose(const proto::Error& e) {
   auto self = shared_from_this();
-  asio::post(strand_, [self, data = frame(errorReply(nullptr, e), ""), cls = std::string(proto::errorClassName(e.cls))]() mutable {
-    Outgoing o = Outgoing::plain(std::move(data));
-    o.error_class = cls;
-    if (self->close_reason_.empty()) self->close_reason_ = "error " + cls;
-    self->enqueue(std::move(o));
-    self->close_after_write_ = true;
-    if (!self->writing_) self->close();
-  });
+  asio::post(strand_, [self, e] { self->finalError(e); });
+}
+
+void Connection::finalError(const proto::Error& e) {
+  const std::string cls = proto::errorClassName(e.cls);
+  Outgoing o = Outgoing::plain(frame(errorReply(nullptr, e), ""));
+  o.error_class = cls;
+  if (close_reason_.empty()) close_reason_ = "error " + cls;
+  enqueue(std::move(o));
+  close_after_write_ = final_queued_ = true;
+  if (!writing_) close();
 }
 
 void Connection::closeFromServer() {
@@ -182,7 +191,7 @@ void Connection::armHelloTimer() {
 // Slow-client policy (outbox.h): status lines and superseded trajectories are dropped past the
 // budget; past twice it the client is not reading and gets one `overloaded` line, then the close.
 void Connection::enqueue(Outgoing o) {
-  if (closed_ || overloaded_) return;
+  if (closed_ || overloaded_ || final_queued_) return;  // nothing goes behind a final error line
   if (!o.error_class.empty()) {
     ++errors_[o.error_class];
     server_->log.log(LogLevel::kDebug, "error.sent", {{"connection", id_}, {"class", o.error_class}});
@@ -271,7 +280,7 @@ void Connection::writeNext() {
 }
 
 void Connection::read() {
-  if (closed_ || overloaded_) return;
+  if (closed_ || overloaded_ || stop_reading_) return;
   // Back-pressure: while a session of this connection has a long queue, or the connection's
   // queued incoming bytes are over --max-incoming-bytes, wait before reading.
   size_t queued_bytes = 0;
@@ -298,17 +307,47 @@ void Connection::read() {
                               self->close();
                               return;
                             }
-                            std::vector<FramerEvent> events;
-                            self->framer_.feed(self->buf_.data(), n, &events);
-                            // Only messages (and malformed ones) count as activity: blank lines do not.
-                            if (!events.empty()) self->armIdleTimer();
-                            for (auto& e : events) {
-                              if (self->closed_ || self->overloaded_) return;
-                              self->onEvent(e);
-                            }
-                            if (self->framer_.dead()) return;
-                            self->read();
+                            self->buf_fed_ = 0;
+                            self->buf_len_ = n;
+                            self->drain();
                           }));
+}
+
+void Connection::drain() {
+  if (closed_ || overloaded_) return;
+  std::vector<FramerEvent> events;
+  buf_fed_ += framer_.feed(buf_.data() + buf_fed_, buf_len_ - buf_fed_, &events, kMessagesPerTurn);
+  // Only messages (and malformed ones) count as activity: blank lines do not.
+  if (!events.empty()) armIdleTimer();
+  for (auto& e : events) {
+    if (closed_ || overloaded_ || stop_reading_) return;
+    onEvent(e);
+  }
+  if (closed_ || overloaded_ || stop_reading_ || framer_.dead()) return;
+  if (buf_fed_ < buf_len_) {
+    // The next turn goes behind every handler already queued on the I/O threads.
+    auto self = shared_from_this();
+    asio::post(strand_, [self] { self->drain(); });
+    return;
+  }
+  read();
+}
+
+void Connection::countOutcome(bool refused, const std::string& cls) {
+  if (!refused) {
+    consecutive_errors_ = 0;
+    return;
+  }
+  last_error_class_ = cls;
+  const int limit = server_->options.max_consecutive_errors;
+  if (limit <= 0 || ++consecutive_errors_ < limit || stop_reading_) return;
+  close_reason_ = "too many errors: " + std::to_string(limit) + " refused messages in a row (--max-consecutive-errors)";
+  stop_reading_ = true;  // nothing more is read; the final line goes behind the replies already posted
+  retry_timer_.cancel();
+  sendAndClose(proto::makeError(ErrorClass::kTooManyErrors,
+                                std::to_string(limit) + " messages in a row were refused (the last: " + cls +
+                                    "); closing the connection (--max-consecutive-errors)",
+                                {{"max_consecutive_errors", limit}, {"last_class", cls}}));
 }
 
 void Connection::onEvent(FramerEvent& e) {
@@ -330,11 +369,19 @@ void Connection::onEvent(FramerEvent& e) {
                                              "more than " + std::to_string(server_->options.max_request_rate_hz) +
                                                  " messages per second on this connection (--max-request-rate); message dropped",
                                              {{"max_request_rate_hz", server_->options.max_request_rate_hz}})));
+        countOutcome(true, "rate_limited");
         break;
       }
-      handleMessage(*this, e.message);
+      {
+        std::string cls;
+        const bool refused = !handleMessage(*this, e.message, &cls);
+        countOutcome(refused, cls);
+      }
       break;
-    case FramerEvent::Kind::kError: send(errorReply(e.id, e.error)); break;
+    case FramerEvent::Kind::kError:
+      send(errorReply(e.id, e.error));
+      countOutcome(true, proto::errorClassName(e.error.cls));
+      break;
     case FramerEvent::Kind::kFatal: sendAndClose(e.error); break;
   }
 }

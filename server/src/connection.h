@@ -1,6 +1,7 @@
-// One client connection: its socket on a strand, the framer, the outgoing queue (outbox.h) and the
-// incoming byte budget, the hello deadline, the idle timer and the request-rate limit. Not here:
-// what a method does (dispatch.h), session threads (session_host.h).
+// One client connection: its socket on a strand, the framer (a bounded number of messages per
+// turn), the outgoing queue (outbox.h) and the incoming byte budget, the hello deadline, the idle
+// timer, the request-rate limit and the limit on refused messages in a row. Not here: what a method
+// does (dispatch.h), session threads (session_host.h).
 #pragma once
 
 #include <array>
@@ -63,6 +64,11 @@ class Connection : public std::enable_shared_from_this<Connection> {
   void countAsAwaitingHello();
   void releaseAwaitingHello();
   uint64_t dropped() const { return outbox_.dropped(); }
+  // Sessions held or being built (session.create admitted, not yet registered): the quota of
+  // --max-sessions-per-connection. Strand only.
+  int sessionCount() const { return static_cast<int>(sessions_.size()) + creating_; }
+  void beginCreate() { ++creating_; }
+  void endCreate() { --creating_; }
   uint64_t id() const { return id_; }
   bool closed() const { return closed_; }
 
@@ -78,6 +84,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   };
 
   void startOnStrand(const std::string& refusal);
+  // Strand: e as the final line (id null), then close.
+  void finalError(const proto::Error& e);
   void armHelloTimer();
   // The client does not read: one final `overloaded` line, then the socket is closed (at the
   // latest after a short grace, since that line may never be read either).
@@ -87,7 +95,13 @@ class Connection : public std::enable_shared_from_this<Connection> {
   bool takeToken();
   void writeNext();
   void read();
+  // One turn: feeds at most kMessagesPerTurn messages of the bytes read, then yields the I/O
+  // thread (re-posts itself) so that every other connection gets its turn before the next one.
+  void drain();
   void onEvent(FramerEvent& e);
+  // A message was refused (refused) or accepted; past --max-consecutive-errors refusals in a row
+  // the connection gets a final too_many_errors line and is closed.
+  void countOutcome(bool refused, const std::string& cls);
   void close();
   void cleanup();
 
@@ -96,6 +110,10 @@ class Connection : public std::enable_shared_from_this<Connection> {
   boost::asio::strand<boost::asio::ip::tcp::socket::executor_type> strand_;
   Framer framer_;
   std::array<char, 1 << 16> buf_{};
+  size_t buf_fed_ = 0, buf_len_ = 0;  // buf_[buf_fed_, buf_len_): read, not yet fed to the framer
+  int consecutive_errors_ = 0;
+  std::string last_error_class_;
+  int creating_ = 0;
   boost::asio::steady_timer retry_timer_;
   boost::asio::steady_timer idle_timer_;
   boost::asio::steady_timer hello_timer_;
@@ -104,6 +122,8 @@ class Connection : public std::enable_shared_from_this<Connection> {
   Outbox outbox_;
   bool writing_ = false, closed_ = false, cleaned_ = false, close_after_write_ = false, authenticated_ = false;
   bool overloaded_ = false;
+  bool stop_reading_ = false;  // a final error is on its way: nothing more is read
+  bool final_queued_ = false;  // the final error line is queued: nothing goes behind it
   std::atomic<bool> awaiting_hello_{false};  // counted in Server::Impl::unauthenticated
   // For the log: connection number, peer address, why it closed, messages read, errors by class.
   uint64_t id_ = 0;

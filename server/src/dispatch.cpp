@@ -53,6 +53,7 @@ struct CreateRequest {
 };
 
 void registerSession(Connection& c, const std::shared_ptr<Session>& s, const CreateRequest& req, const json& config_json) {
+  c.endCreate();
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     --c.server().creating;
@@ -104,6 +105,12 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
 // back on the connection's strand.
 void onCreate(Connection& c, const Request& req) {
   SessionRecipe recipe = checkSession(req.params, c.server().options);  // typed errors first, cheaply
+  const int quota = c.server().options.max_sessions_per_connection;
+  if (quota > 0 && c.sessionCount() >= quota)
+    proto::fail(ErrorClass::kSessionLimit,
+                "this connection already holds " + std::to_string(c.sessionCount()) +
+                    " sessions (--max-sessions-per-connection)",
+                {{"max_sessions_per_connection", quota}});
   {
     std::lock_guard<std::mutex> lock(c.server().mu);
     const size_t n = c.server().sessions.size() + static_cast<size_t>(c.server().creating);
@@ -113,6 +120,7 @@ void onCreate(Connection& c, const Request& req) {
                   {{"max_sessions", c.server().options.max_sessions}});
     ++c.server().creating;
   }
+  c.beginCreate();
   auto conn = c.shared_from_this();
   CreateRequest held{req.msg, req.id, req.params, req.has_id};
   c.server().jobs->post([conn, held, recipe = std::move(recipe)]() mutable {
@@ -120,13 +128,19 @@ void onCreate(Connection& c, const Request& req) {
     try {
       s = buildSession(recipe);
     } catch (const proto::ProtocolError& e) {
-      std::lock_guard<std::mutex> lock(conn->server().mu);
-      --conn->server().creating;
+      {
+        std::lock_guard<std::mutex> lock(conn->server().mu);
+        --conn->server().creating;
+      }
+      conn->post([conn] { conn->endCreate(); });
       conn->send(errorReply(held.id, e.error));
       return;
     } catch (const std::exception& e) {  // e.g. bad_alloc for a map the machine cannot hold
-      std::lock_guard<std::mutex> lock(conn->server().mu);
-      --conn->server().creating;
+      {
+        std::lock_guard<std::mutex> lock(conn->server().mu);
+        --conn->server().creating;
+      }
+      conn->post([conn] { conn->endCreate(); });
       conn->send(errorReply(held.id, proto::makeError(ErrorClass::kInternalError, e.what())));
       return;
     }
@@ -294,7 +308,7 @@ std::shared_ptr<Session> findSession(Connection& c, const json& params) {
 
 }  // namespace
 
-void handleMessage(Connection& c, FramedMessage& m) {
+bool handleMessage(Connection& c, FramedMessage& m, std::string* refused_class) {
   const json& msg = m.msg;
   const json id = msg.contains("id") ? msg["id"] : json();
   const bool has_id = msg.contains("id");
@@ -318,12 +332,21 @@ void handleMessage(Connection& c, FramedMessage& m) {
                   {{"field", "params"}});
     proto::checkKnownParams(method, params);  // faep/1.1: an unknown field is an error naming it
     const Request req{msg, method, id, has_id, params, m.attachment};
-    if (method == "hello") return onHello(c, req);
+    if (method == "hello") {
+      onHello(c, req);
+      return true;
+    }
     if (!c.server().options.token.empty() && !c.authenticated())
       proto::fail(ErrorClass::kUnauthorized, "send hello with the server's token first");
     const auto conn_method = connectionMethods().find(method);
-    if (conn_method != connectionMethods().end()) return conn_method->second(c, req);
-    if (method == "stats" && !proto::has(params, "session")) return onServerStats(c, req);
+    if (conn_method != connectionMethods().end()) {
+      conn_method->second(c, req);
+      return true;
+    }
+    if (method == "stats" && !proto::has(params, "session")) {
+      onServerStats(c, req);
+      return true;
+    }
     const auto session_method = sessionMethods().find(method);
     if (session_method == sessionMethods().end())
       proto::fail(ErrorClass::kMethodNotFound, "unknown method '" + method + "'", {{"method", method}});
@@ -333,13 +356,17 @@ void handleMessage(Connection& c, FramedMessage& m) {
     Session::chargeNextPost(m.line_bytes + m.attachment.size());
     session_method->second(c, session, req);
     Session::chargeNextPost(0);
+    return true;
   } catch (const proto::ProtocolError& e) {
     Session::chargeNextPost(0);
     c.send(errorReply(id, tagged(e.error)));
+    *refused_class = proto::errorClassName(e.error.cls);
   } catch (const std::exception& e) {
     Session::chargeNextPost(0);
     c.send(errorReply(id, tagged(proto::makeError(ErrorClass::kInternalError, e.what()))));
+    *refused_class = "internal_error";
   }
+  return false;
 }
 
 }  // namespace faep::server

@@ -24,7 +24,9 @@ struct Request {
 };
 
 // Connection strand: runs one framed message through the table; every failure becomes an error reply.
-void handleMessage(Connection& c, FramedMessage& m);
+// False when the message was refused there (its error class in *refused_class); an error its
+// session's worker answers later does not count.
+bool handleMessage(Connection& c, FramedMessage& m, std::string* refused_class);
 
 // session_methods.cpp: the methods addressed to one of the connection's sessions (params.session).
 using SessionMethod = void (*)(Connection& c, const std::shared_ptr<Session>& s, const Request& req);

@@ -11,9 +11,10 @@ namespace faep::server {
 
 using proto::ErrorClass;
 
-void Framer::feed(const char* data, size_t n, std::vector<FramerEvent>* out) {
+size_t Framer::feed(const char* data, size_t n, std::vector<FramerEvent>* out, size_t max_events) {
   size_t i = 0;
-  while (i < n && state_ != State::kDead) {
+  const size_t first = out->size();
+  while (i < n && state_ != State::kDead && out->size() - first < max_events) {
     switch (state_) {
       case State::kLine: {
         const char* nl = static_cast<const char*>(std::memchr(data + i, '\n', n - i));
@@ -40,7 +41,7 @@ void Framer::feed(const char* data, size_t n, std::vector<FramerEvent>* out) {
       }
       case State::kSkipLine: {
         const char* nl = static_cast<const char*>(std::memchr(data + i, '\n', n - i));
-        if (!nl) return;
+        if (!nl) return n;
         i = static_cast<size_t>(nl - data) + 1;
         state_ = State::kLine;
         break;
@@ -66,9 +67,10 @@ void Framer::feed(const char* data, size_t n, std::vector<FramerEvent>* out) {
         if (remaining_ == 0) state_ = State::kLine;
         break;
       }
-      case State::kDead: return;
+      case State::kDead: return n;
     }
   }
+  return state_ == State::kDead ? n : i;
 }
 
 void Framer::onLine(std::vector<FramerEvent>* out) {

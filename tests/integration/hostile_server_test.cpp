@@ -68,8 +68,9 @@ TEST(HostileBudget, ACallOverThePlanningBudgetEndsItsSession) {
   EXPECT_EQ(srv.stop(), 0);
 }
 
-// 5. A client that sends megabytes of junk lines and never reads: the other clients are served,
-// and that client is cut off with at most one `overloaded`.
+// 5. A client that sends megabytes of requests and never reads its replies: the other clients are
+// served, and that client is cut off with at most one `overloaded`. (Junk lines instead would end
+// at --max-consecutive-errors: hostile_fairness_test.cpp.)
 TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   ServerProcess srv("--max-outgoing-bytes 65536 --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);
@@ -78,9 +79,9 @@ TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   std::thread sender([&] {
     const std::string chunk(64 * 1024, '\n');
     std::string lines;
-    for (int i = 0; i < 32768; ++i) lines += "x\n";  // 64 KiB of bad lines
+    for (int i = 0; i < 1500; ++i) lines += req(i, "session.list", json::object()) + "\n";  // about 64 KiB
     bool ok = true;
-    // 64 MiB: more than loopback socket buffers hold (several MiB), so a server that stopped
+    // About 64 MiB: more than loopback socket buffers hold (several MiB), so a server that stopped
     // reading and closed makes the send fail.
     for (int i = 0; i < 1024 && ok; ++i) ok = junk.send(lines);
     sent_all = ok;
@@ -90,7 +91,7 @@ TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   sender.join();
-  // Now read what the junk client got: parse errors, at most one overloaded, then the close.
+  // Now read what that client got: replies, at most one overloaded, then the close.
   json m;
   int overloaded = 0, lines = 0;
   bool closed = false;

@@ -22,7 +22,8 @@ using faep::testing::ServerProcess;
 
 class Protocol11 : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() { server_ = new ServerProcess("--max-sessions 8"); }
+  // One connection opens up to 6 sessions (DefaultPlannerIsFaep): over the default quota of 4.
+  static void SetUpTestSuite() { server_ = new ServerProcess("--max-sessions 8 --max-sessions-per-connection 8"); }
   static void TearDownTestSuite() {
     EXPECT_EQ(server_->stop(), 0);
     delete server_;

@@ -39,6 +39,7 @@ enum class ErrorClass {
   kOverloaded,          // -32011 outgoing queue full: the connection is closed
   kRateLimited,         // -32012 request rate over --max-request-rate: the message was dropped
   kConnectionLimit,     // -32013 --max-connections reached: final line, connection closed
+  kTooManyErrors,       // -32014 --max-consecutive-errors refused messages in a row: final line, closed
 };
 
 struct Error {

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -33,8 +34,9 @@ class Framer {
  public:
   Framer(size_t max_line_bytes, size_t max_attachment_bytes)
       : max_line_(max_line_bytes), max_attachment_(max_attachment_bytes) {}
-  // Consumes n bytes, appending complete events to out.
-  void feed(const char* data, size_t n, std::vector<FramerEvent>* out);
+  // Consumes bytes until n are consumed or max_events events were appended to out; returns the
+  // bytes consumed (the caller feeds the rest later: the server bounds its work per turn).
+  size_t feed(const char* data, size_t n, std::vector<FramerEvent>* out, size_t max_events = SIZE_MAX);
   // True while an attachment is partly received (a disconnect now loses a message).
   bool midMessage() const { return state_ == State::kAttachment || state_ == State::kSkipAttachment || !line_.empty(); }
   bool dead() const { return state_ == State::kDead; }

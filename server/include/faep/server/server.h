@@ -35,6 +35,13 @@ struct ServerOptions {
   // max_unauthenticated connections may wait for theirs (one more is refused, connection_limit).
   double hello_timeout_s = 10.0;
   int max_unauthenticated = 16;
+  // Messages in a row refused while read and dispatched (framing, JSON, request shape, params,
+  // unknown session, limits, rate): past it the connection gets one final too_many_errors and is
+  // closed, so junk costs the I/O threads a bounded amount (0: never).
+  int max_consecutive_errors = 100;
+  // Sessions one connection may hold (created, being created or resumed); one more session.create
+  // answers session_limit (0: only max_sessions).
+  int max_sessions_per_connection = 4;
   // One call of a session's planner or worker (a frame, a policy round) running longer than this
   // ends the session with internal_error (s; 0: no budget).
   double planning_budget_s = 60.0;
