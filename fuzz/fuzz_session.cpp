@@ -169,7 +169,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     for (size_t p; (p = line.find("$S")) != std::string::npos;) line.replace(p, 2, sid);
     c.send(line);
   }
-  // Every request gets a reply: wait for the last one (a reply or a typed error).
+  // Every request gets a reply: wait for the last one (a reply or a typed error). The session is
+  // closed first, so that the next input finds a free slot (--max-sessions) however fast it comes.
+  c.send(R"({"id": 999998, "method": "session.close", "params": {"session": ")" + sid + "\"}}\n");
   c.send(R"({"id": 999999, "method": "session.list", "params": {}})" "\n");
   c.waitFor("\"id\":999999");
   return 0;
