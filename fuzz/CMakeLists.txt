@@ -14,6 +14,8 @@ target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
 # Whole sessions through the real server (an in-process faep::server::Server on loopback): the server
 # sources are compiled into the target for coverage; proto, sim and core link as built.
 file(GLOB FAEP_FUZZ_SERVER_SOURCES ${CMAKE_SOURCE_DIR}/server/src/*.cpp)
+# The viewer of `faep serve --http` (faep::viewer, Beast) is not on the fuzzed path: left out.
+list(FILTER FAEP_FUZZ_SERVER_SOURCES EXCLUDE REGEX "http_view\\.cpp$")
 add_executable(fuzz_session fuzz_session.cpp ${FAEP_FUZZ_SERVER_SOURCES})
 target_include_directories(fuzz_session PRIVATE ${CMAKE_SOURCE_DIR}/server/include)
 target_link_libraries(fuzz_session PRIVATE faep::proto faep::service faep::core faep::sim Boost::boost Threads::Threads)

@@ -15,10 +15,12 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 #include <memory>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "faep/server/server.h"
 
@@ -35,6 +37,8 @@ uint16_t serverPort() {
     o.max_attachment_bytes = 1 << 16;
     o.max_request_rate_hz = 0;
     o.idle_timeout_s = 30;
+    // A line per connection would be most of the run; FAEP_FUZZ_DEBUG=1 (replaying one input): all.
+    o.log_level = std::getenv("FAEP_FUZZ_DEBUG") ? "debug" : "error";
     static auto srv = std::make_unique<faep::server::Server>(o);
     std::string why;
     if (!srv->start(&why)) {
@@ -127,15 +131,20 @@ class Conn {
     if (connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) std::abort();
   }
   ~Conn() { close(fd_); }
-  void send(const std::string& s) { (void)::send(fd_, s.data(), s.size(), MSG_NOSIGNAL); }
-  // Reads until a line containing `needle` (or EOF / 10 s without bytes); returns that line.
-  std::string waitFor(const std::string& needle) {
+  void send(const std::string& s) {
+    if (std::getenv("FAEP_FUZZ_DEBUG")) std::fprintf(stderr, "fuzz_session > %.300s\n", s.c_str());
+    (void)::send(fd_, s.data(), s.size(), MSG_NOSIGNAL);
+  }
+  // Reads until a line containing one of `needles` (or EOF / 10 s without bytes); returns it.
+  std::string waitFor(const std::vector<std::string>& needles) {
     for (;;) {
       size_t nl;
       while ((nl = buf_.find('\n')) != std::string::npos) {
         std::string line = buf_.substr(0, nl);
         buf_.erase(0, nl + 1);
-        if (line.find(needle) != std::string::npos) return line;
+        if (std::getenv("FAEP_FUZZ_DEBUG")) std::fprintf(stderr, "fuzz_session < %.300s\n", line.c_str());
+        for (const auto& needle : needles)
+          if (line.find(needle) != std::string::npos) return line;
       }
       char b[65536];
       const ssize_t n = recv(fd_, b, sizeof b, 0);
@@ -154,10 +163,11 @@ class Conn {
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   FuzzedDataProvider in(data, size);
   Conn c(serverPort());
-  c.waitFor("\"hello\"");
+  c.waitFor({"\"hello\""});
   c.send(R"({"id": 0, "method": "hello", "params": {"protocol": "faep/1"}})" "\n");
   c.send(createLine(in, 1));
-  const std::string created = c.waitFor("\"id\":1");
+  // The create's reply, or its parse_error (id null) when a non-finite token made the line unreadable.
+  const std::string created = c.waitFor({"\"id\":1,", "\"id\":1}", "\"id\":null"});
   std::string sid = "none";
   const size_t k = created.find("\"session\":\"");
   if (k != std::string::npos) sid = created.substr(k + 11, created.find('"', k + 11) - (k + 11));
@@ -173,6 +183,6 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   // closed first, so that the next input finds a free slot (--max-sessions) however fast it comes.
   c.send(R"({"id": 999998, "method": "session.close", "params": {"session": ")" + sid + "\"}}\n");
   c.send(R"({"id": 999999, "method": "session.list", "params": {}})" "\n");
-  c.waitFor("\"id\":999999");
+  c.waitFor({"\"id\":999999"});
   return 0;
 }
