@@ -76,7 +76,7 @@ fuzz: configure-asan
 	@mkdir -p $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-artifacts fuzz/sessions
 	@$(ASAN_DIR)/bin/fuzz_protocol -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -max_len=8192 \
 	  -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ $(ASAN_DIR)/fuzz-work $(ASAN_DIR)/fuzz-seeds fuzz/regressions
-	@ASAN_OPTIONS=detect_leaks=0 $(ASAN_DIR)/bin/fuzz_session -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 \
+	@ASAN_OPTIONS=detect_leaks=0 $(ASAN_DIR)/bin/fuzz_session -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 -len_control=0 \
 	  -max_len=4096 -timeout=60 -artifact_prefix=$(ASAN_DIR)/fuzz-artifacts/ fuzz/sessions
 
 # 4 simulated vehicles against one server for SOAK_SECONDS (default 600): RSS, errors, drops.

@@ -179,7 +179,12 @@ std::shared_ptr<Session> Server::Impl::claimForResume(const std::string& sid, co
   {
     std::lock_guard<std::mutex> lock(mu);
     auto it = sessions.find(sid);
-    if (it != sessions.end() && constantTimeEquals(secret, it->second->secret)) existing = it->second;
+    if (it != sessions.end()) {
+      // A copy here knows the session's secret (it never changes): a caller without it is refused
+      // before the lease is touched (acquiring our own lease would hand it to the caller).
+      if (!constantTimeEquals(secret, it->second->secret)) not_found();
+      existing = it->second;
+    }
   }
   if (existing) {
     std::unique_lock<std::mutex> park(existing->park_mu);

@@ -230,6 +230,37 @@ TEST(HostileResume, SessionsCannotBeTakenOverById) {
   EXPECT_EQ(srv.stop(), 0);
 }
 
+// 8. A wrong secret changes nothing: resume attempts with the right id and a wrong secret, while the
+// owner is connected and after it left, leave the session resumable with its own secret (once such
+// an attempt released the session's lease, so its final snapshot was skipped and it was lost).
+TEST(HostileResume, AWrongSecretLeavesTheSessionResumable) {
+  Scratch s("resume_wrong");
+  // No periodic snapshot: the session's only file is the one written when its owner leaves.
+  ServerProcess srv("--state-dir " + (s.dir / "state").string() + " --snapshot-interval-s 1000 --max-request-rate 0");
+  ASSERT_GT(srv.port(), 0);
+  Raw owner(srv.port());
+  ASSERT_TRUE(owner.hello().contains("result"));
+  const json c = create(owner);
+  ASSERT_TRUE(c.contains("result")) << c.dump();
+  const std::string sid = c["result"]["session"], secret = c["result"]["secret"];
+  Raw thief(srv.port());
+  ASSERT_TRUE(thief.hello().contains("result"));
+  const std::string wrong(secret.size(), secret[0] == '0' ? '1' : '0');
+  expectError(thief.call(req(1, "session.resume", {{"session", sid}, {"secret", wrong}}), 1), "session_not_found");
+  owner.closeNow();  // detached: parked with its final snapshot
+  expectError(thief.call(req(2, "session.resume", {{"session", sid}, {"secret", wrong}}), 2), "session_not_found");
+  Raw back(srv.port());
+  ASSERT_TRUE(back.hello().contains("result"));
+  json res;
+  // The owner's close may not have reached the server yet: then the resume takes the session over
+  // from that (half-open) connection, which is as good.
+  res = back.call(req(3, "session.resume", {{"session", sid}, {"secret", secret}}), 3);
+  ASSERT_TRUE(res.contains("result")) << res.dump();
+  EXPECT_TRUE(res["result"]["resumed"].get<bool>());
+  expectServing(srv);
+  EXPECT_EQ(srv.stop(), 0);
+}
+
 // Lesser: --token-file uses its first line (as --help says).
 TEST(HostileLesser, TokenFileUsesItsFirstLine) {
   Scratch s("token");
