@@ -68,8 +68,9 @@ TEST(HostileBudget, ACallOverThePlanningBudgetEndsItsSession) {
   EXPECT_EQ(srv.stop(), 0);
 }
 
-// 5. A client that sends megabytes of junk lines and never reads: the other clients are served,
-// and that client is cut off with at most one `overloaded`.
+// 5. A client that sends megabytes of requests and never reads its replies: the other clients are
+// served, and that client is cut off with at most one `overloaded`. (Junk lines instead would end
+// at --max-consecutive-errors: hostile_fairness_test.cpp.)
 TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   ServerProcess srv("--max-outgoing-bytes 65536 --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);
@@ -78,9 +79,9 @@ TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
   std::thread sender([&] {
     const std::string chunk(64 * 1024, '\n');
     std::string lines;
-    for (int i = 0; i < 32768; ++i) lines += "x\n";  // 64 KiB of bad lines
+    for (int i = 0; i < 1500; ++i) lines += req(i, "session.list", json::object()) + "\n";  // about 64 KiB
     bool ok = true;
-    // 64 MiB: more than loopback socket buffers hold (several MiB), so a server that stopped
+    // About 64 MiB: more than loopback socket buffers hold (several MiB), so a server that stopped
     // reading and closed makes the send fail.
     for (int i = 0; i < 1024 && ok; ++i) ok = junk.send(lines);
     sent_all = ok;
@@ -90,7 +91,7 @@ TEST(HostileOverload, AClientThatNeverReadsIsCutOffWithOneOverloaded) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   sender.join();
-  // Now read what the junk client got: parse errors, at most one overloaded, then the close.
+  // Now read what that client got: replies, at most one overloaded, then the close.
   json m;
   int overloaded = 0, lines = 0;
   bool closed = false;
@@ -223,6 +224,37 @@ TEST(HostileResume, SessionsCannotBeTakenOverById) {
   Raw back(srv.port());
   ASSERT_TRUE(back.hello().contains("result"));
   const json res = back.call(req(4, "session.resume", {{"session", sid}, {"secret", secret}}), 4);
+  ASSERT_TRUE(res.contains("result")) << res.dump();
+  EXPECT_TRUE(res["result"]["resumed"].get<bool>());
+  expectServing(srv);
+  EXPECT_EQ(srv.stop(), 0);
+}
+
+// 8. A wrong secret changes nothing: resume attempts with the right id and a wrong secret, while the
+// owner is connected and after it left, leave the session resumable with its own secret (once such
+// an attempt released the session's lease, so its final snapshot was skipped and it was lost).
+TEST(HostileResume, AWrongSecretLeavesTheSessionResumable) {
+  Scratch s("resume_wrong");
+  // No periodic snapshot: the session's only file is the one written when its owner leaves.
+  ServerProcess srv("--state-dir " + (s.dir / "state").string() + " --snapshot-interval-s 1000 --max-request-rate 0");
+  ASSERT_GT(srv.port(), 0);
+  Raw owner(srv.port());
+  ASSERT_TRUE(owner.hello().contains("result"));
+  const json c = create(owner);
+  ASSERT_TRUE(c.contains("result")) << c.dump();
+  const std::string sid = c["result"]["session"], secret = c["result"]["secret"];
+  Raw thief(srv.port());
+  ASSERT_TRUE(thief.hello().contains("result"));
+  const std::string wrong(secret.size(), secret[0] == '0' ? '1' : '0');
+  expectError(thief.call(req(1, "session.resume", {{"session", sid}, {"secret", wrong}}), 1), "session_not_found");
+  owner.closeNow();  // detached: parked with its final snapshot
+  expectError(thief.call(req(2, "session.resume", {{"session", sid}, {"secret", wrong}}), 2), "session_not_found");
+  Raw back(srv.port());
+  ASSERT_TRUE(back.hello().contains("result"));
+  json res;
+  // The owner's close may not have reached the server yet: then the resume takes the session over
+  // from that (half-open) connection, which is as good.
+  res = back.call(req(3, "session.resume", {{"session", sid}, {"secret", secret}}), 3);
   ASSERT_TRUE(res.contains("result")) << res.dump();
   EXPECT_TRUE(res["result"]["resumed"].get<bool>());
   expectServing(srv);
