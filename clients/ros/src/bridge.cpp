@@ -486,9 +486,6 @@ void Bridge::publishDiagnostics(double stamp) {
     for (auto it = last_plan_["stage_ms"].begin(); it != last_plan_["stage_ms"].end(); ++it)
       st.values.push_back(kv("plan_stage_ms." + it.key(), it.value().dump()));
   for (const auto& [k, n] : assembler_.counters()) st.values.push_back(kv("skipped." + k, std::to_string(n)));
-  if (last_handover_.is_object())
-    for (auto it = last_handover_.begin(); it != last_handover_.end(); ++it)
-      st.values.push_back(kv("handover_max." + it.key(), it.value().dump()));
   int total = 0;
   for (const auto& [k, n] : rejected_) {
     st.values.push_back(kv("rejected " + k, std::to_string(n)));
@@ -509,16 +506,6 @@ void Bridge::publishDiagnostics(double stamp) {
 }
 
 void Bridge::onDiagnosticsTimer(const ::ros::WallTimerEvent&) {
-  // The session's hand-over maxima (#20) come from `stats`, asked when trajectories came since the
-  // last time (an idle bridge sends nothing); the spinner is single-threaded, so no other request
-  // is waiting for its reply here.
-  client::Message reply;
-  if (!session_.empty() && wait_depth_ == 0 && trajectories_ != stats_trajectories_ &&
-      request("stats", {{"session", session_}}, "", &reply, nullptr) && !reply.isError() &&
-      reply.msg["result"].contains("handover_max")) {
-    last_handover_ = reply.msg["result"]["handover_max"];
-    stats_trajectories_ = trajectories_;
-  }
   publishDiagnostics(::ros::Time::now().toSec());
 }
 

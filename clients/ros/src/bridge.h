@@ -79,8 +79,6 @@ class Bridge {
   int frames_sent_ = 0, trajectories_ = 0, max_frames_in_flight_ = 2;
   std::map<std::string, double> frames_in_flight_;  // live: request id -> frame stamp
   int wait_depth_ = 0;
-  json last_handover_ = nullptr;  // `stats`.handover_max, refreshed with the diagnostics (1 Hz)
-  int stats_trajectories_ = 0;     // trajectories_ when last_handover_ was asked
   std::map<std::string, int> rejected_;  // "<topic> <field>" -> count
   struct Latency {
     double sum = 0, max = 0;

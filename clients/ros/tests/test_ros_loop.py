@@ -31,7 +31,6 @@ class RosLoopTest(unittest.TestCase):
             self.assertEqual(h.wait_exit(sim, 1500), 0, ros.log("faep_ros_sim"))
             with open(report) as f:
                 got = json.load(f)
-            handover = diagnostics_handover(ros)
         finally:
             ros.stop()
         print("faep explore: %s after %.1f s, coverage %.3f; ROS loop: %s after %.1f s, coverage %.3f, %d "
@@ -43,28 +42,6 @@ class RosLoopTest(unittest.TestCase):
         self.assertEqual(got["collisions"], 0)
         self.assertLessEqual(abs(got["exploration_time_s"] - ref["exploration_time_s"]),
                              0.05 * ref["exploration_time_s"])
-        # Hand-overs obey #20's continuity bounds (the bridge's /diagnostics, from the server's stats).
-        print("hand-over maxima on /diagnostics: %s" % handover)
-        self.assertGreater(handover["count"], 10)
-        for key, bound in BOUNDS.items():
-            self.assertLessEqual(handover[key], bound, key)
-
-
-BOUNDS = {"dp_m": 0.01, "dv_mps": 0.05, "da_mps2": 0.5, "dyaw_rad": 0.02, "dyaw_rate_radps": 0.05}
-
-
-def diagnostics_handover(ros):
-    """handover_max.* of the bridge's next /diagnostics message (published once a second)."""
-    text = ros.run(["rostopic", "echo", "-n", "1", "/diagnostics"], timeout=60).stdout
-    out, key = {}, None
-    for line in text.splitlines():
-        line = line.strip().lstrip("- ")
-        if line.startswith("key:"):
-            key = line[4:].strip().strip('"\'')
-        elif line.startswith("value:") and key and key.startswith("handover_max."):
-            out[key[len("handover_max."):]] = float(line[6:].strip().strip('"\''))
-    assert out, "no handover_max.* on /diagnostics:\n" + text
-    return out
 
 
 if __name__ == "__main__":
