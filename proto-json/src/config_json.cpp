@@ -244,6 +244,7 @@ void bindSim(B& b, service::SimConfig& c) {
   b("tracking_lag_s", c.tracking_lag_s);
   b("stuck_timeout_s", c.stuck_timeout_s);
   b("retry_interval_s", c.retry_interval_s);
+  b("live_delivery_s", c.live_delivery_s);
   b("progress_interval_s", c.progress_interval_s);
   b("render_ahead", c.render_ahead);
 }

@@ -22,6 +22,7 @@ json reportToJson(const sim::RunReport& r) {
   j["replans"] = r.replans;
   j["plan_failures"] = r.plan_failures;
   j["late_plans"] = r.late_plans;
+  j["late_arrivals"] = r.late_arrivals;
   j["stops"] = r.stops;
   json stages = json::object();
   for (const auto& [name, s] : r.stage_ms)
@@ -63,6 +64,7 @@ sim::RunReport reportFromJson(const json& j) {
   r.replans = j.value("replans", 0);
   r.plan_failures = j.value("plan_failures", 0);
   r.late_plans = j.value("late_plans", 0);
+  r.late_arrivals = j.value("late_arrivals", 0);
   r.stops = j.value("stops", 0);
   const json stages = j.value("stage_ms", json::object());  // named: items() of a temporary dangles
   for (const auto& [name, s] : stages.items())

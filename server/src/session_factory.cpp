@@ -46,6 +46,7 @@ SessionRecipe checkSession(const json& params, const ServerOptions& options) {
   }
   const Box3 box = proto::getBox(params, "params", "exploration_box");
   auto cfg = service::PlanningSessionConfig::FromRun(run, ro, box);
+  if (mode == "live") cfg.delivery_s = run.sim.live_delivery_s;  // lockstep replies carry the plan at once
   if (proto::has(params, "camera")) {
     cfg.camera = proto::getCamera(params["camera"], "params.camera");
     run.sim.camera = cfg.camera;

@@ -37,16 +37,18 @@ void onOdometry(Connection& c, const std::shared_ptr<Session>& s, const Request&
   const json& params = req.params;
   const planner::VehicleState st = proto::decodeOdometry(params, s->reach);
   s->acceptStamp(st.t_s);
-  s->post([self, s, st, id, has_id] {
+  // The live clock runs from when the odometry arrived, not from when the worker got to it.
+  const auto arrived = std::chrono::steady_clock::now();
+  s->post([self, s, st, id, has_id, arrived] {
     if (s->ingest) {
       std::lock_guard<std::mutex> lock(s->shared_mu);
       s->odom = st;  // the planner thread takes it at its next round
       s->have_odom = true;
-      s->odom_wall = std::chrono::steady_clock::now();
+      s->odom_wall = arrived;
     } else {
       s->planning->setState(st);
       s->have_odom = true;
-      s->odom_wall = std::chrono::steady_clock::now();
+      s->odom_wall = arrived;
     }
     s->dirty = true;
     self->reply(s, id, has_id, {{"stamp", st.t_s}});

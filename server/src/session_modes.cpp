@@ -84,6 +84,11 @@ void handOverLive(const std::shared_ptr<Session>& s) {
   s->planner_frames = s->planning->framesIntegrated();
 }
 
+// The live clock (shared_mu held): the last odometry stamp plus the wall time since it arrived.
+static double liveClock(const Session& s) {
+  return s.odom.t_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - s.odom_wall).count();
+}
+
 void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
   handOverLive(s);
   service::PlanningSession& p = *s->planning;
@@ -93,15 +98,30 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
     if (!s->exploring || s->finished || !s->have_odom) return;  // no plan before the first odometry
     stamp = t = s->last_stamp;
     if (s->have_odom) {
-      // The live clock: the last odometry stamp plus the wall time since it arrived.
       planner::VehicleState st = s->odom;
-      t = st.t_s + std::chrono::duration<double>(std::chrono::steady_clock::now() - s->odom_wall).count();
-      st.t_s = t;
+      st.t_s = t = liveClock(*s);
       p.setState(st);
     }
   }
-  const service::StepResult r = p.step(t);
-  const bool ok = r.planned && r.plan.status == planner::PlanStatus::kOk;
+  service::StepResult r = p.step(t);
+  bool ok = r.planned && r.plan.status == planner::PlanStatus::kOk;
+  if (ok) {
+    // Sent only while at least half the delivery time is left before its activation on the live
+    // clock (the rest went to planning or waiting for the CPU): else it is late, never sent.
+    double now = 0.0;
+    {
+      std::lock_guard<std::mutex> lock(s->shared_mu);
+      now = liveClock(*s);
+    }
+    if (r.activation_s < now + 0.5 * p.config().delivery_s && p.withdrawPending()) {
+      ok = false;
+      r.dropped_late = true;
+      r.plan.status = planner::PlanStatus::kLate;
+      r.plan.message = "dropped: activation " + std::to_string(r.activation_s) + " s too near the live clock " +
+                       std::to_string(now) + " s to reach the vehicle";
+      r.plan.trajectory.reset();
+    }
+  }
   int64_t tid = 0;
   {
     std::lock_guard<std::mutex> lock(s->shared_mu);

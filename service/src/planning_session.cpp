@@ -26,6 +26,7 @@ bool PlanningSessionConfig::IsValid(std::string* why) const {
   if (!(retry_interval_s >= 0)) return fail("retry_interval_s must be >= 0");
   if (!(stuck_timeout_s > 0)) return fail("stuck_timeout_s must be > 0");
   if (!(compute_time_fixed_s >= 0)) return fail("compute_time_fixed_s must be >= 0");
+  if (!(delivery_s >= 0)) return fail("delivery_s must be >= 0");
   return true;
 }
 
@@ -127,6 +128,14 @@ planner::TrajectoryPoint PlanningSession::commandAt(double t) const {
   return hold;
 }
 
+bool PlanningSession::withdrawPending() {
+  if (!pending_) return false;
+  pending_.reset();
+  ++late_plans_;
+  --replans_;
+  return true;
+}
+
 StepResult PlanningSession::step(double t) {
   StepResult out;
   if (terminated()) {
@@ -157,8 +166,9 @@ StepResult PlanningSession::step(double t) {
   double charged_s = 0.0;
   if (config_.compute_time == ComputeTimeMode::kMeasured) charged_s = plan_wall_s;
   if (config_.compute_time == ComputeTimeMode::kFixed) charged_s = config_.compute_time_fixed_s;
-  planner_->setLastPlanningTime(charged_s);
-  const double ready_s = t + charged_s;
+  // The trajectory can start once planned and delivered: the next start offsets cover both.
+  planner_->setLastPlanningTime(charged_s + config_.delivery_s);
+  const double ready_s = t + charged_s + config_.delivery_s;
   if (out.plan.status == planner::PlanStatus::kOk) {
     const planner::Trajectory& plan = *out.plan.trajectory;
     switch (planner::classifyLatePlan(commandAt(plan.startTimeS()), commandAt(ready_s), plan, ready_s)) {

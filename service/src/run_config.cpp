@@ -16,6 +16,7 @@ bool SimConfig::IsValid(std::string* why) const {
   else if (!(tracking_lag_s >= 0 && tracking_lag_s <= 2)) os << "sim.tracking_lag_s = " << tracking_lag_s << " must be in [0, 2]";
   else if (!(stuck_timeout_s > 0)) os << "sim.stuck_timeout_s = " << stuck_timeout_s << " must be > 0";
   else if (!(retry_interval_s >= 0)) os << "sim.retry_interval_s = " << retry_interval_s << " must be >= 0";
+  else if (!(live_delivery_s >= 0 && live_delivery_s <= 5)) os << "sim.live_delivery_s = " << live_delivery_s << " must be in [0, 5]";
   else if (!(progress_interval_s > 0)) os << "sim.progress_interval_s = " << progress_interval_s << " must be > 0";
   if (os.str().empty()) return true;
   if (why) *why = os.str();

@@ -16,8 +16,11 @@ SimulatedVehicle::SimulatedVehicle(const GroundTruth& truth, const SimConfig& si
 }
 
 void SimulatedVehicle::setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s) {
-  while (!pending_.empty() && pending_.back().first >= activation_s) pending_.pop_back();
-  pending_.emplace_back(activation_s, std::move(trajectory));
+  while (!pending_.empty() && pending_.back().activation_s >= activation_s) pending_.pop_back();
+  // Came after its activation: the vehicle flew the old trajectory up to now.
+  const bool late = !first_ && state_.t_s > activation_s + kStampToleranceS;
+  if (late) ++report_->late_arrivals;
+  pending_.push_back({activation_s, late ? state_.t_s : activation_s, std::move(trajectory)});
 }
 
 planner::VehicleState SimulatedVehicle::stateAt(const planner::VehicleState& prev, bool first, double t,
@@ -57,7 +60,8 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
   const planner::Trajectory* active = current_.get();
   size_t next = 0;
   for (const double t : times) {
-    for (; next < pending_.size() && stampReached(t, pending_[next].first); ++next) active = pending_[next].second.get();
+    for (; next < pending_.size() && stampReached(t, pending_[next].activation_s); ++next)
+      active = pending_[next].trajectory.get();
     state = stateAt(state, first, t, active);
     first = false;
     out.push_back(state);
@@ -66,18 +70,18 @@ std::vector<planner::VehicleState> SimulatedVehicle::predict(const std::vector<d
 }
 
 void SimulatedVehicle::advance(double t) {
-  while (!pending_.empty() && stampReached(t, pending_.front().first)) {
-    // The hand-over, measured between the commands at the activation stamp (hovering: the state).
-    const auto& [activation_s, next] = pending_.front();
+  while (!pending_.empty() && stampReached(t, pending_.front().activation_s)) {
+    // The hand-over, measured between the commands where the vehicle switches (hovering: the state).
+    const Pending& next = pending_.front();
     planner::TrajectoryPoint old_cmd;
     if (current_) {
-      old_cmd = current_->sample(activation_s);
+      old_cmd = current_->sample(next.switch_s);
     } else {
       old_cmd.p_W = state_.p_W;
       old_cmd.yaw_rad = state_.yaw_rad;
     }
-    report_->handover_max.add(planner::handoverDelta(old_cmd, next->sample(activation_s)));
-    current_ = next;
+    report_->handover_max.add(planner::handoverDelta(old_cmd, next.trajectory->sample(next.switch_s)));
+    current_ = next.trajectory;
     pending_.pop_front();
   }
   const Vec3 prev_p = state_.p_W;

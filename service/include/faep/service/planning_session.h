@@ -36,6 +36,9 @@ struct PlanningSessionConfig {
   // Planning latency charged before a new trajectory may start (lockstep); see ComputeTimeMode.
   ComputeTimeMode compute_time = ComputeTimeMode::kZero;
   double compute_time_fixed_s = 0.0;
+  // Live: the time a trajectory needs to reach the vehicle, charged after the planning time
+  // (activation >= ready + delivery_s; the planners' start offsets grow with it). Lockstep: 0.
+  double delivery_s = 0.0;
 
   bool IsValid(std::string* why) const;
   // From a run configuration (map, sensing, planner, sim.camera/retry/stuck) and run options.
@@ -113,6 +116,10 @@ class PlanningSession {
   // ready after its start time (compute time charged) is shifted when the vehicle hovers where it
   // starts, and dropped otherwise (planner::classifyLatePlan); activation >= max(ready, start, t_s).
   StepResult step(double t_s);
+  // Live: the trajectory step() just made pending will not reach the vehicle before its
+  // activation (the live clock has come too near it): forget it as a late plan, never sent, so the
+  // policy plans again. False when nothing is pending.
+  bool withdrawPending();
 
   // Snapshot and restore: the policy's timers and counters, and the map (map_snapshot.h). restore()
   // needs a freshly init()ed session of the same configuration; it loads the map, then rebuilds

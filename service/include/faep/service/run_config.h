@@ -11,7 +11,8 @@
 
 namespace faep::service {
 
-// The "sim" section. A planning session uses its camera, stuck_timeout_s and retry_interval_s; the
+// The "sim" section. A planning session uses its camera, stuck_timeout_s, retry_interval_s and
+// live_delivery_s; the
 // rest configures the simulator around it (faep explore, faep sim-vehicle).
 struct SimConfig {
   // The simulated depth camera (defaults: 640 x 480, 80 x 60 deg) and its frame rate.
@@ -26,6 +27,9 @@ struct SimConfig {
   double stuck_timeout_s = 20.0;
   // After a failed plan, wait this long before asking again (s).
   double retry_interval_s = 0.5;
+  // Live sessions: the time a trajectory is given to reach the vehicle once planned; charged on
+  // top of the planning time, so activation_stamp is this much later than the plan is ready (s).
+  double live_delivery_s = 0.1;
   // Progress samples (explored volume, coverage) every this many seconds of simulated time.
   double progress_interval_s = 1.0;
   // Render the next frame on a second thread while the current one is integrated and the policy

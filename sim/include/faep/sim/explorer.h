@@ -62,6 +62,9 @@ struct RunReport {
   // replanned (every planner; the next start offset covers the planning time). Plans from hover
   // are shifted to when they are ready instead and do not count.
   int late_plans = 0;
+  // Trajectories that reached the vehicle after their activation_stamp (live: delivery too slow);
+  // each took over from where the vehicle was, which handover_max then shows.
+  int late_arrivals = 0;
   int stops = 0;
   std::map<std::string, StageStats> stage_ms;
   double max_speed_mps = 0.0;

@@ -22,10 +22,11 @@ class SimulatedVehicle {
 
   // The trajectory to fly from activation_s on. Trajectories wait in activation order (live
   // servers may send the next one before this one is active); one activating no later than a
-  // waiting one supersedes it.
+  // waiting one supersedes it. One that arrives after its activation (the vehicle already flew
+  // past it) counts in report.late_arrivals and takes over at the next advance.
   void setPending(std::shared_ptr<const planner::Trajectory> trajectory, double activation_s);
   // Moves to time t: activates the pending trajectory when due (measuring the hand-over into
-  // report.handover_max), tracks the command and records
+  // report.handover_max where the vehicle leaves the old one), tracks the command and records
   // distance, peak speed / acceleration (finite differences of velocity, so a jump between
   // trajectories shows) / yaw rate, stops (speed < 0.1 m/s for > 0.5 s), collisions, the path.
   void advance(double t);
@@ -52,7 +53,12 @@ class SimulatedVehicle {
   RunReport* report_;
   planner::VehicleState state_;
   std::shared_ptr<const planner::Trajectory> current_;
-  std::deque<std::pair<double, std::shared_ptr<const planner::Trajectory>>> pending_;  // (activation, trajectory)
+  struct Pending {
+    double activation_s;  // as the server set it
+    double switch_s;      // where the vehicle leaves the old one: activation_s, or later when it came late
+    std::shared_ptr<const planner::Trajectory> trajectory;
+  };
+  std::deque<Pending> pending_;
   bool first_ = true;
   bool in_collision_ = false;
   double slow_since_s_ = -1.0;
