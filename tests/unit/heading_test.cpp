@@ -26,24 +26,6 @@ YawStats yawStats(const faep::motion::UniformBspline& yaw) {
   return s;
 }
 
-// reachableWaypoints by hand: rate limit 1 rad/s, acceleration 1 rad/s^2, from rest at yaw 0.
-// The first waypoint (0.5 s) can be at most 0.5 * 1 * 0.5^2 = 0.125 rad away; the next (2 s
-// later) at most 2 rad beyond it; one within reach stays where it is.
-TEST(Heading, ReachableWaypointsByHand) {
-  const std::vector<YawWaypoint> w = {{0.5, 2.0}, {2.5, 3.0}, {3.5, 2.5}};
-  const std::vector<YawWaypoint> r = reachableWaypoints(0.0, 0.0, w, 1.0, 1.0);
-  ASSERT_EQ(r.size(), 3u);
-  EXPECT_NEAR(r[0].yaw_rad, 0.125, 1e-12);
-  EXPECT_NEAR(r[1].yaw_rad, 2.125, 1e-12);
-  EXPECT_NEAR(r[2].yaw_rad, 2.5, 1e-12);
-  EXPECT_DOUBLE_EQ(r[1].t_s, 2.5);
-  // Turning at +1 rad/s, 0.5 s later the yaw is in [0.5 - 1 * 0.5 + 0.5 * 0.5^2, 0.5] = [0.375, 0.5]
-  // (braking at 1 rad/s^2 still turns it forward).
-  const std::vector<YawWaypoint> back = reachableWaypoints(0.0, 1.0, {{0.5, -2.0}}, 1.0, 1.0);
-  EXPECT_NEAR(back[0].yaw_rad, 0.375, 1e-12);
-  EXPECT_NEAR(reachableWaypoints(0.0, 1.0, {{0.5, 2.0}}, 1.0, 1.0)[0].yaw_rad, 0.5, 1e-12);
-}
-
 }  // namespace
 
 TEST(Heading, TwoMinTimeSymmetricCase) {

@@ -334,38 +334,13 @@ std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& positi
   return out;
 }
 
-std::vector<YawWaypoint> reachableWaypoints(double yaw0, double rate0, const std::vector<YawWaypoint>& waypoints,
-                                            double rate_max, double acc_max) {
-  // The farthest turn in time t from rate r towards +: accelerate at acc_max up to rate_max.
-  auto reach = [&](double r, double t) {
-    r = std::min(r, rate_max);
-    const double t_acc = acc_max > 0 ? std::max(0.0, (rate_max - r) / acc_max) : 0.0;
-    if (t <= t_acc) return r * t + 0.5 * acc_max * t * t;
-    return r * t_acc + 0.5 * acc_max * t_acc * t_acc + rate_max * (t - t_acc);
-  };
-  std::vector<YawWaypoint> out = waypoints;
-  double prev_t = 0.0, prev_yaw = yaw0;
-  for (size_t i = 0; i < out.size(); ++i) {
-    const double dt = std::max(0.0, out[i].t_s - prev_t);
-    const double hi = i == 0 ? yaw0 + reach(rate0, dt) : prev_yaw + rate_max * dt;
-    const double lo = i == 0 ? yaw0 - reach(-rate0, dt) : prev_yaw - rate_max * dt;
-    out[i].yaw_rad = std::clamp(out[i].yaw_rad, lo, hi);
-    prev_t = out[i].t_s;
-    prev_yaw = out[i].yaw_rad;
-  }
-  return out;
-}
-
 YawPlan planYaw(double yaw0, double yaw_end, double duration_s, const HeadingConfig& cfg, double rate0,
                 const std::vector<YawWaypoint>& waypoints) {
   // Unwrap: each waypoint by the shortest turn from the one before, the end from the last.
   std::vector<YawWaypoint> unwrapped = waypoints;
   double ref = yaw0;
   for (YawWaypoint& w : unwrapped) ref = w.yaw_rad = ref + wrapAngle(w.yaw_rad - ref);
-  const double yaw_n = ref + wrapAngle(yaw_end - ref);  // shortest turn (from the unclamped waypoints)
-  if (cfg.hard_start)
-    unwrapped = reachableWaypoints(yaw0, rate0, unwrapped, cfg.feasibility_margin * cfg.yaw_rate_max_radps,
-                                   cfg.feasibility_margin * cfg.yaw_acc_max_radps2);
+  const double yaw_n = ref + wrapAngle(yaw_end - ref);  // shortest turn
   return solveYaw(yaw0, rate0, yaw_n, duration_s, false, 0.0, 0.0, cfg, unwrapped);
 }
 

@@ -157,18 +157,9 @@ struct YawWaypoint {
 // the two are at least look_ahead_min_m apart horizontally. Yaws are wrapped to (-pi, pi].
 std::vector<YawWaypoint> lookAheadWaypoints(const motion::UniformBspline& position, const HeadingConfig& config);
 
-// Unwrapped waypoints moved, each as little as possible, into the yaws the limits (rate_max,
-// acc_max) can reach: the first from yaw0 turning at yaw_rate0 (at most rate_max, accelerating at
-// acc_max), each later one within rate_max x the time from the one before. With the start pinned
-// (hard_start), an unreachable waypoint only makes the solve too fast, which the yaw time stretch
-// then slows down as a whole; a reachable one is followed at full rate.
-std::vector<YawWaypoint> reachableWaypoints(double yaw0_rad, double yaw_rate0_radps, const std::vector<YawWaypoint>& waypoints,
-                                            double rate_max_radps, double acc_max_radps2);
-
 // FUEL-style single stage: yaw0 (with rate yaw_rate0) to the shortest-turn equivalent of yaw_end,
 // at rest, over duration_s, optimising Eq. (10), plus soft waypoints (each unwrapped to the
-// shortest turn from the one before; the end yaw is unwrapped from the last of them; with
-// hard_start, reachableWaypoints within the limits x feasibility_margin).
+// shortest turn from the one before; the end yaw is unwrapped from the last of them).
 YawPlan planYaw(double yaw0_rad, double yaw_end_rad, double duration_s, const HeadingConfig& config,
                 double yaw_rate0_radps = 0.0, const std::vector<YawWaypoint>& waypoints = {});
 
