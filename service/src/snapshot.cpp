@@ -164,7 +164,7 @@ bool listSnapshots(const std::string& state_dir, std::vector<std::string>* files
   std::vector<fs::path> found;
   for (const auto& e : fs::directory_iterator(state_dir)) {
     const std::string name = e.path().filename().string();
-    if (name.size() > 9 && name.rfind("session-", 0) == 0 && e.path().extension() == ".snap") found.push_back(e.path());
+    if (!sessionOfSnapshotPath(e.path().string()).empty()) found.push_back(e.path());
     // A snapshot cut short by a crash (session-<id>.snap.tmp), nobody else's files; only once
     // untouched for kPartialSnapshotAgeS: a younger one may be a write in progress (this server's
     // keeper, another fleet server), which deleting would make fail.

@@ -199,10 +199,11 @@ bool Bridge::ensureBodyToCamera(const std::string& body_frame, const std::string
   std::string err;
   const ::ros::WallTime give_up = ::ros::WallTime::now() + ::ros::WallDuration(tf_waited_ ? 0.0 : 2.0);
   tf_waited_ = true;  // only the first frame waits; later ones check and move on
-  while (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), &err) && ::ros::WallTime::now() < give_up &&
-         ::ros::ok())
+  bool known = false;
+  while (!(known = tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), &err)) &&
+         ::ros::WallTime::now() < give_up && ::ros::ok())
     ::ros::WallDuration(0.01).sleep();
-  if (!tf_buffer_->canTransform(body_frame, camera_frame, ::ros::Time(0), &err)) {
+  if (!known) {
     ROS_WARN_THROTTLE(5, "tf %s -> %s not available (%s); set ~body_to_camera when there is no tf", body_frame.c_str(),
                       camera_frame.c_str(), err.c_str());
     return false;
