@@ -98,8 +98,7 @@ void registerSession(Connection& c, const std::shared_ptr<Session>& s, const Cre
   c.reply(s, req.id, req.has_id,
           {{"session", s->id}, {"secret", s->secret}, {"mode", s->mode}, {"planner", s->planner_name}, {"config", config_json},
            {"map_box", proto::boxToJson(s->planning->map().mapBox())},
-           {"frame", proto::frameSpecToJson(s->planning->config().camera, s->planning->config().sensing.pixel_skip,
-                                            config_json["sim"].value("camera_rate_hz", 30.0))}});
+           {"frame", s->frame_spec}});
 }
 
 // The params' checks and the limit first (a refused request allocates nothing), then the session
@@ -164,7 +163,7 @@ void attachResumed(Connection& c, const std::shared_ptr<Session>& s, const json&
     const double explored = s->ingest ? s->ingest->exploredVolumeM3() : s->planning->map().exploredVolumeM3();
     self->reply(s, id, has_id,
                 {{"session", s->id}, {"resumed", true}, {"state", stateName(*s)}, {"frames", frames},
-                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}});
+                 {"last_stamp", s->last_stamp}, {"explored_volume_m3", explored}, {"frame", s->frame_spec}});
   });
 }
 

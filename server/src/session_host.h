@@ -56,6 +56,7 @@ class Session {
   double status_interval_s = 1.0;
   // session.create's params (JSON text), kept for snapshots (a restore rebuilds the session from them).
   std::string create_params_json;
+  nlohmann::json frame_spec;  // the frame the session needs (session.create's and session.resume's `frame`)
   // Crash safety (empty path: off). Only the worker thread writes snapshots (snapshot_store.h).
   std::string snapshot_path;
   double snapshot_interval_s = 1.0;

@@ -264,6 +264,9 @@ TEST_F(Protocol11, ResumeWithTheSecretTakesASessionOverFromAHalfOpenConnection) 
   const json r = call(*fresh, "session.resume", {{"session", sid}, {"secret", secret}});
   ASSERT_TRUE(r.contains("result")) << r.dump();
   EXPECT_EQ(r["result"]["resumed"], true);
+  // The page: the reply carries `frame` as session.create's does.
+  ASSERT_TRUE(c["result"].contains("frame")) << c.dump();
+  EXPECT_EQ(r["result"]["frame"], c["result"]["frame"]) << r.dump();
   EXPECT_TRUE(call(*fresh, "odometry", odom(sid, 1.1)).contains("result"));
   // The old connection no longer owns it (it forgets the session on its own thread: bounded wait).
   json stale;

@@ -63,6 +63,55 @@ TEST_F(AstarTest, GoesAroundTheWall) {
   for (size_t i = 1; i < pruned.size(); ++i) EXPECT_TRUE(lineOfSight(*map_, pruned[i - 1], pruned[i]));
 }
 
+// The wall's inflation (0.2 m = 2 voxels) covers x in [2.75, 3.25] along y < 4. A start one voxel
+// from the wall (x = 2.85, free, inflated) may leave the inflation only outwards: each path voxel
+// still inside has fewer obstacles covering it than the one before, so the path never runs along
+// the wall inside its inflation (where the vehicle radius may touch it).
+TEST_F(AstarTest, StartInsideTheInflationEscapesOutwards) {
+  const Vec3 start(2.85, 1.05, 1.05), goal(2.45, 3.05, 1.05);
+  ASSERT_EQ(map_->occupancy(start), Occupancy::kFree);
+  ASSERT_GT(map_->inflationCount(map_->worldToIndex(start)), 0);
+  const PathResult r = searchPath(*map_, start, goal, AstarConfig{});
+  ASSERT_EQ(r.status, SearchStatus::kFound);
+  int prev = map_->inflationCount(map_->worldToIndex(start));
+  bool out = false;
+  for (size_t i = 1; i < r.path_W.size(); ++i) {
+    const Vec3i idx = map_->worldToIndex(r.path_W[i]);
+    if (isTraversable(*map_, idx)) {
+      out = true;
+      continue;
+    }
+    EXPECT_FALSE(out) << "back into the inflation at point " << i;
+    EXPECT_LT(map_->inflationCount(idx), prev) << "point " << i << " is not farther out";
+    prev = map_->inflationCount(idx);
+  }
+  EXPECT_TRUE(out);
+  // The same path, sampled densely as a trajectory is, passes the trajectory rule.
+  std::vector<Vec3> samples;
+  for (size_t i = 1; i < r.path_W.size(); ++i)
+    for (int k = 0; k < 10; ++k) samples.push_back(r.path_W[i - 1] + (r.path_W[i] - r.path_W[i - 1]) * (k / 10.0));
+  samples.push_back(goal);
+  EXPECT_TRUE(escapesThenTraversable(*map_, samples, AstarConfig{}.start_escape_radius_m));
+}
+
+// The trajectory rule by hand, next to the same wall (voxel centres x = 2.85 and 2.75 inflated,
+// 2.65 traversable): leaving outwards passes; running along the wall inside the inflation, going
+// back in, going deeper, starting on an obstacle or staying inside beyond the radius fails.
+TEST_F(AstarTest, EscapeCheckOnTrajectorySamples) {
+  const double r = 0.35;
+  EXPECT_TRUE(escapesThenTraversable(*map_, {Vec3(2.85, 1.05, 1), Vec3(2.85, 1.05, 1), Vec3(2.75, 1.05, 1), Vec3(2.65, 1.05, 1)}, r));
+  EXPECT_FALSE(escapesThenTraversable(*map_, {Vec3(2.75, 1.05, 1), Vec3(2.85, 1.05, 1)}, r));  // deeper
+  EXPECT_FALSE(escapesThenTraversable(*map_, {Vec3(2.65, 1.05, 1), Vec3(2.75, 1.05, 1)}, r));  // back in
+  EXPECT_FALSE(escapesThenTraversable(*map_, {Vec3(2.95, 1.05, 1), Vec3(2.65, 1.05, 1)}, r));  // on the wall
+  // Along the wall at the same depth for 0.5 m: the samples stay at the same count but leave the
+  // escape radius while still inside.
+  std::vector<Vec3> along;
+  for (int k = 0; k <= 50; ++k) along.push_back(Vec3(2.75, 1.05 + 0.01 * k, 1));
+  EXPECT_FALSE(escapesThenTraversable(*map_, along, r));
+  EXPECT_TRUE(escapesThenTraversable(*map_, {}, r));
+  EXPECT_TRUE(escapesThenTraversable(*map_, {Vec3(2.65, 1.05, 1), Vec3(1.05, 1.05, 1)}, r));
+}
+
 TEST_F(AstarTest, BlockedGoalAndNoPath) {
   EXPECT_EQ(searchPath(*map_, Vec3(1, 1, 1), Vec3(3.0, 1, 1), AstarConfig{}).status, SearchStatus::kGoalBlocked);
   // Close the gap at y >= 4: now the right half is unreachable.
@@ -99,16 +148,18 @@ std::unique_ptr<OccupancyMap> randomMap(unsigned seed) {
   return map;
 }
 
-// Dijkstra over the 26-connected voxel lattice with searchPath's passability rule (traversable, or
-// free within start_escape_radius_m of the start): the shortest lattice distance from start to
-// every voxel (infinity when unreachable).
+// Dijkstra over the 26-connected voxel lattice with searchPath's passability rule (traversable;
+// from a start inside the inflation also free voxels within start_escape_radius_m of it reached by
+// steps that lead outwards, fewer obstacles covering each than the one before): the shortest
+// lattice distance from start to every voxel (infinity when unreachable).
 std::vector<double> latticeDistances(const OccupancyMap& map, const Vec3i& start, double escape_radius_m) {
   const double res = map.resolution();
-  const double escape2 = std::pow(escape_radius_m / res, 2);
-  auto passable = [&](const Vec3i& i) {
+  const double escape2 = isTraversable(map, start) ? -1.0 : std::pow(escape_radius_m / res, 2);
+  auto passable = [&](const Vec3i& from, const Vec3i& i) {
     if (!map.isInMap(i)) return false;
     if (isTraversable(map, i)) return true;
-    return map.occupancy(i) == Occupancy::kFree && (i - start).squaredNorm() <= escape2;
+    return map.occupancy(i) == Occupancy::kFree && (i - start).squaredNorm() <= escape2 &&
+           map.inflationCount(i) < map.inflationCount(from);
   };
   std::vector<double> dist(map.voxelCount(), std::numeric_limits<double>::infinity());
   using Entry = std::pair<double, size_t>;
@@ -124,7 +175,7 @@ std::vector<double> latticeDistances(const OccupancyMap& map, const Vec3i& start
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
           const Vec3i nb = cur + Vec3i(dx, dy, dz);
-          if ((dx == 0 && dy == 0 && dz == 0) || !passable(nb)) continue;
+          if ((dx == 0 && dy == 0 && dz == 0) || !passable(cur, nb)) continue;
           const double nd = d + res * std::sqrt(static_cast<double>(dx * dx + dy * dy + dz * dz));
           if (nd < dist[map.linearIndex(nb)]) {
             dist[map.linearIndex(nb)] = nd;
@@ -141,7 +192,7 @@ std::vector<double> latticeDistances(const OccupancyMap& map, const Vec3i& start
 // Dijkstra reaches the goal. Starts include voxels next to the map border and inside the
 // inflation (the start-escape rule).
 TEST(AstarRandomMaps, ShortestLatticePathAsDijkstra) {
-  int found = 0, no_path = 0, compared = 0;
+  int found = 0, no_path = 0, compared = 0, from_traversable = 0;
   for (unsigned seed = 1; seed <= 6; ++seed) {
     const auto map = randomMap(seed);
     std::mt19937 rng(100 + seed);
@@ -164,6 +215,12 @@ TEST(AstarRandomMaps, ShortestLatticePathAsDijkstra) {
       }
       ASSERT_EQ(r.status, SearchStatus::kFound) << "seed " << seed << " query " << q;
       ++found;
+      // A start outside the inflation has no escape: the path never enters it.
+      if (isTraversable(*map, s)) {
+        for (const Vec3& p : r.path_W)
+          EXPECT_TRUE(isTraversable(*map, map->worldToIndex(p))) << "seed " << seed << " query " << q;
+        ++from_traversable;
+      }
       if (lineOfSight(*map, s_W, g_W)) {
         EXPECT_LE(r.length_m, d + 1e-9);
       } else {
@@ -176,6 +233,7 @@ TEST(AstarRandomMaps, ShortestLatticePathAsDijkstra) {
   EXPECT_GT(found, 40);
   EXPECT_GT(compared, 20);
   EXPECT_GT(no_path, 0);
+  EXPECT_GT(from_traversable, 20);
 }
 
 // On a coarse lattice (step 3) every move of the returned path is a lattice move whose voxels are

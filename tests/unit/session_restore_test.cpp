@@ -33,6 +33,8 @@ struct Outcome {
   std::string termination = "time_limit";
   double coverage = 0.0;
   int frames = 0;
+  int collisions = 0;
+  planner::HandoverMax handover;
 };
 
 // snapshot_after < 0: no crash.
@@ -96,6 +98,8 @@ Outcome flyMaze(int snapshot_after, int lost_after) {
   size_t known = 0;
   for (const Vec3& p : observable) known += mirror.isKnown(mirror.worldToIndex(p)) ? 1 : 0;
   out.coverage = static_cast<double>(known) / observable.size();
+  out.collisions = report.collisions;
+  out.handover = report.handover_max;
   return out;
 }
 
@@ -106,6 +110,11 @@ Outcome flyMaze(int snapshot_after, int lost_after) {
 // inflation; that viewpoint was the planner's pick (the first one farther than 0.75 m), A* found
 // it blocked three plans in a row and the cluster, reachable through its other viewpoints, was
 // set aside.
+// The third (snapshot and restore after frame 743, CrashRestore on a fresh clone) ended
+// no_frontier with one collision: the restored flight stopped next to a wall, A*'s start escape
+// let the next path run along the wall inside its inflation, the classic planner found that
+// path unsafe at once and braked, and each brake-and-replan crept closer until the vehicle
+// touched the wall. The escape now leads only outwards and the planner accepts such an escape.
 TEST(SnapshotFiles, SessionIdOfAPathIsTheInverseOfSnapshotPath) {
   EXPECT_EQ(service::snapshotPath("/d", "abc"), "/d/session-abc.snap");
   EXPECT_EQ(service::sessionOfSnapshotPath(service::snapshotPath("/var/x", "0f3e")), "0f3e");
@@ -135,12 +144,22 @@ TEST(SnapshotFiles, ListingRemovesOnlyStalePartialSnapshots) {
 }
 
 TEST(SessionRestore, MazeExplorationRestoredMidFlightFinishes) {
-  const std::pair<int, int> crashes[] = {{703, 710}, {734, 735}};
+  const std::pair<int, int> crashes[] = {{703, 710}, {734, 735}, {743, 743}};
   for (const auto& [snapshot_after, lost_after] : crashes) {
     const Outcome o = flyMaze(snapshot_after, lost_after);
     EXPECT_EQ(o.termination, "no_frontier") << snapshot_after << " -> " << lost_after;
     EXPECT_GE(o.coverage, 0.95) << "snapshot after frame " << snapshot_after << ", restored after frame "
                                 << lost_after << ": ended after " << o.frames << " frames";
+    EXPECT_EQ(o.collisions, 0) << snapshot_after << " -> " << lost_after;
+    // The restored session knows no trajectory: its first plan (classic: a stop) starts from the
+    // measured state carried forward by the 0.1 s start offset at constant acceleration and yaw
+    // rate, so the hand-over there is continuous but for the yaw acceleration the odometry does
+    // not carry: the yaw rate may differ by up to yaw_acc_max x 0.1 s.
+    const planner::HandoverDelta& d = o.handover.max;
+    planner::HandoverBounds b;
+    b.dyaw_rate_radps = planner::Limits{}.yaw_acc_max_radps2 * 0.1;
+    EXPECT_TRUE(o.handover.within(b)) << snapshot_after << " -> " << lost_after << ": dp " << d.dp_m << " dv " << d.dv_mps
+                                      << " da " << d.da_mps2 << " dyaw " << d.dyaw_rad << " dyaw rate " << d.dyaw_rate_radps;
   }
 }
 

@@ -38,6 +38,34 @@ bool isTraversable(const OccupancyMap& map, const Vec3i& idx) {
   return map.isInMap(idx) && map.isFreeUninflatedLinear(map.linearIndex(idx));
 }
 
+bool isEscapeStep(const OccupancyMap& map, const Vec3i& from, const Vec3i& to) {
+  if (isTraversable(map, to)) return true;
+  return map.occupancy(to) == Occupancy::kFree && map.inflationCount(to) < map.inflationCount(from);
+}
+
+bool EscapeCheck::next(const Vec3& p_W) {
+  if (!ok_) return false;
+  const Vec3i idx = map_.worldToIndex(p_W);
+  if (first_) first_W_ = p_W;
+  if (isTraversable(map_, idx)) {
+    out_ = true;
+  } else {
+    const int count = map_.inflationCount(idx);
+    ok_ = !out_ && map_.occupancy(idx) == Occupancy::kFree && (p_W - first_W_).norm() <= radius_m_ &&
+          (first_ || count <= depth_);
+    depth_ = count;
+  }
+  first_ = false;
+  return ok_;
+}
+
+bool escapesThenTraversable(const OccupancyMap& map, const std::vector<Vec3>& positions_W, double escape_radius_m) {
+  EscapeCheck check(map, escape_radius_m);
+  for (const Vec3& p : positions_W)
+    if (!check.next(p)) return false;
+  return true;
+}
+
 bool lineOfSight(const OccupancyMap& map, const Vec3& a_W, const Vec3& b_W) {
   return traverseVoxels(map.mapBox().min_m, map.resolution(), a_W, b_W,
                         [&](const Vec3i& idx) { return isTraversable(map, idx); });
@@ -204,11 +232,12 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
     result.length_m = (goal_W - start_W).norm();
     return result;
   }
-  const double escape2 = std::pow(config.start_escape_radius_m / res, 2);
-  // Near the start a voxel need only be free (start_escape_radius_m).
-  auto passable = [&](const Vec3i& idx) {
-    if (isTraversable(map, idx)) return true;
-    return map.isInMap(idx) && map.occupancy(idx) == Occupancy::kFree && (idx - start).squaredNorm() <= escape2;
+  // From a start inside the inflation, steps within start_escape_radius_m of it may stay inside
+  // while they lead outwards (isEscapeStep); from a traversable start there is no escape.
+  const double escape2 = isTraversable(map, start) ? -1.0 : std::pow(config.start_escape_radius_m / res, 2);
+  auto passable = [&](const Vec3i& from, const Vec3i& to) {
+    if (isTraversable(map, to)) return true;
+    return map.isInMap(to) && (to - start).squaredNorm() <= escape2 && isEscapeStep(map, from, to);
   };
   const Vec3i size = map.sizeVoxels();
   const int64_t stride_x = static_cast<int64_t>(size.y()) * size.z(), stride_y = size.z();
@@ -240,7 +269,7 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
       }
   // A node whose every move and the voxels between stay inside the map and outside the escape
   // ball checks voxels by key alone (the fast path); the others use passable().
-  const double escape_reach = std::sqrt(escape2) + std::sqrt(3.0) * step + 1.0;
+  const double escape_reach = std::sqrt(std::max(escape2, 0.0)) + std::sqrt(3.0) * step + 1.0;
   auto interior = [&](const Vec3i& c) {
     return (c.array() >= step).all() && (c.array() < size.array() - step).all() &&
            (c - start).cast<double>().squaredNorm() > escape_reach * escape_reach;
@@ -286,10 +315,8 @@ PathResult searchPath(const OccupancyMap& map, const Vec3& start_W, const Vec3& 
           clear = map.isFreeUninflatedLinear(static_cast<size_t>(top.key + j * mv.unit_offset));
         if (!clear) continue;
       } else {
-        const Vec3i nb = cur + step * mv.dir;
-        if (!passable(nb)) continue;
         bool clear = true;
-        for (int j = 1; j < step && clear; ++j) clear = passable(cur + j * mv.dir);
+        for (int j = 1; j <= step && clear; ++j) clear = passable(cur + (j - 1) * mv.dir, cur + j * mv.dir);
         if (!clear) continue;
       }
       const double g = top.g + mv.length;

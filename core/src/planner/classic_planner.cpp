@@ -56,10 +56,12 @@ StageTimes ClassicPlanner::onMapUpdate(const map::OccupancyMap& map, const Box3&
   return {{"frontier", sw.elapsedMs()}};
 }
 
-// Whether the rest of the trajectory stays in traversable space (sampled every 0.05 s).
-static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, double t_s) {
-  return forEachTime(t_s, traj.endTimeS(), 0.05,
-                     [&](double t) { return motion::isTraversable(map, map.worldToIndex(traj.sample(t).p_W)); });
+// Whether the rest of the trajectory (sampled every 0.05 s, and its end) stays in traversable
+// space, after leaving the inflation outwards where it starts inside it (the A* start escape).
+static bool remainderSafe(const map::OccupancyMap& map, const Trajectory& traj, double t_s, double escape_radius_m) {
+  motion::EscapeCheck check(map, escape_radius_m);
+  return forEachTime(t_s, traj.endTimeS(), 0.05, [&](double t) { return check.next(traj.sample(t).p_W); }) &&
+         check.next(traj.sample(std::max(t_s, traj.endTimeS())).p_W);
 }
 
 // Commanded still: no speed, acceleration or yaw rate (1e-3).
@@ -73,7 +75,7 @@ double ClassicPlanner::startOffsetS() const {
 
 bool ClassicPlanner::wantsReplan(const map::OccupancyMap& map, const VehicleState& state, const Trajectory* current) {
   if (current == nullptr || stampReached(state.t_s, current->endTimeS())) return true;
-  if (!remainderSafe(map, *current, state.t_s)) return true;
+  if (!remainderSafe(map, *current, state.t_s, config_.astar.start_escape_radius_m)) return true;
   if (!target_reached_only_ && finder_.isCovered(map, target_uid_)) return true;
   return false;
 }
@@ -90,7 +92,7 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   // path is blocked would repeat forever, so plan a new path from here instead.
   const auto* piecewise = dynamic_cast<const PiecewiseTrajectory*>(current);
   if (piecewise != nullptr && !stampReached(state.t_s, current->endTimeS()) &&
-      !(isAtRest(current->sample(state.t_s)) && !remainderSafe(map, *current, state.t_s))) {
+      !(isAtRest(current->sample(state.t_s)) && !remainderSafe(map, *current, state.t_s, config_.astar.start_escape_radius_m))) {
     auto cut = std::make_shared<PiecewiseTrajectory>(piecewise->startTimeS());
     double t = piecewise->startTimeS();
     for (const auto& seg : piecewise->segments()) {
@@ -104,12 +106,25 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
     }
     target_reached_only_ = true;
     result.status = PlanStatus::kOk;
-    if (remainderSafe(map, *cut, state.t_s)) {
+    if (remainderSafe(map, *cut, state.t_s, config_.astar.start_escape_radius_m)) {
       result.trajectory = cut;
     } else {
       const double t_start = std::min(state.t_s + startOffsetS(), current->endTimeS());
       result.trajectory = brakingTrajectory(current->sample(t_start), t_start, config_.limits);
     }
+    result.stage_ms["total"] = sw.elapsedMs();
+    return result;
+  }
+  // No trajectory known while the vehicle moves (a session restored mid-flight): stop it first,
+  // from the measured state carried forward to the plan's start (new paths start at rest).
+  TrajectoryPoint now;
+  now.v_W = state.v_W;
+  now.a_W = state.a_W;
+  now.yaw_rate_radps = state.yaw_rate_radps;
+  if (current == nullptr && !isAtRest(now)) {
+    const double offset = startOffsetS();
+    result.status = PlanStatus::kOk;
+    result.trajectory = brakingTrajectory(extrapolateState(state, offset), state.t_s + offset, config_.limits);
     result.stage_ms["total"] = sw.elapsedMs();
     return result;
   }

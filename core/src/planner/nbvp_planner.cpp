@@ -87,7 +87,8 @@ ViewGain evaluateViewGain(const map::OccupancyMap& map, const sensing::FovModel&
 namespace {
 
 // One Dijkstra search from start_W over the 26-connected voxel grid, through the voxels A* may use
-// (traversable; known free within escape_radius_m of the start), settling goal voxels on the way:
+// (traversable; from a start inside the inflation also A*'s outward escape steps within
+// escape_radius_m of it, motion::isEscapeStep), settling goal voxels on the way:
 // the length of the shortest grid path to each goal, or infinity. `settled(goal, length)` is
 // called once per goal reached; the search stops early when `stop(length)` holds for the current
 // distance. Returns true when the search ran out of voxels (every unreached goal is unreachable).
@@ -105,10 +106,10 @@ bool gridPathLengths(const map::OccupancyMap& map, const Vec3& start_W, const st
   }
   size_t left = goals_W.size();
   const double res = map.resolution();
-  const double escape2 = std::pow(escape_radius_m / res, 2);
-  auto passable = [&](const Vec3i& v) {
+  const double escape2 = motion::isTraversable(map, start) ? -1.0 : std::pow(escape_radius_m / res, 2);
+  auto passable = [&](const Vec3i& from, const Vec3i& v) {
     if (motion::isTraversable(map, v)) return true;
-    return map.isInMap(v) && map.occupancy(v) == map::Occupancy::kFree && (v - start).squaredNorm() <= escape2;
+    return map.isInMap(v) && (v - start).squaredNorm() <= escape2 && motion::isEscapeStep(map, from, v);
   };
   struct Step {
     Vec3i d;
@@ -142,7 +143,7 @@ bool gridPathLengths(const map::OccupancyMap& map, const Vec3& start_W, const st
     const Vec3i v = map.fromLinear(l);
     for (const Step& s : steps) {
       const Vec3i n = v + s.d;
-      if (!passable(n)) continue;
+      if (!passable(v, n)) continue;
       const size_t nl = map.linearIndex(n);
       const float nd = d + s.cost;
       if (nd < dist[nl]) {
@@ -243,12 +244,14 @@ ViewGain NbvPlanner::gainAt(const map::OccupancyMap& map, const Vec3& p_W) {
 bool NbvPlanner::addNode(const map::OccupancyMap& map, std::vector<RrtNode>* tree, int parent, const Vec3& p_W) {
   const RrtNode& par = (*tree)[parent];
   if (!motion::isTraversable(map, map.worldToIndex(p_W))) return false;
-  // Edges stay in traversable space; near the root (the vehicle may sit inside the inflation of an
-  // obstacle seen late) known free is enough, as for A*'s start escape.
-  const double escape_m = parent == 0 ? config_.astar.start_escape_radius_m : 0.0;
+  // Edges stay in traversable space; from the root (the vehicle may sit inside the inflation of an
+  // obstacle seen late) an edge may first leave the inflation outwards, as A*'s start escape.
+  motion::EscapeCheck escape(map, parent == 0 ? config_.astar.start_escape_radius_m : 0.0);
+  bool started = false;
   const bool clear = traverseVoxels(map.mapBox().min_m, map.resolution(), par.p_W, p_W, [&](const Vec3i& v) {
-    if ((map.indexToWorld(v) - par.p_W).norm() <= escape_m) return map.occupancy(v) == map::Occupancy::kFree;
-    return motion::isTraversable(map, v);
+    const Vec3 c = started ? map.indexToWorld(v) : par.p_W;
+    started = true;
+    return escape.next(c);
   });
   if (!clear) return false;
   RrtNode n;

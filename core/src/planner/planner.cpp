@@ -125,14 +125,25 @@ void unregisterPlannerFactory(const std::string& name) {
   factories().erase(name);
 }
 
+TrajectoryPoint extrapolateState(const VehicleState& state, double dt_s) {
+  TrajectoryPoint x;
+  x.p_W = state.p_W + state.v_W * dt_s + 0.5 * state.a_W * dt_s * dt_s;
+  x.v_W = state.v_W + state.a_W * dt_s;
+  x.a_W = state.a_W;
+  x.yaw_rad = state.yaw_rad + state.yaw_rate_radps * dt_s;
+  x.yaw_rate_radps = state.yaw_rate_radps;
+  return x;
+}
+
 MotionRequest startRequest(const VehicleState& state, const Trajectory* current, double offset_s) {
   MotionRequest req;
   req.start_time_s = state.t_s + offset_s;
-  req.p_W = state.p_W;
-  req.v_W = state.v_W;
-  req.a_W = state.a_W;
-  req.yaw_rad = state.yaw_rad;
-  req.yaw_rate_radps = state.yaw_rate_radps;
+  const TrajectoryPoint x = extrapolateState(state, offset_s);
+  req.p_W = x.p_W;
+  req.v_W = x.v_W;
+  req.a_W = x.a_W;
+  req.yaw_rad = x.yaw_rad;
+  req.yaw_rate_radps = x.yaw_rate_radps;
   if (current == nullptr) return req;
   const double t_start = state.t_s + offset_s;
   if (t_start < current->endTimeS()) {

@@ -209,6 +209,9 @@ class OccupancyMap {
   // Outside the map nothing is known, hence nothing is (inflated) occupied: callers check isInMap.
   bool isInflatedOccupied(const Vec3i& idx) const { return isInMap(idx) && inflation_count_.get(linearIndex(idx)) > 0; }
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
+  // How many occupied voxels' inflation balls cover idx (0 outside the inflation and the map):
+  // fewer means farther from the obstacles there (the start-escape rule of motion/astar.h).
+  int inflationCount(const Vec3i& idx) const { return isInMap(idx) ? inflation_count_.get(linearIndex(idx)) : 0; }
   // By linear index (the caller has checked the voxel is in the map): known free, and known free
   // outside the obstacle inflation (what the searches may fly through).
   bool isFreeLinear(size_t linear) const {

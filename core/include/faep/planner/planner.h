@@ -200,8 +200,12 @@ void registerPlannerFactory(const std::string& name, PlannerFactory factory);
 void unregisterPlannerFactory(const std::string& name);
 // The start of a plan: ahead of the vehicle by offset_s on the trajectory being flown, or, from
 // rest or past its end, the held state, delayed by the same offset (planning time then delays
-// the start instead of making the plan late). Fills start_time_s, p, v, a, yaw and yaw rate.
+// the start instead of making the plan late). With no trajectory known while the vehicle moves
+// (a session restored mid-flight, a vehicle handed over in flight) the measured state is carried
+// forward by offset_s (extrapolateState). Fills start_time_s, p, v, a, yaw and yaw rate.
 MotionRequest startRequest(const VehicleState& state, const Trajectory* current, double offset_s);
+// The state dt_s after `state` at constant acceleration and yaw rate (position, velocity, yaw).
+TrajectoryPoint extrapolateState(const VehicleState& state, double dt_s);
 // Creates a planner by name; null with a message listing the names when unknown.
 std::unique_ptr<ExplorationPlanner> makePlanner(const std::string& name, const PlannerConfig& config,
                                                 const sensing::FovModel& fov, std::string* why);

@@ -73,7 +73,7 @@ struct StepResult {
 
 // What a snapshot keeps of the replanning policy besides the map (crash-safe server sessions).
 // Trajectories are not kept: after a restore the planner has no current trajectory and plans anew
-// from the vehicle state.
+// from the vehicle state (planner::startRequest carries a moving state forward to the start).
 struct PolicySnapshot {
   planner::VehicleState state;
   double last_success_s = 0.0, next_retry_s = 0.0;
