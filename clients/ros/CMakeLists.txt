@@ -38,8 +38,9 @@ if(NOT FAEP_ROSCPP_FOUND OR NOT FAEP_ROSBAG_STORAGE_LIB OR NOT FAEP_SENSOR_MSGS_
 endif()
 message(STATUS "faep ROS bridge: built (roscpp ${FAEP_ROSCPP_roscpp_VERSION})")
 
-# ROS input checks, stamp sync and bag reading: shared by the bridge and `faep replay --bag`.
-add_library(faep_ros_io src/frame_assembler.cpp src/bag_reader.cpp)
+# ROS input checks, stamp sync and bag reading: shared by the bridge and `faep replay --bag`; the
+# bridge's trajectory queue (here so that its unit test needs no ROS node).
+add_library(faep_ros_io src/frame_assembler.cpp src/bag_reader.cpp src/trajectory_queue.cpp)
 add_library(faep::ros_io ALIAS faep_ros_io)
 target_include_directories(faep_ros_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(faep_ros_io SYSTEM PRIVATE ${FAEP_ROSBAG_EXTRA_INCLUDES})
@@ -64,4 +65,8 @@ if(BUILD_TESTING)
   add_executable(frame_assembler_test tests/frame_assembler_test.cpp)
   target_link_libraries(frame_assembler_test PRIVATE faep::ros_io GTest::gtest_main faep_warnings)
   gtest_discover_tests(frame_assembler_test DISCOVERY_TIMEOUT 60)
+  # Prefixed ros_ so that `ctest -R ros_` runs it with the other ROS tests.
+  add_executable(trajectory_queue_test tests/trajectory_queue_test.cpp)
+  target_link_libraries(trajectory_queue_test PRIVATE faep::ros_io GTest::gtest_main faep_warnings)
+  gtest_discover_tests(trajectory_queue_test TEST_PREFIX ros_ DISCOVERY_TIMEOUT 60)
 endif()

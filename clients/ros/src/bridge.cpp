@@ -332,8 +332,8 @@ void Bridge::handleNotification(const client::Message& m) {
   const std::string method = m.msg.value("method", "");
   if (method == "trajectory") {
     const json& p = m.msg["params"];
-    pending_traj_ = p;
-    pending_activation_ = p.value("activation_stamp", p.value("start_stamp", 0.0));
+    // Queued by activation: a live server may send the next one before this one is due.
+    traj_queue_.push(p, ::ros::Time::now().toSec());
     if (p.contains("tour") && !p["samples"].empty()) {  // the tour starts where its trajectory starts
       last_tour_ = p["tour"];
       const json& p0 = p["samples"][0]["p"];
@@ -455,8 +455,8 @@ void Bridge::publishQueries(double stamp) {
   visualization_msgs::MarkerArray markers;
   if (request("frontiers.get", {{"session", session_}}, "", &reply, nullptr) && !reply.isError())
     markers = frontierMarkers(reply.msg["result"], frame_id_, stamp);
-  const json& traj = current_traj_.is_null() ? pending_traj_ : current_traj_;
-  if (!traj.is_null()) markers.markers.push_back(trajectoryMarker(traj, frame_id_, stamp));
+  const json* traj = traj_queue_.current() ? traj_queue_.current() : traj_queue_.newest();
+  if (traj) markers.markers.push_back(trajectoryMarker(*traj, frame_id_, stamp));
   if (last_tour_.is_object())
     for (auto& m : tourMarkers(last_tour_, last_tour_start_, frame_id_, stamp)) markers.markers.push_back(m);
   if (assembler_.hasCamera()) markers.markers.push_back(frustumMarker(assembler_.camera(), last_T_W_C_, max_range_m_, frame_id_, stamp));
@@ -480,6 +480,17 @@ void Bridge::publishDiagnostics(double stamp) {
   st.values.push_back(kv("frames_sent", std::to_string(frames_sent_)));
   st.values.push_back(kv("frames_waiting", std::to_string(assembler_.pendingFrames())));
   st.values.push_back(kv("trajectories", std::to_string(trajectories_)));
+  // The setpoint stream's hand-overs so far (trajectory_queue.h), full precision.
+  const HandoverStats& ho = traj_queue_.stats();
+  st.values.push_back(kv("trajectories_waiting", std::to_string(traj_queue_.waiting())));
+  st.values.push_back(kv("handover_max.dp_m", json(ho.max.dp_m).dump()));
+  st.values.push_back(kv("handover_max.dv_mps", json(ho.max.dv_mps).dump()));
+  st.values.push_back(kv("handover_max.da_mps2", json(ho.max.da_mps2).dump()));
+  st.values.push_back(kv("handover_max.dyaw_rad", json(ho.max.dyaw_rad).dump()));
+  st.values.push_back(kv("handover_max.dyaw_rate_radps", json(ho.max.dyaw_rate_radps).dump()));
+  st.values.push_back(kv("handover_max.count", std::to_string(ho.count)));
+  st.values.push_back(kv("handover_late", std::to_string(ho.late)));
+  st.values.push_back(kv("handover_superseded", std::to_string(ho.superseded)));
   if (last_reply_.contains("stage_ms"))
     for (auto it = last_reply_["stage_ms"].begin(); it != last_reply_["stage_ms"].end(); ++it)
       st.values.push_back(kv("stage_ms." + it.key(), it.value().dump()));
@@ -512,14 +523,11 @@ void Bridge::onDiagnosticsTimer(const ::ros::WallTimerEvent&) {
 
 void Bridge::onSetpointTimer(const ::ros::TimerEvent&) {
   const double t = ::ros::Time::now().toSec();
-  if (!pending_traj_.is_null() && t >= pending_activation_) {
-    current_traj_ = pending_traj_;
-    pending_traj_ = nullptr;
-  }
-  if (current_traj_.is_null()) return;
+  const json* traj = traj_queue_.advance(t);  // each waiting trajectory takes over at its activation
+  if (!traj) return;
   geometry_msgs::PoseStamped pose;
   geometry_msgs::TwistStamped twist;
-  setpointMsgs(sampleTrajectory(current_traj_, t), t, frame_id_, &pose, &twist);
+  setpointMsgs(sampleTrajectory(*traj, t), t, frame_id_, &pose, &twist);
   pose_pub_.publish(pose);
   twist_pub_.publish(twist);
 }

@@ -18,6 +18,7 @@
 
 #include "faep/client/client.h"
 #include "faep/ros/frame_assembler.h"
+#include "faep/ros/trajectory_queue.h"
 
 namespace faep::rosbridge {
 
@@ -69,11 +70,10 @@ class Bridge {
   std::string state_ = "idle", termination_;
   int64_t next_request_ = 1;
   double last_query_stamp_ = -1e300, last_diag_stamp_ = -1e300;
-  json last_reply_ = json::object(), last_plan_ = nullptr, last_status_ = json::object(), current_traj_ = nullptr;
-  json pending_traj_ = nullptr;
+  json last_reply_ = json::object(), last_plan_ = nullptr, last_status_ = json::object();
+  TrajectoryQueue traj_queue_;  // flown and waiting trajectories; the setpoints follow it
   json last_tour_ = nullptr;  // the `tour` of the last trajectory notification that had one
   Eigen::Vector3d last_tour_start_ = Eigen::Vector3d::Zero();  // where that trajectory starts
-  double pending_activation_ = 0.0;
   Eigen::Isometry3d last_T_W_C_ = Eigen::Isometry3d::Identity();
   std::string odom_child_frame_, camera_frame_;  // from the messages: tf lookup of body_to_camera
   int frames_sent_ = 0, trajectories_ = 0, max_frames_in_flight_ = 2;

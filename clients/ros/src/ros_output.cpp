@@ -97,41 +97,6 @@ nav_msgs::Path pathMsg(const json& traj, const std::string& frame_id) {
   return path;
 }
 
-Setpoint sampleTrajectory(const json& traj, double t) {
-  const json& samples = traj.at("samples");
-  Setpoint sp;
-  if (samples.empty()) return sp;
-  auto at = [&](const json& s) {
-    Setpoint x;
-    x.p = vec(s.at("p"));
-    x.v = vec(s.at("v"));
-    x.yaw = s.at("yaw").get<double>();
-    x.yaw_rate = s.at("yaw_rate").get<double>();
-    return x;
-  };
-  if (t <= samples.front().at("t").get<double>()) return at(samples.front());
-  if (t >= samples.back().at("t").get<double>()) {
-    sp = at(samples.back());
-    sp.v.setZero();
-    sp.yaw_rate = 0.0;
-    return sp;
-  }
-  // Samples are evenly spaced: find the bracket by bisection all the same (robust to rounding).
-  size_t lo = 0, hi = samples.size() - 1;
-  while (hi - lo > 1) {
-    const size_t mid = (lo + hi) / 2;
-    (samples[mid].at("t").get<double>() <= t ? lo : hi) = mid;
-  }
-  const Setpoint a = at(samples[lo]), b = at(samples[hi]);
-  const double ta = samples[lo].at("t").get<double>(), tb = samples[hi].at("t").get<double>();
-  const double s = tb > ta ? (t - ta) / (tb - ta) : 0.0;
-  sp.p = a.p + s * (b.p - a.p);
-  sp.v = a.v + s * (b.v - a.v);
-  sp.yaw = a.yaw + s * (b.yaw - a.yaw);
-  sp.yaw_rate = a.yaw_rate + s * (b.yaw_rate - a.yaw_rate);
-  return sp;
-}
-
 void setpointMsgs(const Setpoint& s, double stamp, const std::string& frame_id, geometry_msgs::PoseStamped* pose,
                   geometry_msgs::TwistStamped* twist) {
   pose->header.stamp = twist->header.stamp = ::ros::Time(stamp);

@@ -329,7 +329,10 @@ int main(int argc, char** argv) {
               {"exploration_time_s", t},       {"coverage_ratio", coverage},
               {"collisions", report.collisions}, {"flight_distance_m", report.flight_distance_m},
               {"frames", report.frames_integrated}, {"replans", report.replans},
-              {"wall_time_s", wall_s}};
+              {"wall_time_s", wall_s},
+              // The trajectory topic's hand-overs where the vehicle switched (from the hover, first).
+              {"handover_max", proto::handoverMaxToJson(report.handover_max)},
+              {"late_arrivals", report.late_arrivals}};
   ROS_INFO("faep_ros_sim: %s", out.dump().c_str());
   if (!report_path.empty()) std::ofstream(report_path) << out.dump(2) << "\n";
   return 0;

@@ -16,6 +16,8 @@
 #include <trajectory_msgs/MultiDOFJointTrajectory.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include "faep/ros/trajectory_queue.h"
+
 namespace faep::rosbridge {
 
 using json = nlohmann::json;
@@ -25,12 +27,7 @@ using json = nlohmann::json;
 trajectory_msgs::MultiDOFJointTrajectory trajectoryMsg(const json& traj, const std::string& frame_id);
 nav_msgs::Path pathMsg(const json& traj, const std::string& frame_id);
 
-// The trajectory's state at t (linear between samples; clamped to the ends).
-struct Setpoint {
-  Eigen::Vector3d p = Eigen::Vector3d::Zero(), v = Eigen::Vector3d::Zero();
-  double yaw = 0.0, yaw_rate = 0.0;
-};
-Setpoint sampleTrajectory(const json& traj, double t);
+// A trajectory's state (sampleTrajectory, trajectory_queue.h) as setpoint messages.
 void setpointMsgs(const Setpoint& s, double stamp, const std::string& frame_id, geometry_msgs::PoseStamped* pose,
                   geometry_msgs::TwistStamped* twist);
 
