@@ -29,6 +29,21 @@ diagnostic_msgs::KeyValue kv(const std::string& k, const std::string& v) {
 }
 std::string str(const json& j) { return j.is_string() ? j.get<std::string>() : j.dump(); }
 
+// j[key], or null when j is no object or lacks key. A const json's operator[] on a missing key is
+// undefined behaviour: on the session's last frame (a plan without trajectory, so without
+// `activation_stamp`) it read garbage and crashed the bridge now and then (ros_loop's bridge_timeout).
+const json& member(const json& j, const char* key) {
+  static const json null_json;
+  if (!j.is_object()) return null_json;
+  const auto it = j.find(key);
+  return it == j.end() ? null_json : *it;
+}
+// The field a server error names (`error.data.field`), else fallback.
+std::string errorField(const json& error, const std::string& fallback) {
+  const json& f = member(member(error, "data"), "field");
+  return f.is_string() ? f.get<std::string>() : fallback;
+}
+
 // A list parameter of numbers, integers or not ([0, 0, 1] and [0.0, 0.0, 1.0] alike), or the
 // string "[0, 0, 1]" (what roscpp makes of `_name:=[0,0,1]` on the command line).
 bool getNumbers(const ::ros::NodeHandle& nh, const std::string& name, std::vector<double>* out) {
@@ -189,7 +204,7 @@ void Bridge::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
                  {"origin", {last_origin.x(), last_origin.y(), last_origin.z()}}};
   client::Message reply;
   if (request("frame.points", params, bytes, &reply, nullptr) && reply.isError())
-    reject(cloud_topic_, {reply.msg["error"]["data"].value("field", "data"), reply.msg["error"].value("message", "")});
+    reject(cloud_topic_, {errorField(reply.msg["error"], "data"), reply.msg["error"].value("message", "")});
 }
 
 bool Bridge::ensureBodyToCamera(const std::string& body_frame, const std::string& camera_frame) {
@@ -348,7 +363,7 @@ void Bridge::handleNotification(const client::Message& m) {
       termination_ = last_status_["termination"];
     }
   } else if (method == "shutdown") {
-    ROS_FATAL("faep server is shutting down: %s", m.msg["params"].dump().c_str());
+    ROS_FATAL("faep server is shutting down: %s", member(m.msg, "params").dump().c_str());
     ::ros::shutdown();
   } else if (m.isError()) {
     ROS_WARN("faep server: %s", m.msg["error"].dump().c_str());
@@ -407,17 +422,20 @@ void Bridge::handleFrameReply(double stamp, const client::Message& reply) {
   st.name = "faep_ros_bridge: frame";
   st.hardware_id = session_;
   if (reply.isError()) {
-    const json& e = reply.msg["error"];
-    reject(depth_topic_, {e["data"].value("field", "params"), e.value("class", "") + ": " + e.value("message", "")});
+    const json& e = member(reply.msg, "error");
+    reject(depth_topic_, {errorField(e, "params"), e.value("class", "") + ": " + e.value("message", "")});
     st.level = diagnostic_msgs::DiagnosticStatus::WARN;
     st.message = e.value("message", "");
   } else {
     last_reply_ = reply.msg["result"];
     const json& plan = last_reply_["plan"];
     if (!plan.is_null()) last_plan_ = plan;
-    st.values.push_back(kv("trajectory_id", plan.is_null() || plan["trajectory_id"].is_null() ? "-1" : plan["trajectory_id"].dump()));
-    st.values.push_back(kv("activation_stamp", plan.is_null() || plan["activation_stamp"].is_null() ? "" : plan["activation_stamp"].dump()));
-    st.values.push_back(kv("plan_status", plan.is_null() ? "" : str(plan["status"])));
+    // A plan without a trajectory (failed, or the last one: no frontier) has a null trajectory_id
+    // and no activation_stamp.
+    const json &tid = member(plan, "trajectory_id"), &activation = member(plan, "activation_stamp");
+    st.values.push_back(kv("trajectory_id", tid.is_null() ? "-1" : tid.dump()));
+    st.values.push_back(kv("activation_stamp", tid.is_null() || activation.is_null() ? "" : activation.dump()));
+    st.values.push_back(kv("plan_status", plan.is_null() ? "" : str(member(plan, "status"))));
     if (!last_reply_["termination"].is_null()) {
       state_ = "finished";
       termination_ = last_reply_["termination"];
