@@ -3,7 +3,7 @@
 # The ROS tests (clients/ros/tests) are always registered; without the ROS build they exit 77
 # (skipped) saying what to install. They start roscore and servers on loopback only.
 if(BUILD_TESTING)
-  foreach(t ros_loop ros_bag ros_topics ros_bad_input ros_markers)
+  foreach(t ros_loop ros_bag ros_topics ros_bad_input ros_markers ros_setpoints)
     add_test(NAME ${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)
     set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
       ENVIRONMENT "FAEP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONUNBUFFERED=1")
