@@ -51,7 +51,7 @@ target_link_libraries(faep_ros_io
 target_compile_features(faep_ros_io PUBLIC cxx_std_17)
 
 # The bridge: faep::client only (the planner is never linked in); octomap reads map.get's tree.
-add_executable(faep_ros_bridge src/bridge.cpp src/ros_output.cpp)
+add_executable(faep_ros_bridge src/bridge.cpp src/bridge_outputs.cpp src/ros_output.cpp)
 target_include_directories(faep_ros_bridge PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(faep_ros_bridge PRIVATE faep::ros_io faep::client ${OCTOMAP_LIBRARIES} faep_warnings)
 

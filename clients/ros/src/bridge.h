@@ -1,5 +1,6 @@
 // faep_ros_bridge: ROS topics <-> one faep/1 session of a faep server (through faep::client; the
-// planner is never linked in). Parameters, topics and services: clients/ros/README.md.
+// planner is never linked in). Parameters, topics and services: clients/ros/README.md. Inputs and
+// the session: bridge.cpp; outputs: bridge_outputs.cpp.
 #pragma once
 
 #include <memory>
@@ -21,6 +22,13 @@
 #include "faep/ros/trajectory_queue.h"
 
 namespace faep::rosbridge {
+
+// j[key], or null when j is no object or lacks key. A const json's operator[] on a missing key is
+// undefined behaviour: on the session's last frame (a plan without trajectory, so without
+// `activation_stamp`) it read garbage and crashed the bridge now and then (ros_loop's bridge_timeout).
+const json& member(const json& j, const char* key);
+// The field a server error names (`error.data.field`), else fallback.
+std::string errorField(const json& error, const std::string& fallback);
 
 class Bridge {
  public:

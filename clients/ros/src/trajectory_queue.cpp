@@ -74,11 +74,9 @@ HandoverJump handoverJump(const json& old_traj, const json& next_traj, double t)
 }
 
 void HandoverStats::add(const HandoverJump& j) {
-  max.dp_m = std::max(max.dp_m, j.dp_m);
-  max.dv_mps = std::max(max.dv_mps, j.dv_mps);
-  max.da_mps2 = std::max(max.da_mps2, j.da_mps2);
-  max.dyaw_rad = std::max(max.dyaw_rad, j.dyaw_rad);
-  max.dyaw_rate_radps = std::max(max.dyaw_rate_radps, j.dyaw_rate_radps);
+  for (double HandoverJump::*q : {&HandoverJump::dp_m, &HandoverJump::dv_mps, &HandoverJump::da_mps2,
+                                  &HandoverJump::dyaw_rad, &HandoverJump::dyaw_rate_radps})
+    max.*q = std::max(max.*q, j.*q);
   ++count;
 }
 

@@ -31,6 +31,14 @@ json line(int id, double t0, double t1, Eigen::Vector3d p0, Eigen::Vector3d v, d
 
 const Eigen::Vector3d kX(1, 0, 0);
 
+void expectJump(const HandoverJump& j, double dp, double dv, double da, double dyaw, double dyaw_rate) {
+  EXPECT_NEAR(j.dp_m, dp, 1e-12);
+  EXPECT_NEAR(j.dv_mps, dv, 1e-12);
+  EXPECT_NEAR(j.da_mps2, da, 1e-12);
+  EXPECT_NEAR(j.dyaw_rad, dyaw, 1e-12);
+  EXPECT_NEAR(j.dyaw_rate_radps, dyaw_rate, 1e-12);
+}
+
 int idAt(TrajectoryQueue& q, double t) {
   const json* j = q.advance(t);
   return j ? j->at("id").get<int>() : -1;
@@ -103,12 +111,7 @@ TEST(HandoverJump, AContinuousPairMeasuresZeroAtTheActivation) {
   // Trajectory 2 starts where and as trajectory 1 is at 1.05 (between 1's samples: interpolated).
   const json a = line(1, 0.0, 2.0, {0, 0, 1}, kX, 0.2, 0.5);
   const json b = line(2, 1.05, 2.0, {1.05, 0, 1}, kX, 0.2 + 0.5 * 1.05, 0.5);
-  const HandoverJump j = handoverJump(a, b, 1.05);
-  EXPECT_NEAR(j.dp_m, 0.0, 1e-12);
-  EXPECT_NEAR(j.dv_mps, 0.0, 1e-12);
-  EXPECT_NEAR(j.da_mps2, 0.0, 1e-12);
-  EXPECT_NEAR(j.dyaw_rad, 0.0, 1e-12);
-  EXPECT_NEAR(j.dyaw_rate_radps, 0.0, 1e-12);
+  expectJump(handoverJump(a, b, 1.05), 0.0, 0.0, 0.0, 0.0, 0.0);
 }
 
 TEST(HandoverJump, ADiscontinuousPairMeasuresEachJumpBeyondTheBounds) {
@@ -117,11 +120,7 @@ TEST(HandoverJump, ADiscontinuousPairMeasuresEachJumpBeyondTheBounds) {
   const json a = line(1, 0.0, 2.0, {0, 0, 1}, kX);
   const json b = line(2, 1.0, 2.0, {1.03, 0.04, 1}, {1.2, 0, 0}, 0.1, 0.3, -1.0, {0, 0.6, 0});
   const HandoverJump j = handoverJump(a, b, 1.0);
-  EXPECT_NEAR(j.dp_m, 0.05, 1e-12);
-  EXPECT_NEAR(j.dv_mps, 0.2, 1e-12);
-  EXPECT_NEAR(j.da_mps2, 0.6, 1e-12);
-  EXPECT_NEAR(j.dyaw_rad, 0.1, 1e-12);
-  EXPECT_NEAR(j.dyaw_rate_radps, 0.3, 1e-12);
+  expectJump(j, 0.05, 0.2, 0.6, 0.1, 0.3);
   // #20's bounds (1 cm, 0.05 m/s, 0.5 m/s², 0.02 rad, 0.05 rad/s) are exceeded on every quantity.
   EXPECT_GT(j.dp_m, 0.01);
   EXPECT_GT(j.dv_mps, 0.05);
