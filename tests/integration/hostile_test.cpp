@@ -147,7 +147,7 @@ TEST_F(HostileTest, Kind4AbsurdStampsAndLimitsAreRefused) {
   const std::string sid = c["result"]["session"];
   json m = r->call(req(1, "odometry", {{"session", sid}, {"stamp", 1e15}, {"position", {0, 0, 1}}, {"yaw", 0}}), 1);
   expectError(m, "invalid_params", "params.stamp");
-  EXPECT_EQ(m["error"]["data"]["max"], 1e9);
+  EXPECT_EQ(m["error"]["data"]["max"], 1e10);
   m = r->call(withAttachment(2, "frame.depth", depthParams(sid, -1e15), kDepth), 2);
   expectError(m, "invalid_params", "params.stamp");
   expectServing(*server_, "tok-en");

@@ -98,11 +98,13 @@ TEST(SafeInput, RangeErrorsNameFieldValueAndRange) {
   const json p = json::parse(R"({"stamp": 1e15})");
   const Error e = expectError([&] { getNumberIn(p, "params", "stamp", ranges::kStamp); }, ErrorClass::kInvalidParams,
                               "params.stamp");
-  EXPECT_EQ(e.message, "params.stamp = 1e+15 must be in [-1000000000, 1000000000] s");
+  EXPECT_EQ(e.message, "params.stamp = 1e+15 must be in [-10000000000, 10000000000] s");
   EXPECT_EQ(e.data["value"], 1e15);
-  EXPECT_EQ(e.data["min"], -1e9);
-  EXPECT_EQ(e.data["max"], 1e9);
-  EXPECT_DOUBLE_EQ(getNumberIn(json::parse(R"({"stamp": -1e9})"), "params", "stamp", ranges::kStamp), -1e9);
+  EXPECT_EQ(e.data["min"], -1e10);
+  EXPECT_EQ(e.data["max"], 1e10);
+  EXPECT_DOUBLE_EQ(getNumberIn(json::parse(R"({"stamp": -1e10})"), "params", "stamp", ranges::kStamp), -1e10);
+  // A live client's wall-clock stamp (Unix time in 2026) is in range.
+  EXPECT_DOUBLE_EQ(getNumberIn(json::parse(R"({"stamp": 1797542135.8})"), "params", "stamp", ranges::kStamp), 1797542135.8);
 }
 
 TEST(SafeInput, OdometryIsCheckedAgainstTheMapsReach) {

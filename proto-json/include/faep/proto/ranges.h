@@ -17,7 +17,8 @@ struct Range {
 };
 
 namespace ranges {
-constexpr Range kStamp{-1e9, 1e9, "s"};
+// Stamps: wall-clock (Unix) seconds of live clients, ~1.8e9 in 2026, fit with room to spare.
+constexpr Range kStamp{-1e10, 1e10, "s"};
 // Exploration box corners (m, world).
 constexpr Range kCoordinate{-1e5, 1e5, "m"};
 // Points of frame.points (m, world); ends beyond the sensor range are clipped anyway.
