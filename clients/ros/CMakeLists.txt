@@ -3,7 +3,7 @@
 # The ROS tests (clients/ros/tests) are always registered; without the ROS build they exit 77
 # (skipped) saying what to install. They start roscore and servers on loopback only.
 if(BUILD_TESTING)
-  foreach(t ros_loop ros_bag ros_topics ros_bad_input ros_markers)
+  foreach(t ros_loop ros_bag ros_topics ros_bad_input ros_markers ros_setpoints)
     add_test(NAME ${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)
     set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
       ENVIRONMENT "FAEP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONUNBUFFERED=1")
@@ -38,8 +38,9 @@ if(NOT FAEP_ROSCPP_FOUND OR NOT FAEP_ROSBAG_STORAGE_LIB OR NOT FAEP_SENSOR_MSGS_
 endif()
 message(STATUS "faep ROS bridge: built (roscpp ${FAEP_ROSCPP_roscpp_VERSION})")
 
-# ROS input checks, stamp sync and bag reading: shared by the bridge and `faep replay --bag`.
-add_library(faep_ros_io src/frame_assembler.cpp src/bag_reader.cpp)
+# ROS input checks, stamp sync and bag reading: shared by the bridge and `faep replay --bag`; the
+# bridge's trajectory queue (here so that its unit test needs no ROS node).
+add_library(faep_ros_io src/frame_assembler.cpp src/bag_reader.cpp src/trajectory_queue.cpp)
 add_library(faep::ros_io ALIAS faep_ros_io)
 target_include_directories(faep_ros_io PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_include_directories(faep_ros_io SYSTEM PRIVATE ${FAEP_ROSBAG_EXTRA_INCLUDES})
@@ -50,7 +51,7 @@ target_link_libraries(faep_ros_io
 target_compile_features(faep_ros_io PUBLIC cxx_std_17)
 
 # The bridge: faep::client only (the planner is never linked in); octomap reads map.get's tree.
-add_executable(faep_ros_bridge src/bridge.cpp src/ros_output.cpp)
+add_executable(faep_ros_bridge src/bridge.cpp src/bridge_outputs.cpp src/ros_output.cpp)
 target_include_directories(faep_ros_bridge PRIVATE ${OCTOMAP_INCLUDE_DIRS})
 target_link_libraries(faep_ros_bridge PRIVATE faep::ros_io faep::client ${OCTOMAP_LIBRARIES} faep_warnings)
 
@@ -64,4 +65,8 @@ if(BUILD_TESTING)
   add_executable(frame_assembler_test tests/frame_assembler_test.cpp)
   target_link_libraries(frame_assembler_test PRIVATE faep::ros_io GTest::gtest_main faep_warnings)
   gtest_discover_tests(frame_assembler_test DISCOVERY_TIMEOUT 60)
+  # Prefixed ros_ so that `ctest -R ros_` runs it with the other ROS tests.
+  add_executable(trajectory_queue_test tests/trajectory_queue_test.cpp)
+  target_link_libraries(trajectory_queue_test PRIVATE faep::ros_io GTest::gtest_main faep_warnings)
+  gtest_discover_tests(trajectory_queue_test TEST_PREFIX ros_ DISCOVERY_TIMEOUT 60)
 endif()

@@ -1,16 +1,11 @@
-// faep_ros_bridge (bridge.h): input checks and stamp sync via FrameAssembler, one faep/1 session,
-// the outputs of ros_output.h, diagnostics and the lockstep frame results the simulator waits on.
+// faep_ros_bridge (bridge.h): parameters, input checks and stamp sync via FrameAssembler, one faep/1
+// session (requests, replies, notifications), the services. Outputs: bridge_outputs.cpp.
 #include "bridge.h"
 
 #include <chrono>
 #include <fstream>
 
-#include <geometry_msgs/PoseStamped.h>
-#include <geometry_msgs/TwistStamped.h>
-#include <nav_msgs/Path.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
-#include <trajectory_msgs/MultiDOFJointTrajectory.h>
-#include <visualization_msgs/MarkerArray.h>
 
 #include "faep/ros/ros_output.h"
 
@@ -20,14 +15,6 @@ namespace {
 double wallNow() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
-
-diagnostic_msgs::KeyValue kv(const std::string& k, const std::string& v) {
-  diagnostic_msgs::KeyValue x;
-  x.key = k;
-  x.value = v;
-  return x;
-}
-std::string str(const json& j) { return j.is_string() ? j.get<std::string>() : j.dump(); }
 
 // A list parameter of numbers, integers or not ([0, 0, 1] and [0.0, 0.0, 1.0] alike), or the
 // string "[0, 0, 1]" (what roscpp makes of `_name:=[0,0,1]` on the command line).
@@ -189,7 +176,7 @@ void Bridge::onCloud(const sensor_msgs::PointCloud2ConstPtr& msg) {
                  {"origin", {last_origin.x(), last_origin.y(), last_origin.z()}}};
   client::Message reply;
   if (request("frame.points", params, bytes, &reply, nullptr) && reply.isError())
-    reject(cloud_topic_, {reply.msg["error"]["data"].value("field", "data"), reply.msg["error"].value("message", "")});
+    reject(cloud_topic_, {errorField(reply.msg["error"], "data"), reply.msg["error"].value("message", "")});
 }
 
 bool Bridge::ensureBodyToCamera(const std::string& body_frame, const std::string& camera_frame) {
@@ -332,8 +319,8 @@ void Bridge::handleNotification(const client::Message& m) {
   const std::string method = m.msg.value("method", "");
   if (method == "trajectory") {
     const json& p = m.msg["params"];
-    pending_traj_ = p;
-    pending_activation_ = p.value("activation_stamp", p.value("start_stamp", 0.0));
+    // Queued by activation: a live server may send the next one before this one is due.
+    traj_queue_.push(p, ::ros::Time::now().toSec());
     if (p.contains("tour") && !p["samples"].empty()) {  // the tour starts where its trajectory starts
       last_tour_ = p["tour"];
       const json& p0 = p["samples"][0]["p"];
@@ -348,7 +335,7 @@ void Bridge::handleNotification(const client::Message& m) {
       termination_ = last_status_["termination"];
     }
   } else if (method == "shutdown") {
-    ROS_FATAL("faep server is shutting down: %s", m.msg["params"].dump().c_str());
+    ROS_FATAL("faep server is shutting down: %s", member(m.msg, "params").dump().c_str());
     ::ros::shutdown();
   } else if (m.isError()) {
     ROS_WARN("faep server: %s", m.msg["error"].dump().c_str());
@@ -400,129 +387,6 @@ void Bridge::sendFrame(const ReadyFrame& f) {
   }
 }
 
-void Bridge::handleFrameReply(double stamp, const client::Message& reply) {
-  diagnostic_msgs::DiagnosticArray result;
-  result.header.stamp = ::ros::Time(stamp);
-  diagnostic_msgs::DiagnosticStatus st;
-  st.name = "faep_ros_bridge: frame";
-  st.hardware_id = session_;
-  if (reply.isError()) {
-    const json& e = reply.msg["error"];
-    reject(depth_topic_, {e["data"].value("field", "params"), e.value("class", "") + ": " + e.value("message", "")});
-    st.level = diagnostic_msgs::DiagnosticStatus::WARN;
-    st.message = e.value("message", "");
-  } else {
-    last_reply_ = reply.msg["result"];
-    const json& plan = last_reply_["plan"];
-    if (!plan.is_null()) last_plan_ = plan;
-    st.values.push_back(kv("trajectory_id", plan.is_null() || plan["trajectory_id"].is_null() ? "-1" : plan["trajectory_id"].dump()));
-    st.values.push_back(kv("activation_stamp", plan.is_null() || plan["activation_stamp"].is_null() ? "" : plan["activation_stamp"].dump()));
-    st.values.push_back(kv("plan_status", plan.is_null() ? "" : str(plan["status"])));
-    if (!last_reply_["termination"].is_null()) {
-      state_ = "finished";
-      termination_ = last_reply_["termination"];
-    }
-    st.values.push_back(kv("termination", termination_));
-  }
-  result.status.push_back(st);
-  result_pub_.publish(result);
-  // Not from inside another request's wait: its reply would be taken for someone else's.
-  if (wait_depth_ == 0 && (stamp - last_query_stamp_ >= query_period_s_ || state_ == "finished")) {
-    last_query_stamp_ = stamp;
-    publishQueries(stamp);
-  }
-  if (stamp - last_diag_stamp_ >= 1.0 || state_ == "finished") {
-    last_diag_stamp_ = stamp;
-    publishDiagnostics(stamp);
-  }
-}
-
-void Bridge::publishTrajectory(const json& traj) {
-  traj_pub_.publish(trajectoryMsg(traj, frame_id_));
-  path_pub_.publish(pathMsg(traj, frame_id_));
-}
-
-void Bridge::publishQueries(double stamp) {
-  client::Message reply;
-  if (map_pub_.getNumSubscribers() > 0 && request("map.get", {{"session", session_}}, "", &reply, nullptr) &&
-      !reply.isError()) {
-    sensor_msgs::PointCloud2 cloud;
-    std::string why;
-    if (occupiedCloud(reply.attachment, frame_id_, stamp, &cloud, &why)) map_pub_.publish(cloud);
-    else ROS_WARN("%s", why.c_str());
-  }
-  if (marker_pub_.getNumSubscribers() == 0) return;
-  visualization_msgs::MarkerArray markers;
-  if (request("frontiers.get", {{"session", session_}}, "", &reply, nullptr) && !reply.isError())
-    markers = frontierMarkers(reply.msg["result"], frame_id_, stamp);
-  const json& traj = current_traj_.is_null() ? pending_traj_ : current_traj_;
-  if (!traj.is_null()) markers.markers.push_back(trajectoryMarker(traj, frame_id_, stamp));
-  if (last_tour_.is_object())
-    for (auto& m : tourMarkers(last_tour_, last_tour_start_, frame_id_, stamp)) markers.markers.push_back(m);
-  if (assembler_.hasCamera()) markers.markers.push_back(frustumMarker(assembler_.camera(), last_T_W_C_, max_range_m_, frame_id_, stamp));
-  marker_pub_.publish(markers);
-}
-
-void Bridge::publishDiagnostics(double stamp) {
-  diagnostic_msgs::DiagnosticArray arr;
-  arr.header.stamp = ::ros::Time(stamp);
-  diagnostic_msgs::DiagnosticStatus st;
-  st.name = "faep_ros_bridge";
-  st.hardware_id = server_;
-  st.level = rejected_.empty() ? diagnostic_msgs::DiagnosticStatus::OK : diagnostic_msgs::DiagnosticStatus::WARN;
-  st.message = state_ + (termination_.empty() ? "" : " (" + termination_ + ")");
-  st.values.push_back(kv("session", session_));
-  st.values.push_back(kv("mode", mode_));
-  st.values.push_back(kv("state", state_));
-  st.values.push_back(kv("termination", termination_));
-  st.values.push_back(kv("explored_volume_m3", last_reply_.contains("explored_volume_m3") ? last_reply_["explored_volume_m3"].dump() : "0"));
-  st.values.push_back(kv("frontier_count", last_reply_.contains("frontier_count") ? last_reply_["frontier_count"].dump() : "0"));
-  st.values.push_back(kv("frames_sent", std::to_string(frames_sent_)));
-  st.values.push_back(kv("frames_waiting", std::to_string(assembler_.pendingFrames())));
-  st.values.push_back(kv("trajectories", std::to_string(trajectories_)));
-  if (last_reply_.contains("stage_ms"))
-    for (auto it = last_reply_["stage_ms"].begin(); it != last_reply_["stage_ms"].end(); ++it)
-      st.values.push_back(kv("stage_ms." + it.key(), it.value().dump()));
-  if (last_plan_.is_object() && last_plan_.contains("stage_ms"))
-    for (auto it = last_plan_["stage_ms"].begin(); it != last_plan_["stage_ms"].end(); ++it)
-      st.values.push_back(kv("plan_stage_ms." + it.key(), it.value().dump()));
-  for (const auto& [k, n] : assembler_.counters()) st.values.push_back(kv("skipped." + k, std::to_string(n)));
-  int total = 0;
-  for (const auto& [k, n] : rejected_) {
-    st.values.push_back(kv("rejected " + k, std::to_string(n)));
-    total += n;
-  }
-  st.values.push_back(kv("rejected_total", std::to_string(total)));
-  st.values.push_back(kv("bridge_ms_mean", std::to_string(bridge_ms_.mean())));
-  st.values.push_back(kv("bridge_ms_max", std::to_string(bridge_ms_.max)));
-  // Where the bridge's part goes: waiting in the assembler, taking the frame, the socket writes.
-  st.values.push_back(kv("bridge_wait_ms_mean", std::to_string(wait_ms_.mean())));
-  st.values.push_back(kv("bridge_take_ms_mean", std::to_string(take_ms_.mean())));
-  st.values.push_back(kv("bridge_send_ms_mean", std::to_string(send_ms_.mean())));
-  st.values.push_back(kv("latency_ms_mean", std::to_string(latency_ms_.mean())));
-  st.values.push_back(kv("latency_ms_max", std::to_string(latency_ms_.max)));
-  st.values.push_back(kv("latency_count", std::to_string(latency_ms_.count)));
-  arr.status.push_back(st);
-  diag_pub_.publish(arr);
-}
-
-void Bridge::onDiagnosticsTimer(const ::ros::WallTimerEvent&) {
-  publishDiagnostics(::ros::Time::now().toSec());
-}
-
-void Bridge::onSetpointTimer(const ::ros::TimerEvent&) {
-  const double t = ::ros::Time::now().toSec();
-  if (!pending_traj_.is_null() && t >= pending_activation_) {
-    current_traj_ = pending_traj_;
-    pending_traj_ = nullptr;
-  }
-  if (current_traj_.is_null()) return;
-  geometry_msgs::PoseStamped pose;
-  geometry_msgs::TwistStamped twist;
-  setpointMsgs(sampleTrajectory(current_traj_, t), t, frame_id_, &pose, &twist);
-  pose_pub_.publish(pose);
-  twist_pub_.publish(twist);
-}
 
 bool Bridge::onStart(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   explore_wanted_ = true;
