@@ -8,6 +8,7 @@
 using faep::Vec3;
 using faep::motion::BsplineTrajectory;
 using faep::motion::UniformBspline;
+using faep::motion::maxAccelerationNorm;
 
 namespace {
 
@@ -67,6 +68,21 @@ TEST(Bspline, DerivativesMatchCentralFiniteDifferences) {
       EXPECT_LT((fd2 - dds.evaluate(t)).norm(), 1e-5) << "degree " << degree << " t " << t;
     }
   }
+}
+
+// Control points 0, 0, 1, 0, 0 (x only, dt = 1): second-difference control points 1, -2, 1, so
+// the acceleration is piecewise linear through 1, -2, 1 at the knots t = 0, 1, 2 and its largest
+// norm is 2 at t = 1. A 0.3 s grid (0, 0.3, 0.6, 0.9, 1.2, ...) misses that peak.
+TEST(Bspline, MaxAccelerationIsTakenAtTheKnots) {
+  Eigen::MatrixXd q = Eigen::MatrixXd::Zero(3, 5);
+  q(0, 2) = 1.0;
+  const UniformBspline s(q, 3, 1.0);
+  EXPECT_NEAR(s.durationS(), 2.0, 1e-12);
+  EXPECT_NEAR(maxAccelerationNorm(s), 2.0, 1e-12);
+  const UniformBspline acc = s.derivative().derivative();
+  double sampled = 0.0;
+  for (double t = 0.0; t <= 2.0; t += 0.3) sampled = std::max(sampled, acc.evaluate(t).norm());
+  EXPECT_LT(sampled, 1.9);
 }
 
 TEST(Bspline, KnotValuesFollowTheOneFourOneRule) {

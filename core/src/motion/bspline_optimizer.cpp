@@ -445,6 +445,8 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     if (collision.str().empty() && !env.isFree(p))
       collision << "collision at t = " << t << " s, p = (" << p.x() << ", " << p.y() << ", " << p.z() << ")";
   }
+  // Peaks of the acceleration are at knots, which the samples may straddle.
+  res.max_acc_mps2 = std::max(res.max_acc_mps2, maxAccelerationNorm(res.spline));
   res.end_error_m = (res.spline.evaluate(T) - end_p).norm();
   std::ostringstream os;
   if (!collision.str().empty()) {

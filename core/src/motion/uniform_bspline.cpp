@@ -138,4 +138,14 @@ planner::TrajectoryPoint BsplineTrajectory::sample(double t_s) const {
   return out;
 }
 
+double maxAccelerationNorm(const UniformBspline& cubic) {
+  if (cubic.empty() || cubic.degree() < 2) return 0.0;
+  const UniformBspline acc = cubic.derivative().derivative();
+  const double span = cubic.knotSpanS();
+  const int knots = static_cast<int>(std::min(1e6, std::floor(cubic.durationS() / span + 1e-9)));
+  double best = 0.0;
+  for (int k = 0; k <= knots; ++k) best = std::max(best, acc.evaluate(k * span).norm());
+  return best;
+}
+
 }  // namespace faep::motion

@@ -64,7 +64,7 @@ struct BsplineOptimizerConfig {
   // Final check: sampled every <= check_dt_s, free and |v| <= vel_tolerance vmax, |a| <= acc_tolerance amax.
   double check_dt_s = 0.05;
   double vel_tolerance = 1.05;
-  double acc_tolerance = 1.1;
+  double acc_tolerance = 1.05;
 
   bool IsValid(std::string* why) const;
 };

@@ -65,6 +65,11 @@ class UniformBspline {
   double knot_span_s_ = 1.0;
 };
 
+// The largest norm of the second derivative (acceleration) of a cubic B-spline over its domain:
+// exact, as that derivative is piecewise linear with its extremes at the knots (a sampled check
+// on a grid that straddles the knots misses peaks).
+double maxAccelerationNorm(const UniformBspline& cubic);
+
 // Position (dim 3) and yaw (dim 1, unwrapped; may be empty = yaw 0) B-splines from startTimeS().
 // durationS() is the position spline's; the yaw spline is sampled clamped to its own duration.
 // Past the end the final position is held with zero velocity and acceleration.
