@@ -143,13 +143,13 @@ void Server::Impl::tick() {
         expired.push_back(id);
   }
   for (const auto& id : expired) closeSession(id, "detached longer than --idle-timeout-s");
-  // The per-call planning budget: a call that has run too long ends its session (its thread is
-  // left to finish that call; every loop in it is bounded).
+  // The per-call planning budget: a call that ran too long, still running or finished since the
+  // last tick, ends its session (its thread is left to finish that call; every loop in it is bounded).
   std::vector<std::pair<std::shared_ptr<Session>, double>> over;
   if (options.planning_budget_s > 0) {
     std::lock_guard<std::mutex> lock(mu);
     for (const auto& [id, s] : sessions) {
-      const double busy = s->busyForS();
+      const double busy = s->takeLongestCallS();
       if (busy > options.planning_budget_s) over.emplace_back(s, busy);
     }
   }

@@ -64,9 +64,9 @@ void Session::acceptStamp(double stamp, const std::string& field) {
   last_accepted_stamp_ = stamp;
 }
 
-double Session::busyForS() const {
+double Session::takeLongestCallS() {
   const int64_t now = nowNs();
-  int64_t longest = 0;
+  int64_t longest = longest_done_ns_.exchange(0);
   for (const auto* since : {&worker_busy_since_, &planner_busy_since_}) {
     const int64_t t = since->load();
     if (t > 0) longest = std::max(longest, now - t);
@@ -75,7 +75,8 @@ double Session::busyForS() const {
 }
 
 bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what) {
-  busy_since->store(nowNs());
+  const int64_t start = nowNs();
+  busy_since->store(start);
   bool ok = true;
   try {
     job();
@@ -85,6 +86,11 @@ bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* b
   } catch (...) {
     *what = "unknown exception";
     ok = false;
+  }
+  // Kept before the call counts as idle, so that a look in between sees it either way.
+  const int64_t took = nowNs() - start;
+  int64_t seen = longest_done_ns_.load();
+  while (took > seen && !longest_done_ns_.compare_exchange_weak(seen, took)) {
   }
   busy_since->store(0);
   return ok;

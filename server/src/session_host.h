@@ -128,8 +128,9 @@ class Session {
   size_t queuedBytes() const { return queued_bytes_.load(); }
   // The next post() from this thread carries `bytes` (dispatch sets it around a session method).
   static void chargeNextPost(size_t bytes);
-  // Seconds the worker's or the planner thread's current call has been running (0: idle).
-  double busyForS() const;
+  // Seconds of the longest call of the worker or the planner thread since the last look: the one
+  // running now or one that finished in between (the planning budget misses no call, however short).
+  double takeLongestCallS();
   // Stops both threads after their current call without waiting for it (the planning budget):
   // queued work is dropped, no snapshot is kept.
   void abandon();
@@ -150,11 +151,13 @@ class Session {
   void observe();
   // A thread of the session threw: log it, stop both threads (no snapshot kept), call on_failure.
   void fail(const char* thread, const std::string& what);
-  // Runs job, timing it in busy_since; false (and what) when it threw.
-  static bool runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what);
+  // Runs job, timing it in busy_since and longest_done_ns_; false (and what) when it threw.
+  bool runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what);
 
   // steady_clock nanoseconds at the start of the current call (0: idle), per thread.
   std::atomic<int64_t> worker_busy_since_{0}, planner_busy_since_{0};
+  // Nanoseconds of the longest call that finished since the last takeLongestCallS().
+  std::atomic<int64_t> longest_done_ns_{0};
   std::atomic<size_t> queued_bytes_{0};
   std::atomic<bool> ended_{false};
   std::atomic<double> last_accepted_stamp_{-1e300};

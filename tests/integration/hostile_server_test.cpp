@@ -4,6 +4,7 @@
 // typed error, that the server is still up and that a fresh client's hello comes within 100 ms.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -27,40 +28,42 @@ using namespace faep::testing::hostile;
 namespace fs = std::filesystem;
 
 // 4, the per-call planning budget: a call that runs longer than --planning-budget-s ends its session
-// with internal_error (naming the session); the server and the other sessions go on.
+// with internal_error (naming the session); the server and the other sessions go on. The budget is
+// 1 ms, which one frame of this camera exceeds on any host (307 200 rays of 14.8 m through 0.1 m
+// voxels, tens of millions of voxel steps); the tick sees a call that finished between two of its
+// looks too, so the test does not depend on how long the frame takes.
 TEST(HostileBudget, ACallOverThePlanningBudgetEndsItsSession) {
-  ServerProcess srv("--planning-budget-s 0.05 --max-request-rate 0");
+  ServerProcess srv("--planning-budget-s 0.001 --max-request-rate 0");
   ASSERT_GT(srv.port(), 0);
   Raw r(srv.port());
   ASSERT_TRUE(r.hello().contains("result"));
-  // A large camera looking at far depth: one frame casts millions of long rays (seconds of work).
-  const int w = 2048, h = 1536;
+  const int w = 640, h = 480;
   json p = createParams();
   p["exploration_box"] = {{"min", {-20, -20, 0}}, {"max", {20, 20, 4}}};
-  p["camera"] = {{"width", w}, {"height", h}, {"fx", 1000.0}, {"fy", 1000.0}, {"cx", w / 2}, {"cy", h / 2}};
+  p["camera"] = {{"width", w}, {"height", h}, {"fx", 320.0}, {"fy", 320.0}, {"cx", w / 2}, {"cy", h / 2}};
   p["config"] = {{"sensing", {{"max_range_m", 15.0}, {"pixel_skip", 1}}}};
-  const json c = create(r, p);
+  // Whatever arrives before the create reply counts too (an error line has no id).
+  std::vector<json> seen;
+  const json c = r.call(req("c", "session.create", p), "c", &seen);
   ASSERT_TRUE(c.contains("result")) << c.dump().substr(0, 400);
   const std::string sid = c["result"]["session"];
   std::string img(static_cast<size_t>(w) * h * 2, '\0');
   for (size_t i = 0; i < img.size(); i += 2) img[i + 1] = '\x3a';  // 0x3a00 mm = 14.8 m
-  // The budget is checked once a second: a few such frames back to back (each well over 0.05 s on
-  // any machine) keep a call running across at least one check.
-  for (int k = 1; k <= 8; ++k) {
-    json d = depthParams(sid, static_cast<double>(k));
-    d["width"] = w;
-    d["height"] = h;
-    r.send(withAttachment(k, "frame.depth", d, img));
-  }
+  json d = depthParams(sid, 1.0);
+  d["width"] = w;
+  d["height"] = h;
+  r.send(withAttachment(1, "frame.depth", d, img));
+  const auto isEnd = [](const json& e) { return e.contains("error") && e["error"]["class"] == "internal_error"; };
   json m;
-  bool ended = false;
-  for (int n = 0; n < 40 && r.next(&m); ++n) {
-    if (m.contains("error") && m["error"]["class"] == "internal_error") {
-      EXPECT_EQ(m["error"]["data"]["session"], sid) << m.dump();
-      EXPECT_NE(m["error"]["message"].get<std::string>().find("--planning-budget-s"), std::string::npos) << m.dump();
-      ended = true;
-      break;
-    }
+  bool ended = std::any_of(seen.begin(), seen.end(), isEnd);
+  for (int n = 0; n < 40 && !ended && r.next(&m); ++n) {
+    seen.push_back(m);
+    ended = isEnd(m);
+  }
+  for (const json& e : seen) {
+    if (!isEnd(e)) continue;
+    EXPECT_EQ(e["error"]["data"]["session"], sid) << e.dump();
+    EXPECT_NE(e["error"]["message"].get<std::string>().find("--planning-budget-s"), std::string::npos) << e.dump();
   }
   EXPECT_TRUE(ended) << "no internal_error for the session over its budget";
   expectServing(srv);

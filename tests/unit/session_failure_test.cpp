@@ -1,5 +1,6 @@
 // A session whose worker or planner thread throws (issue #19, kind 3): the session stops, its
 // on_failure hook hears what happened once, and later work for it is dropped; the process lives.
+// And what the planning budget looks at: the longest call since the last look.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -8,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "../../server/src/session_host.h"
 
@@ -69,6 +71,31 @@ TEST(ServerSessionFailure, APlannerThreadThatThrowsStopsTheWorkerToo) {
   EXPECT_EQ(log.what, "planner blew up");
   EXPECT_EQ(log.calls, 1);
   EXPECT_EQ(ran.load(), 0);
+}
+
+// A call that finished between two looks of the planning budget is seen by the next look (it is not
+// only the call running at the moment of the look), once.
+TEST(ServerSessionBudget, AFinishedCallIsSeenByTheNextLookOnce) {
+  auto s = std::make_shared<Session>();
+  s->id = "t3";
+  s->startWorker();
+  std::mutex mu;
+  std::condition_variable cv;
+  bool second_ran = false;
+  s->post([] { std::this_thread::sleep_for(std::chrono::milliseconds(20)); });  // at least 20 ms
+  s->post([&] {
+    std::lock_guard<std::mutex> lock(mu);
+    second_ran = true;
+    cv.notify_all();
+  });
+  {
+    std::unique_lock<std::mutex> lock(mu);
+    ASSERT_TRUE(cv.wait_for(lock, std::chrono::seconds(10), [&] { return second_ran; }));
+  }
+  EXPECT_GE(s->takeLongestCallS(), 0.02);  // the first call has finished: only its record remains
+  s->shutdown();
+  s->takeLongestCallS();                   // whatever the second call took
+  EXPECT_EQ(s->takeLongestCallS(), 0.0);  // nothing ran since the last look
 }
 
 }  // namespace
