@@ -7,7 +7,10 @@ endif()
 file(GLOB FAEP_FUZZ_PROTO_SOURCES ${CMAKE_SOURCE_DIR}/proto-json/src/*.cpp)
 add_executable(fuzz_protocol fuzz_protocol.cpp ${CMAKE_SOURCE_DIR}/server/src/framer.cpp ${FAEP_FUZZ_PROTO_SOURCES})
 target_include_directories(fuzz_protocol PRIVATE ${CMAKE_SOURCE_DIR}/server/include ${CMAKE_SOURCE_DIR}/proto-json/include)
-target_link_libraries(fuzz_protocol PRIVATE faep::core faep::service faep::sim nlohmann_json::nlohmann_json)
+# The codec's sources need libzstd (depth_codec.cpp); proto-json's imported target is not visible here.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+target_link_libraries(fuzz_protocol PRIVATE faep::core faep::service faep::sim nlohmann_json::nlohmann_json PkgConfig::ZSTD)
 target_compile_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined -fno-omit-frame-pointer)
 target_link_options(fuzz_protocol PRIVATE -fsanitize=fuzzer,address,undefined)
 
