@@ -242,8 +242,11 @@ void Server::run() {
 void Server::stop(const std::string& reason) {
   if (impl_->stopping.exchange(true)) return;
   impl_->log.log(LogLevel::kInfo, "server.stopping", {{"reason", reason}});
-  auto impl = impl_;
-  asio::post(impl->io, [impl] {
+  // A weak reference: when the loop never runs (start() failed), the queued handler must not keep
+  // Impl, and with it the io_context that holds the handler, alive (a cycle LeakSanitizer reported).
+  asio::post(impl_->io, [weak = std::weak_ptr<Impl>(impl_)] {
+    const auto impl = weak.lock();
+    if (!impl) return;
     boost::system::error_code ec;
     impl->acceptor.close(ec);
     impl->tick_timer.cancel();

@@ -48,11 +48,13 @@ int64_t nowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Holds a task's bytes in Session::queued_bytes_ until the task has run or was dropped.
+// Holds a task's bytes in Session::queued_bytes_ until the task has run or was dropped. It shares
+// the counter: the task may hold the last reference to its session (one ended by the planning
+// budget), and the session is then gone before the charge is released.
 struct Charge {
-  std::atomic<size_t>* counter;
+  std::shared_ptr<std::atomic<size_t>> counter;
   size_t bytes;
-  Charge(std::atomic<size_t>* c, size_t n) : counter(c), bytes(n) { *counter += n; }
+  Charge(std::shared_ptr<std::atomic<size_t>> c, size_t n) : counter(std::move(c)), bytes(n) { *counter += n; }
   ~Charge() { *counter -= bytes; }
 };
 }  // namespace
@@ -99,7 +101,7 @@ bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* b
 void Session::post(std::function<void()> task) {
   if (!ingest) task = observed(std::move(task));  // lockstep: the worker owns `planning`
   if (const size_t n = std::exchange(t_charge, 0); n > 0) {
-    auto charge = std::make_shared<Charge>(&queued_bytes_, n);
+    auto charge = std::make_shared<Charge>(queued_bytes_, n);
     task = [charge, task = std::move(task)] { task(); };
   }
   {

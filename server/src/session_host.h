@@ -125,7 +125,7 @@ class Session {
   void post(std::function<void()> task);
   size_t queueDepth();
   // Bytes of incoming messages posted and not yet run (the connection's incoming budget).
-  size_t queuedBytes() const { return queued_bytes_.load(); }
+  size_t queuedBytes() const { return queued_bytes_->load(); }
   // The next post() from this thread carries `bytes` (dispatch sets it around a session method).
   static void chargeNextPost(size_t bytes);
   // Seconds of the longest call of the worker or the planner thread since the last look: the one
@@ -158,7 +158,8 @@ class Session {
   std::atomic<int64_t> worker_busy_since_{0}, planner_busy_since_{0};
   // Nanoseconds of the longest call that finished since the last takeLongestCallS().
   std::atomic<int64_t> longest_done_ns_{0};
-  std::atomic<size_t> queued_bytes_{0};
+  // Shared with the tasks' charges, which may outlive the session (Charge in session_host.cpp).
+  std::shared_ptr<std::atomic<size_t>> queued_bytes_ = std::make_shared<std::atomic<size_t>>(0);
   std::atomic<bool> ended_{false};
   std::atomic<double> last_accepted_stamp_{-1e300};
   std::mutex mu_;

@@ -6,10 +6,12 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 
 #include "../../server/src/session_host.h"
 
@@ -96,6 +98,43 @@ TEST(ServerSessionBudget, AFinishedCallIsSeenByTheNextLookOnce) {
   s->shutdown();
   s->takeLongestCallS();                   // whatever the second call took
   EXPECT_EQ(s->takeLongestCallS(), 0.0);  // nothing ran since the last look
+}
+
+// A charged task (a frame's bytes count against the connection's incoming budget) that holds the
+// last reference to its session, ended by the planning budget while the task runs: the session goes
+// with the task. The charge is released after that and must not touch the freed session (it did:
+// heap-use-after-free under TSan in HostileBudget, caught here by test-asan and test-tsan).
+TEST(ServerSessionBudget, AnAbandonedSessionGoesWithItsLastChargedTask) {
+  auto s = std::make_shared<Session>();
+  s->id = "t4";
+  s->startWorker();
+  std::weak_ptr<Session> weak = s;
+  auto gate = std::make_shared<std::pair<std::mutex, std::condition_variable>>();
+  auto state = std::make_shared<int>(0);  // 1: the task runs; 2: it may return
+  Session::chargeNextPost(4096);
+  s->post([keep = s, gate, state] {
+    std::unique_lock<std::mutex> lock(gate->first);
+    *state = 1;
+    gate->second.notify_all();
+    gate->second.wait_for(lock, std::chrono::seconds(10), [&] { return *state == 2; });
+  });
+  {
+    std::unique_lock<std::mutex> lock(gate->first);
+    ASSERT_TRUE(gate->second.wait_for(lock, std::chrono::seconds(10), [&] { return *state == 1; }));
+  }
+  EXPECT_EQ(s->queuedBytes(), 4096u);
+  s->abandon();
+  s.reset();  // the running task now holds the last reference
+  {
+    std::lock_guard<std::mutex> lock(gate->first);
+    *state = 2;
+  }
+  gate->second.notify_all();
+  for (int i = 0; i < 1000 && !weak.expired(); ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_TRUE(weak.expired());
+  // The worker releases the charge just after the session's destruction: let it get there before
+  // the process ends (a sanitizer report ends the process non-zero).
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
 }
 
 }  // namespace
