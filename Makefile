@@ -59,12 +59,16 @@ configure-tsan: deps
 	  -DCMAKE_CXX_FLAGS="$(TSAN_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" \
 	  -DFAEP_BUILD_BENCH=OFF > $(TSAN_DIR).configure.log 2>&1 || (cat $(TSAN_DIR).configure.log; exit 1)
 
-# The live-mode tests (planner thread beside ingestion, LiveIngest hand-overs), the tour's parallel
-# path searches, the simulator's render-ahead worker and the server tests under ThreadSanitizer; the server they start is the instrumented faep, and a report
-# makes it exit non-zero (not part of `make test`).
+# Under ThreadSanitizer: the live-mode tests (planner thread beside ingestion, LiveIngest hand-overs,
+# live delivery), the session threads (failure, planning budget), the tour's parallel path searches,
+# the simulator's render-ahead worker, and the server and hostile-input tests; the server they start
+# is the instrumented faep, and a report makes it exit non-zero (not part of `make test`).
+TSAN_TESTS := faep server_test live_ingest_test live_delivery_test session_failure_test tour_planner_test parallel_test \
+  depth_renderer_test explore_cli_test hostile_test hostile_server_test hostile_fairness_test
 test-tsan: configure-tsan
-	@cmake --build $(TSAN_DIR) -j $(JOBS) --target faep server_test live_ingest_test tour_planner_test parallel_test depth_renderer_test explore_cli_test
-	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure -R "Live|ServerTest|TourPlanner|ParallelFor|AheadRenderer|RenderAhead"
+	@cmake --build $(TSAN_DIR) -j $(JOBS) --target $(TSAN_TESTS)
+	@cd $(TSAN_DIR) && TSAN_OPTIONS=halt_on_error=1:exitcode=66 ctest --output-on-failure \
+	  -R "Live|ServerTest|ServerSession|TourPlanner|ParallelFor|AheadRenderer|RenderAhead|Hostile"
 
 # libFuzzer over framing, JSON decoding and message validation for FUZZ_SECONDS (default 60),
 # seeded with the examples of proto-json/PROTOCOL.md and the inputs of past findings (fuzz/regressions);
