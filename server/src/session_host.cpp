@@ -48,11 +48,13 @@ int64_t nowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Holds a task's bytes in Session::queued_bytes_ until the task has run or was dropped.
+// Holds a task's bytes in Session::queued_bytes_ until the task has run or was dropped. It shares
+// the counter: the task may hold the last reference to its session (one ended by the planning
+// budget), and the session is then gone before the charge is released.
 struct Charge {
-  std::atomic<size_t>* counter;
+  std::shared_ptr<std::atomic<size_t>> counter;
   size_t bytes;
-  Charge(std::atomic<size_t>* c, size_t n) : counter(c), bytes(n) { *counter += n; }
+  Charge(std::shared_ptr<std::atomic<size_t>> c, size_t n) : counter(std::move(c)), bytes(n) { *counter += n; }
   ~Charge() { *counter -= bytes; }
 };
 }  // namespace
@@ -64,9 +66,9 @@ void Session::acceptStamp(double stamp, const std::string& field) {
   last_accepted_stamp_ = stamp;
 }
 
-double Session::busyForS() const {
+double Session::takeLongestCallS() {
   const int64_t now = nowNs();
-  int64_t longest = 0;
+  int64_t longest = longest_done_ns_.exchange(0);
   for (const auto* since : {&worker_busy_since_, &planner_busy_since_}) {
     const int64_t t = since->load();
     if (t > 0) longest = std::max(longest, now - t);
@@ -75,7 +77,8 @@ double Session::busyForS() const {
 }
 
 bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* busy_since, std::string* what) {
-  busy_since->store(nowNs());
+  const int64_t start = nowNs();
+  busy_since->store(start);
   bool ok = true;
   try {
     job();
@@ -86,6 +89,11 @@ bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* b
     *what = "unknown exception";
     ok = false;
   }
+  // Kept before the call counts as idle, so that a look in between sees it either way.
+  const int64_t took = nowNs() - start;
+  int64_t seen = longest_done_ns_.load();
+  while (took > seen && !longest_done_ns_.compare_exchange_weak(seen, took)) {
+  }
   busy_since->store(0);
   return ok;
 }
@@ -93,7 +101,7 @@ bool Session::runTimed(const std::function<void()>& job, std::atomic<int64_t>* b
 void Session::post(std::function<void()> task) {
   if (!ingest) task = observed(std::move(task));  // lockstep: the worker owns `planning`
   if (const size_t n = std::exchange(t_charge, 0); n > 0) {
-    auto charge = std::make_shared<Charge>(&queued_bytes_, n);
+    auto charge = std::make_shared<Charge>(queued_bytes_, n);
     task = [charge, task = std::move(task)] { task(); };
   }
   {
