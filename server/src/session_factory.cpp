@@ -113,7 +113,7 @@ std::shared_ptr<Session> buildSession(const SessionRecipe& r) {
   if (r.mode == "live") s->ingest = std::make_unique<service::LiveIngest>(r.cfg);
   s->reach = proto::reachOf(s->planning->map().mapBox());
   s->frame_spec = proto::frameSpecToJson(s->planning->config().camera, s->planning->config().sensing.pixel_skip,
-                                         r.config_json["sim"].value("camera_rate_hz", 30.0));
+                                         r.config_json.at("sim").value("camera_rate_hz", 30.0));
   return s;
 }
 

@@ -430,7 +430,6 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
 
   // Final check on samples.
   const UniformBspline vel = res.spline.derivative();
-  const UniformBspline acc = vel.derivative();
   const double T = res.spline.durationS();
   // Bounded in double before the cast: an absurd duration must not overflow or spin.
   const int steps = std::max(1, static_cast<int>(std::min(1e6, std::ceil(T / c.check_dt_s))));
@@ -441,12 +440,11 @@ OptimizerResult BsplineOptimizer::optimize(const CollisionEnv& env, const Unifor
     const Vec3 p = res.spline.evaluate(t);
     res.min_distance_m = std::min(res.min_distance_m, env.distance(p, nullptr));
     res.max_speed_mps = std::max(res.max_speed_mps, vel.evaluate(t).norm());
-    res.max_acc_mps2 = std::max(res.max_acc_mps2, acc.evaluate(t).norm());
     if (collision.str().empty() && !env.isFree(p))
       collision << "collision at t = " << t << " s, p = (" << p.x() << ", " << p.y() << ", " << p.z() << ")";
   }
-  // Peaks of the acceleration are at knots, which the samples may straddle.
-  res.max_acc_mps2 = std::max(res.max_acc_mps2, maxAccelerationNorm(res.spline));
+  // The acceleration's peaks are at the knots (exact there; samples would straddle them).
+  res.max_acc_mps2 = maxAccelerationNorm(res.spline);
   res.end_error_m = (res.spline.evaluate(T) - end_p).norm();
   std::ostringstream os;
   if (!collision.str().empty()) {

@@ -117,11 +117,7 @@ PlanResult ClassicPlanner::plan(const map::OccupancyMap& map, const VehicleState
   }
   // No trajectory known while the vehicle moves (a session restored mid-flight): stop it first,
   // from the measured state carried forward to the plan's start (new paths start at rest).
-  TrajectoryPoint now;
-  now.v_W = state.v_W;
-  now.a_W = state.a_W;
-  now.yaw_rate_radps = state.yaw_rate_radps;
-  if (current == nullptr && !isAtRest(now)) {
+  if (current == nullptr && !isAtRest(extrapolateState(state, 0.0))) {
     const double offset = startOffsetS();
     result.status = PlanStatus::kOk;
     result.trajectory = brakingTrajectory(extrapolateState(state, offset), state.t_s + offset, config_.limits);
