@@ -165,6 +165,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
   const bool tty = isatty(fileno(stderr));
   const bool live = args.mode == "live";
   bool live_finished = false;
+  json last_read;  // live: odometry's trajectory_received (the newest trajectory read, and when)
 
   auto sampleProgress = [&](double t, double volume, int frontiers) {
     sim::ProgressSample s;
@@ -191,6 +192,8 @@ void runSimVehicle(const SimVehicleArgs& args) {
         if (live) {
           vehicle.setPending(traj, m.msg["params"]["activation_stamp"].get<double>());
           ++report.replans;
+          // Read when the vehicle had flown up to its current time: the next odometry says so.
+          last_read = {{"id", m.msg["params"]["id"]}, {"stamp", vehicle.state().t_s}};
         }
       } else if (live && m.msg.value("method", "") == "status" && m.msg["params"].value("state", "") == "finished") {
         const json& p = m.msg["params"];
@@ -225,6 +228,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
       std::this_thread::sleep_for(std::chrono::milliseconds(servers.size() > 1 ? 50 : 200));
     }
     ++reconnects;
+    last_read = json();  // ids of the server that was lost are not reported to the new one
     failovers.push_back({{"server", servers[server_index].first + ":" + std::to_string(servers[server_index].second)},
                          {"wall_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - lost_at).count()},
                          // The frame in flight may have reached the server's last snapshot: nothing lost.
@@ -269,6 +273,7 @@ void runSimVehicle(const SimVehicleArgs& args) {
     json odom = {{"session", sid},       {"stamp", t},           {"position", vec(state.p_W)},
                  {"velocity", vec(state.v_W)}, {"acceleration", vec(state.a_W)}, {"yaw", state.yaw_rad},
                  {"yaw_rate", state.yaw_rate_radps}};
+    if (!last_read.is_null()) odom["trajectory_received"] = last_read;
     json fp = {{"session", sid},
                {"stamp", t},
                {"pose", proto::poseToJson(T_W_C, /*as_matrix=*/true)},  // lossless: same map as in-process

@@ -22,7 +22,7 @@ const std::map<std::string, Fields>& table() {
       {"session.close", {"session"}},
       {"explore.start", {"session"}},
       {"explore.stop", {"session"}},
-      {"odometry", {"session", "stamp", "position", "velocity", "acceleration", "yaw", "yaw_rate"}},
+      {"odometry", {"session", "stamp", "position", "velocity", "acceleration", "yaw", "yaw_rate", "trajectory_received"}},
       {"frame.depth", {"session", "stamp", "pose", "encoding", "width", "height", "data"}},
       {"frame.points", {"session", "stamp", "origin", "points"}},
       {"map.get", {"session", "encoding"}},
@@ -33,13 +33,15 @@ const std::map<std::string, Fields>& table() {
   return kTable;
 }
 
-// Nested objects of a request and the fields each accepts (common.json's camera, box, pose).
+// Nested objects of a request and the fields each accepts (common.json's camera, box, pose;
+// odometry's trajectory_received).
 const std::map<std::string, Fields>& nested() {
   static const std::map<std::string, Fields> kNested = {
       {"camera", {"width", "height", "fx", "fy", "cx", "cy"}},
       {"exploration_box", {"min", "max"}},
       {"body_to_camera", {"position", "orientation", "rotation"}},
       {"pose", {"position", "orientation", "rotation"}},
+      {"trajectory_received", {"id", "stamp"}},
   };
   return kNested;
 }

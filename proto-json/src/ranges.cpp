@@ -132,6 +132,19 @@ planner::VehicleState decodeOdometry(const json& params, const Box3& reach) {
   return st;
 }
 
+TrajectoryReceived decodeTrajectoryReceived(const json& params) {
+  TrajectoryReceived r;
+  if (!has(params, "trajectory_received")) return r;
+  const json& v = params["trajectory_received"];
+  if (!v.is_object())
+    fail(ErrorClass::kInvalidParams, "params.trajectory_received: expected an object {id, stamp}",
+         {{"field", "params.trajectory_received"}});
+  r.present = true;
+  r.id = getInt(v, "params.trajectory_received", "id", 1, INT64_MAX);
+  r.stamp_s = getNumberIn(v, "params.trajectory_received", "stamp", ranges::kStamp);
+  return r;
+}
+
 DepthFrameHeader decodeDepthHeader(const json& params, const Box3& reach) {
   DepthFrameHeader h;
   h.stamp = getNumberIn(params, "params", "stamp", ranges::kStamp);

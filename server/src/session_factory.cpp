@@ -110,7 +110,11 @@ std::shared_ptr<Session> buildSession(const SessionRecipe& r) {
     const ErrorClass c = why.find("planner") != std::string::npos ? ErrorClass::kInvalidParams : ErrorClass::kInvalidConfig;
     proto::fail(c, why, {{"field", c == ErrorClass::kInvalidParams ? "params.planner" : "params.config"}});
   }
-  if (r.mode == "live") s->ingest = std::make_unique<service::LiveIngest>(r.cfg);
+  if (r.mode == "live") {
+    s->ingest = std::make_unique<service::LiveIngest>(r.cfg);
+    // At most 2 s (or the configured delivery time if longer) whatever the vehicle reports.
+    s->delivery = std::make_unique<service::DeliveryEstimator>(r.cfg.delivery_s, std::max(2.0, r.cfg.delivery_s));
+  }
   s->reach = proto::reachOf(s->planning->map().mapBox());
   s->frame_spec = proto::frameSpecToJson(s->planning->config().camera, s->planning->config().sensing.pixel_skip,
                                          r.config_json.at("sim").value("camera_rate_hz", 30.0));

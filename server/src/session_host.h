@@ -26,6 +26,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "faep/service/delivery.h"
 #include "faep/service/live_ingest.h"
 #include "faep/service/planning_session.h"
 #include "faep/server/lease.h"
@@ -95,6 +96,8 @@ class Session {
   service::PolicySnapshot policy;
   int planner_frontiers = 0;  // the planner's frontier count
   int planner_frames = 0;     // frames in the planner's map
+  // Live (shared_mu): the vehicle's trajectory_received reports and the delivery time they call for.
+  std::unique_ptr<service::DeliveryEstimator> delivery;
 
   // Shared with the connection thread.
   std::atomic<int> frames{0};

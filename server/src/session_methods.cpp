@@ -36,15 +36,27 @@ void onOdometry(Connection& c, const std::shared_ptr<Session>& s, const Request&
   const bool has_id = req.has_id;
   const json& params = req.params;
   const planner::VehicleState st = proto::decodeOdometry(params, s->reach);
+  const proto::TrajectoryReceived got = proto::decodeTrajectoryReceived(params);
+  if (got.present && s->delivery) {
+    // Only ids this session sent (lockstep sessions validate the field and ignore it).
+    std::lock_guard<std::mutex> lock(s->shared_mu);
+    if (got.id >= s->next_traj_id)
+      proto::fail(ErrorClass::kInvalidParams,
+                  "params.trajectory_received.id = " + std::to_string(got.id) + ": session " + s->id +
+                      (s->next_traj_id == 1 ? " has sent no trajectory yet"
+                                            : " has sent trajectories 1 to " + std::to_string(s->next_traj_id - 1)),
+                  {{"field", "params.trajectory_received.id"}, {"value", got.id}, {"max", s->next_traj_id - 1}});
+  }
   s->acceptStamp(st.t_s);
   // The live clock runs from when the odometry arrived, not from when the worker got to it.
   const auto arrived = std::chrono::steady_clock::now();
-  s->post([self, s, st, id, has_id, arrived] {
+  s->post([self, s, st, got, id, has_id, arrived] {
     if (s->ingest) {
       std::lock_guard<std::mutex> lock(s->shared_mu);
       s->odom = st;  // the planner thread takes it at its next round
       s->have_odom = true;
       s->odom_wall = arrived;
+      if (got.present) s->delivery->received(got.id, got.stamp_s);
     } else {
       s->planning->setState(st);
       s->have_odom = true;
@@ -236,6 +248,14 @@ void onFrontiersGet(Connection& c, const std::shared_ptr<Session>& s, const Requ
   else s->post(answer);
 }
 
+// stats' delivery (live): the charged delivery time and the vehicle's trajectory_received reports.
+json deliveryJson(Session& s) {
+  std::lock_guard<std::mutex> lock(s.shared_mu);
+  const service::DeliveryEstimator& d = *s.delivery;
+  return {{"delivery_s", d.deliveryS()}, {"lag_max_s", d.lagMaxS()}, {"reports", d.reports()},
+          {"late_arrivals", d.lateArrivals()}};
+}
+
 void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Request& req) {
   auto self = c.shared_from_this();
   const json& id = req.id;
@@ -266,7 +286,7 @@ void onSessionStats(Connection& c, const std::shared_ptr<Session>& s, const Requ
                    {"replans", p.replans()}, {"plan_failures", p.planFailures()},
                    {"explored_volume_m3", p.map().exploredVolumeM3()}, {"frontier_count", p.planner().frontierCount()},
                    {"queue_depth", queue_depth}, {"late_plans", p.latePlans()},
-                   {"handover_max", proto::handoverMaxToJson(p.handoverMax())},
+                   {"handover_max", proto::handoverMaxToJson(p.handoverMax())}, {"delivery", deliveryJson(*s)},
                    {"bytes_in", s->bytes_in.load()}, {"bytes_out", s->bytes_out.load()},
                    {"stage_ms", proto::stageStatsToJson(stages)}});
     });

@@ -102,6 +102,7 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
       st.t_s = t = liveClock(*s);
       p.setState(st);
     }
+    p.setDeliveryS(s->delivery->deliveryS());  // what the vehicle's reports call for
   }
   service::StepResult r = p.step(t);
   bool ok = r.planned && r.plan.status == planner::PlanStatus::kOk;
@@ -128,7 +129,10 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
     s->policy = p.policySnapshot();
     s->planner_frontiers = p.planner().frontierCount();
     s->dirty = true;
-    if (ok) tid = s->next_traj_id++;
+    if (ok) {
+      tid = s->next_traj_id++;
+      s->delivery->sent(tid, liveClock(*s), r.activation_s);
+    }
   }
   proto::Error too_big;
   if (ok && !samplesFit(*s, *r.plan.trajectory, &too_big)) {

@@ -128,6 +128,12 @@ planner::TrajectoryPoint PlanningSession::commandAt(double t) const {
   return hold;
 }
 
+bool PlanningSession::setDeliveryS(double delivery_s) {
+  if (!(delivery_s >= 0 && std::isfinite(delivery_s))) return false;
+  config_.delivery_s = delivery_s;
+  return true;
+}
+
 bool PlanningSession::withdrawPending() {
   if (!pending_) return false;
   pending_.reset();

@@ -285,6 +285,111 @@ TEST_F(Protocol11, ResumeWithTheSecretTakesASessionOverFromAHalfOpenConnection) 
   EXPECT_TRUE(call(*fresh, "stats", {{"session", sid}}).contains("result"));
 }
 
+// odometry.trajectory_received (PROTOCOL.md, "odometry" and "Ranges"): its form is checked in
+// every session; ids must be integers >= 1, stamps in the stamp range, no other fields.
+TEST_F(Protocol11, TrajectoryReceivedIsChecked) {
+  auto r = connect();
+  const std::string sid = session(*r);
+  auto refused = [&](const json& tr) {
+    json o = odom(sid, 1.0);
+    o["trajectory_received"] = tr;
+    return errorOf(call(*r, "odometry", o));
+  };
+  const std::string huge = "18446744073709551616";  // 2^64
+  for (const json& bad : {json{{"id", 0}, {"stamp", 1.0}}, json{{"id", -3}, {"stamp", 1.0}},
+                          json{{"id", 1.5}, {"stamp", 1.0}}, json::parse("{\"id\": " + huge + ", \"stamp\": 1}"),
+                          json{{"id", "3"}, {"stamp", 1.0}}, json{{"stamp", 1.0}}}) {
+    const json e = refused(bad);
+    EXPECT_EQ(e["class"], "invalid_params") << bad.dump();
+    EXPECT_EQ(e["data"]["field"], "params.trajectory_received.id") << bad.dump() << " -> " << e.dump();
+  }
+  for (const json& bad : {json{{"id", 1}, {"stamp", 1e308}}, json{{"id", 1}, {"stamp", nullptr}}, json{{"id", 1}}}) {
+    const json e = refused(bad);
+    EXPECT_EQ(e["class"], "invalid_params") << bad.dump();
+    EXPECT_EQ(e["data"]["field"], "params.trajectory_received.stamp") << bad.dump() << " -> " << e.dump();
+  }
+  EXPECT_EQ(refused(json{{"id", 1}, {"stamp", 1.0}, {"late", true}})["data"]["field"], "params.trajectory_received.late");
+  EXPECT_EQ(refused(json::array({1, 1.0}))["data"]["field"], "params.trajectory_received");
+  // Lockstep sessions ignore a well-formed report.
+  json o = odom(sid, 1.0);
+  o["trajectory_received"] = {{"id", 7}, {"stamp", 1.0}};
+  EXPECT_TRUE(call(*r, "odometry", o).contains("result"));
+}
+
+// A live vehicle that reports reading a trajectory late raises the session's delivery time: the
+// next trajectories activate that much later than the live clock when they were planned.
+TEST_F(Protocol11, LiveDeliveryTimeFollowsTheVehiclesReports) {
+  auto r = connect();
+  const json c = call(*r, "session.create",
+                      {{"exploration_box", box()}, {"planner", "classic"}, {"mode", "live"},
+                       {"camera", {{"width", 80}, {"height", 60}, {"fx", 47.67}, {"fy", 51.96}, {"cx", 40}, {"cy", 30}}}});
+  ASSERT_TRUE(c.contains("result")) << c.dump();
+  const std::string sid = c["result"]["session"];
+  const std::string empty(80 * 60 * 2, '\0');  // nothing within range: free space to 4.5 m
+  auto frame = [&](double stamp, std::vector<json>* seen) {
+    json d = depth(sid, stamp);
+    d["width"] = 80;
+    d["height"] = 60;
+    return call(*r, "frame.depth", d, seen, empty);
+  };
+  auto trajectories = [](const std::vector<json>& seen) {
+    std::vector<json> out;
+    for (const auto& n : seen)
+      if (n.value("method", "") == "trajectory") out.push_back(n["params"]);
+    return out;
+  };
+  EXPECT_TRUE(call(*r, "explore.start", {{"session", sid}}).contains("result"));
+  std::vector<json> seen;
+  double stamp = 0.0;
+  for (int i = 0; i < 300 && trajectories(seen).empty(); ++i, stamp += 0.033) {
+    EXPECT_TRUE(call(*r, "odometry", odom(sid, stamp), &seen).contains("result"));
+    frame(stamp, &seen);
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_FALSE(trajectories(seen).empty()) << "no trajectory in 300 frames";
+  const json first = trajectories(seen).front();
+  const int64_t tid = first["id"];
+  json o = odom(sid, stamp);
+  o["trajectory_received"] = {{"id", tid + 100}, {"stamp", stamp}};
+  EXPECT_EQ(errorOf(call(*r, "odometry", o))["data"]["field"], "params.trajectory_received.id") << "an id never sent";
+  // Read 1 s after its activation: lag >= 1.05 s, so 3 x lag is over the 2 s cap. The vehicle is
+  // put where the trajectory ends (a vehicle left behind would make every later plan from hover
+  // late: the odometry is not where the trajectory held it).
+  o["trajectory_received"] = {{"id", tid}, {"stamp", first["activation_stamp"].get<double>() + 1.0}};
+  o["position"] = first["samples"].back()["p"];
+  o["yaw"] = first["samples"].back()["yaw"];
+  const double frozen = stamp;  // from here on no odometry: the live clock runs on from it
+  EXPECT_TRUE(call(*r, "odometry", o, &seen).contains("result"));
+  const auto reported = std::chrono::steady_clock::now();  // before the last odometry is sent
+  EXPECT_TRUE(call(*r, "odometry", o, &seen).contains("result"));  // a repeat counts once
+  const json st = call(*r, "stats", {{"session", sid}}, &seen);
+  ASSERT_TRUE(st.contains("result")) << st.dump();
+  const json d = st["result"]["delivery"];
+  EXPECT_EQ(d["reports"], 1) << d.dump();
+  EXPECT_EQ(d["late_arrivals"], 1) << d.dump();
+  EXPECT_GE(d["lag_max_s"].get<double>(), 1.0) << d.dump();
+  EXPECT_DOUBLE_EQ(d["delivery_s"].get<double>(), 2.0) << d.dump();
+  // Frames only (stamp held): the live clock is frozen + the wall time since the last odometry,
+  // at most the wall time this client has waited since sending it. A trajectory planned from now
+  // on activates >= 2 s after its plan was ready; 0.1 s (sim.live_delivery_s) without the report.
+  const size_t before = trajectories(seen).size();
+  std::vector<json> later;
+  for (int i = 0; i < 1500 && later.empty(); ++i) {
+    std::vector<json> got;
+    frame(frozen, &got);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - reported).count();
+    for (json t : trajectories(got)) {
+      t["lead_s"] = t["activation_stamp"].get<double>() - (frozen + waited);
+      later.push_back(t);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  ASSERT_FALSE(later.empty()) << "no trajectory after the report (" << before << " before it)";
+  // Transport both ways on a loaded host is allowed up to 1 s of the 2 s.
+  EXPECT_GE(later.front()["lead_s"].get<double>(), 1.0) << later.front()["activation_stamp"];
+  EXPECT_TRUE(call(*r, "session.close", {{"session", sid}}).contains("result"));
+}
+
 TEST(Protocol11Detached, SessionListShowsDetachedSessionsByTheirSecret) {
   const std::string dir = "/tmp/faep_protocol11_state_" + std::to_string(getpid());
   ServerProcess server("--state-dir " + dir);

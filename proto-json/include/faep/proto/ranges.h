@@ -62,6 +62,14 @@ Box3 reachOf(const Box3& map_box);
 
 // odometry params (stamp, position within reach, velocity, acceleration, yaw, yaw_rate).
 planner::VehicleState decodeOdometry(const json& params, const Box3& reach);
+// odometry's optional trajectory_received: the newest trajectory the vehicle read (id >= 1) and its
+// clock when it read it (a stamp). present is false when the field is absent.
+struct TrajectoryReceived {
+  bool present = false;
+  int64_t id = 0;
+  double stamp_s = 0.0;
+};
+TrajectoryReceived decodeTrajectoryReceived(const json& params);
 
 // frame.depth params without the image bytes.
 struct DepthFrameHeader {

@@ -120,6 +120,9 @@ class PlanningSession {
   // activation (the live clock has come too near it): forget it as a late plan, never sent, so the
   // policy plans again. False when nothing is pending.
   bool withdrawPending();
+  // Live: the delivery time charged from the next plan on (service::DeliveryEstimator); a finite
+  // value >= 0, else unchanged (returns false).
+  bool setDeliveryS(double delivery_s);
 
   // Snapshot and restore: the policy's timers and counters, and the map (map_snapshot.h). restore()
   // needs a freshly init()ed session of the same configuration; it loads the map, then rebuilds
