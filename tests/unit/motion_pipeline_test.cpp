@@ -67,6 +67,36 @@ TEST(MotionPipeline, YawRateStaysWithinTheLimitOnShortHopsWithLargeTurns) {
   EXPECT_GE(planned, 30);
 }
 
+// A start yaw rate over the limit (a vehicle that overshoots, odometry carried forward): the
+// hard start cannot be stretched below it, so the plan starts at the limit (a step of the excess)
+// and stays within the flown tolerance (+5 %). Before: 51 s to 2.3e16 s of yaw for this 1.2 rad
+// turn. Still long (up to 6 min): a start at the limit that must turn back is stretched until the
+// spans next to the pinned start come within the limit.
+TEST(MotionPipeline, StartYawRateOverTheLimitIsClampedNotStretchedForever) {
+  const OccupancyMap map = openMap();
+  const faep::motion::MapEnv env(map);
+  faep::motion::AstarConfig astar;
+  faep::heading::HeadingConfig heading;
+  for (const bool fuel : {false, true}) {
+    planner::MotionConfig config;
+    heading.look_ahead = fuel;
+    for (const double rate0 : {1.02, -1.3, 3.0}) {
+      planner::MotionRequest req;
+      req.p_W = Vec3(5, 5, 1.2);
+      req.goal_W = Vec3(7, 5.5, 1.2);
+      req.yaw_rad = 0.3;
+      req.yaw_rate_radps = rate0 * heading.yaw_rate_max_radps;
+      req.goal_yaw_rad = 1.5;
+      const planner::MotionOutcome out = planner::planMotion(map, env, req, config, astar, heading);
+      ASSERT_EQ(out.status, planner::MotionStatus::kOk) << out.message;
+      EXPECT_LE(hullRate(out.trajectory->yaw()), 1.05 * heading.yaw_rate_max_radps) << rate0;
+      EXPECT_LT(out.trajectory->durationS(), 600.0) << rate0;
+      EXPECT_NEAR(out.trajectory->sample(out.trajectory->startTimeS()).yaw_rate_radps,
+                  std::copysign(heading.yaw_rate_max_radps, rate0), 1e-6) << rate0;
+    }
+  }
+}
+
 TEST(MotionPipeline, FarGoalIsCutAtFiveMetresAndSearchedOnlyWithFarGoalSearch) {
   // A viewpoint 8 m away in the open: the goal is cut 5 m along the guide path, i.e. at (6, 5, 1.2).
   // With far_goal_search (FAEP) a kinodynamic path is searched to the cut point; without it

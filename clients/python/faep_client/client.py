@@ -189,9 +189,14 @@ class Session:
     def close(self):
         return self._call("session.close")
 
-    def send_odometry(self, stamp, position, yaw, velocity=(0, 0, 0), acceleration=(0, 0, 0), yaw_rate=0.0, wait=False):
+    def send_odometry(self, stamp, position, yaw, velocity=(0, 0, 0), acceleration=(0, 0, 0), yaw_rate=0.0, wait=False,
+                      trajectory_received=None):
+        """trajectory_received: (id, stamp) of the newest trajectory read and the vehicle's clock when
+        it was read; live sessions size their delivery time from it (PROTOCOL.md, odometry)."""
         params = {"session": self.id, "stamp": stamp, "position": list(position), "velocity": list(velocity),
                   "acceleration": list(acceleration), "yaw": yaw, "yaw_rate": yaw_rate}
+        if trajectory_received is not None:
+            params["trajectory_received"] = {"id": int(trajectory_received[0]), "stamp": float(trajectory_received[1])}
         if wait:
             return self._call("odometry", params)
         self.client.notify("odometry", params)

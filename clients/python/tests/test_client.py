@@ -88,6 +88,11 @@ class ClientTest(unittest.TestCase):
             with self.assertRaises(ValueError):  # the client refuses to write NaN
                 s.send_odometry(0.0, (math.nan, 0, 1), 0.0, wait=True)
             self.assertEqual(s.send_odometry(0.0, (0, 0, 1), 0.0, wait=True)["stamp"], 0.0)
+            # A lockstep session checks trajectory_received's form, then ignores it.
+            self.assertEqual(s.send_odometry(0.0, (0, 0, 1), 0.0, wait=True, trajectory_received=(4, 0.0))["stamp"], 0.0)
+            with self.assertRaises(FaepError) as e:
+                s.send_odometry(0.0, (0, 0, 1), 0.0, wait=True, trajectory_received=(0, 0.0))
+            self.assertEqual(e.exception.data["field"], "params.trajectory_received.id")
 
     def scene_file(self):
         gt = os.path.join(self.tmp.name, "maze.gt")

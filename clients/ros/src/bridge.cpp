@@ -320,7 +320,11 @@ void Bridge::handleNotification(const client::Message& m) {
   if (method == "trajectory") {
     const json& p = m.msg["params"];
     // Queued by activation: a live server may send the next one before this one is due.
-    traj_queue_.push(p, ::ros::Time::now().toSec());
+    const double now = ::ros::Time::now().toSec();
+    traj_queue_.push(p, now);
+    // The server sizes its live delivery time from when trajectories are read (odometry's
+    // trajectory_received, on the odometry's clock: ROS time).
+    if (mode_ == "live") last_read_ = {{"id", p["id"]}, {"stamp", now}};
     if (p.contains("tour") && !p["samples"].empty()) {  // the tour starts where its trajectory starts
       last_tour_ = p["tour"];
       const json& p0 = p["samples"][0]["p"];
@@ -351,7 +355,9 @@ void Bridge::sendFrame(const ReadyFrame& f) {
   // when they need no packing): two system calls and no copy of the image on the way.
   const double send_start = wallNow();
   const std::string id = "ros-" + std::to_string(next_request_++);
-  std::string lines = json({{"method", "odometry"}, {"params", odometryParams(session_, f.odom)}}).dump();
+  json odom = odometryParams(session_, f.odom);
+  if (!last_read_.is_null()) odom["trajectory_received"] = last_read_;
+  std::string lines = json({{"method", "odometry"}, {"params", odom}}).dump();
   lines += '\n';
   lines += json({{"id", id}, {"method", "frame.depth"}, {"params", frameParams(session_, f)}, {"attachment_bytes", f.size()}})
                .dump();

@@ -81,6 +81,7 @@ class Bridge {
   json last_reply_ = json::object(), last_plan_ = nullptr, last_status_ = json::object();
   TrajectoryQueue traj_queue_;  // flown and waiting trajectories; the setpoints follow it
   json last_tour_ = nullptr;  // the `tour` of the last trajectory notification that had one
+  json last_read_ = nullptr;  // live: odometry's trajectory_received (newest trajectory id, ROS time read)
   Eigen::Vector3d last_tour_start_ = Eigen::Vector3d::Zero();  // where that trajectory starts
   Eigen::Isometry3d last_T_W_C_ = Eigen::Isometry3d::Identity();
   std::string odom_child_frame_, camera_frame_;  // from the messages: tf lookup of body_to_camera

@@ -189,11 +189,15 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   // FUEL's planYawExplore: a fixed number of yaw spans over the trajectory, whatever its duration.
   heading::HeadingConfig yaw_config = heading_config;
   if (heading_config.look_ahead) yaw_config.segments = heading_config.look_ahead_segments;
+  // The start yaw rate is pinned (hard start) and no stretch brings a spline below it: a start over
+  // the limit (a vehicle that overshot, odometry carried forward) starts at the limit instead.
+  const double yaw_rate0 =
+      std::clamp(req.yaw_rate_radps, -heading_config.yaw_rate_max_radps, heading_config.yaw_rate_max_radps);
   auto planHeading = [&](double duration_s) {
     return req.two_stage_heading ? heading::planTwoStageHeading(decision, req.yaw_rad, req.goal_yaw_rad, duration_s,
-                                                                yaw_config, req.yaw_rate_radps, look_ahead)
-                                 : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, yaw_config,
-                                                    req.yaw_rate_radps, look_ahead);
+                                                                yaw_config, yaw_rate0, look_ahead)
+                                 : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, yaw_config, yaw_rate0,
+                                                    look_ahead);
   };
   heading::YawPlan yaw = planHeading(t_real);
   // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it
@@ -213,7 +217,7 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
     if (peak <= heading_config.yaw_rate_max_radps) break;
     const double factor = peak / heading_config.yaw_rate_max_radps;
     yaw.yaw = heading::stretchYaw(yaw.yaw, i == 0 ? factor : std::max(factor, 1.1), heading_config, req.yaw_rad,
-                                  req.yaw_rate_radps);
+                                  yaw_rate0);
   }
   out.stage_ms["heading"] = sw.elapsedMs();
   if (!yaw.ok()) {
