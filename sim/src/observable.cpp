@@ -127,7 +127,9 @@ ObservableSet observableSet(const Scene& scene, double clearance_m) {
   auto occupiedW = [&](const Vec3i& i) { return t.occupied(i); };
 
   // Flood (6-connected, breadth first) through clear centres inside the box from the start voxel,
-  // which always counts as reached (the vehicle is there).
+  // which always counts as reached (the vehicle is there). A start closer to an obstacle than the
+  // clearance escapes as the planners' A* does: through free centres each farther from the
+  // obstacles than the one before, until clear.
   const Vec3i start = t.worldToIndex(scene.start_position_W);
   if (!inBox(start) || occupiedW(start)) return out;
   static const int kNbr[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
@@ -140,7 +142,10 @@ ObservableSet observableSet(const Scene& scene, double clearance_m) {
         const Vec3i nb = c + Vec3i(d[0], d[1], d[2]);
         if (!inBox(nb)) continue;
         uint8_t& m = cell[wlin(nb.x(), nb.y(), nb.z())];
-        if ((m & kReached) || occupiedW(nb) || !clear(wlin(nb.x(), nb.y(), nb.z()))) continue;
+        if ((m & kReached) || occupiedW(nb)) continue;
+        const uint8_t here = cell[wlin(c.x(), c.y(), c.z())] & kDistMask;
+        const bool escape = here < need && (m & kDistMask) > here;
+        if (!clear(wlin(nb.x(), nb.y(), nb.z())) && !escape) continue;
         m |= kReached;
         next.push_back(nb);
       }

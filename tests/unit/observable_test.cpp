@@ -65,6 +65,24 @@ TEST(ObservableSet, AWideEnoughHoleLetsTheVehicleThrough) {
   EXPECT_LT(set.unreachable_volume_m3, 0.05);
 }
 
+// A start within the clearance of a wall (a scene file's start 0.2 m from a wall): the vehicle
+// leaves it outwards, as the planners' start escape does, and the room beyond counts.
+TEST(ObservableSet, AStartTooNearAWallEscapesOutwards) {
+  Scene s = wallWithHole();
+  s.start_position_W = Vec3(2.85, 0.5, 1.0);  // centre 0.2 m from the wall face at x = 3.0
+  const ObservableSet near = observableSet(s, 0.35);
+  s.start_position_W = Vec3(1, 1.5, 1);
+  const ObservableSet clear = observableSet(s, 0.35);
+  // Everything a clear start reaches, plus what the body sweeps on its way out (before: the start's
+  // pocket alone, 0 of the room).
+  EXPECT_GE(near.count, clear.count);
+  EXPECT_LE(near.count, clear.count + 200);
+  EXPECT_LE(near.unreachable_volume_m3, clear.unreachable_volume_m3 + 1e-9);
+  EXPECT_TRUE(near.contains(s.truth.worldToIndex(Vec3(1, 1.5, 1))));
+  EXPECT_TRUE(near.contains(s.truth.worldToIndex(Vec3(0.05, 2.95, 1.95))));  // the room's far corner
+  EXPECT_FALSE(near.contains(s.truth.worldToIndex(Vec3(5, 1.5, 1))));  // still not through the hole
+}
+
 TEST(ObservableSet, OccupiedOrOutsideStartGivesAnEmptySet) {
   Scene s = wallWithHole();
   s.start_position_W = Vec3(3.1, 0.5, 1);  // inside the wall
