@@ -256,6 +256,9 @@ void runSimVehicle(const SimVehicleArgs& args) {
     if (live) {
       std::this_thread::sleep_until(live_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                                      std::chrono::duration<double>(t)));
+      // Trajectories that came while the vehicle waited take over at this step, not the next.
+      if (!cl.poll(&why)) reconnect(why);
+      drainNotifications();
     }
     vehicle.advance(t);
     const planner::VehicleState& state = vehicle.state();

@@ -215,6 +215,31 @@ bool Client::reconnectAndResume(const std::string& host, uint16_t port, const st
   return false;
 }
 
+bool Client::poll(std::string* why) {
+  boost::system::error_code ec;
+  for (size_t n; (n = impl_->socket.available(ec)) > 0 && !ec;) {
+    std::string tmp(std::min<size_t>(n, 1 << 20), '\0');
+    const size_t got = impl_->socket.read_some(asio::buffer(tmp), ec);
+    if (ec) break;
+    impl_->buf.append(tmp, 0, got);
+  }
+  if (ec) {
+    if (why) *why = "read failed: " + ec.message();
+    return false;
+  }
+  // Complete messages only (a line and, when it announces one, its whole attachment).
+  for (size_t nl; (nl = impl_->buf.find('\n')) != std::string::npos;) {
+    json head = json::parse(impl_->buf.begin(), impl_->buf.begin() + nl, nullptr, false);
+    const size_t att = head.is_object() && head.contains("attachment_bytes") && head["attachment_bytes"].is_number_unsigned()
+                           ? head["attachment_bytes"].get<size_t>() : 0;
+    if (impl_->buf.size() < nl + 1 + att) break;
+    Message m;
+    if (!readMessage(&m, why)) return false;  // consumes exactly that message from the buffer
+    pending_.push_back(std::move(m));
+  }
+  return true;
+}
+
 bool Client::next(Message* m, std::string* why) {
   if (!pending_.empty()) {
     *m = std::move(pending_.front());

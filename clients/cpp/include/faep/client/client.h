@@ -70,6 +70,9 @@ class Client {
                           int retry_ms = 100);
   // The next message: a queued notification first, else from the socket. False on EOF / error.
   bool next(Message* m, std::string* why);
+  // Without blocking: reads what the socket has and queues every complete message in pending().
+  // False on a lost connection (why says how).
+  bool poll(std::string* why);
   std::deque<Message>& pending() { return pending_; }
   void close();
 
