@@ -106,6 +106,16 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
   }
   service::StepResult r = p.step(t);
   bool ok = r.planned && r.plan.status == planner::PlanStatus::kOk;
+  // The notification is built first (the samples of a long trajectory take a while on a busy
+  // host), so that the delivery check below sees the clock at which it is really sent.
+  proto::Error too_big;
+  const bool fits = !ok || samplesFit(*s, *r.plan.trajectory, &too_big);
+  json tp;
+  if (ok && fits) {
+    tp = proto::trajectoryToJson(*r.plan.trajectory, 0, r.activation_s, s->sample_rate_hz);
+    tp["session"] = s->id;
+    if (const planner::PlanView* pv = p.planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
+  }
   if (ok) {
     // Sent only while at least half the delivery time is left before its activation on the live
     // clock (the rest went to planning or waiting for the CPU): else it is late, never sent.
@@ -123,31 +133,25 @@ void liveRound(Connection& c, const std::shared_ptr<Session>& s) {
       r.plan.trajectory.reset();
     }
   }
-  int64_t tid = 0;
   {
     std::lock_guard<std::mutex> lock(s->shared_mu);
     s->policy = p.policySnapshot();
     s->planner_frontiers = p.planner().frontierCount();
     s->dirty = true;
     if (ok) {
-      tid = s->next_traj_id++;
+      const int64_t tid = s->next_traj_id++;
       s->delivery->sent(tid, liveClock(*s), r.activation_s);
+      if (fits) {
+        tp["id"] = tid;
+        s->last_trajectory = tp;
+      }
     }
   }
-  proto::Error too_big;
-  if (ok && !samplesFit(*s, *r.plan.trajectory, &too_big)) {
+  // Only this thread sends the session's trajectories, so their order holds.
+  if (ok && !fits) {
     c.send(errorReply(nullptr, too_big), "", false, s);
   } else if (ok) {
-    // Built outside the lock (samples of a long trajectory take a while); only this thread sends
-    // the session's trajectories, so their order holds.
     ++s->replans;
-    json tp = proto::trajectoryToJson(*r.plan.trajectory, tid, r.activation_s, s->sample_rate_hz);
-    tp["session"] = s->id;
-    if (const planner::PlanView* pv = p.planner().lastPlanView()) tp["tour"] = proto::tourToJson(*pv);
-    {
-      std::lock_guard<std::mutex> lock(s->shared_mu);
-      s->last_trajectory = tp;
-    }
     c.send({{"method", "trajectory"}, {"params", tp}}, "", false, s);
   }
   std::lock_guard<std::mutex> lock(s->shared_mu);
