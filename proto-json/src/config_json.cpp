@@ -81,6 +81,13 @@ void bindAtsp(B& b, tour::AtspConfig& c) {
 }
 
 template <class B>
+void bindHierarchy(B& b, tour::HierarchyConfig& c) {
+  b("min_clusters", c.min_clusters);
+  b("fine_clusters", c.fine_clusters);
+  b("region_m", c.region_m);
+}
+
+template <class B>
 void bindTour(B& b, tour::TourConfig& c) {
   b("w_c", c.w_c);
   b("w_b", c.w_b);
@@ -107,6 +114,7 @@ void bindTour(B& b, tour::TourConfig& c) {
   b("refine_max_expansions", c.refine_max_expansions);
   b("refine_detour_factor", c.refine_detour_factor);
   b("search_threads", c.search_threads);
+  b.section("hierarchy", [&](B& s) { bindHierarchy(s, c.hierarchy); });
   b.section("atsp", [&](B& s) { bindAtsp(s, c.atsp); });
 }
 

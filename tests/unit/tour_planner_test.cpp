@@ -3,6 +3,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include "faep/tour/cost_terms.h"
 
 using faep::Box3;
@@ -172,4 +174,67 @@ TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
     ASSERT_EQ(m.rows(), ref.rows());
     EXPECT_EQ((m - ref).cwiseAbs().maxCoeff(), 0.0) << threads << " threads";
   }
+}
+
+// The first row's straight-line estimate (the hierarchical tour's ranking) never exceeds the entry
+// with the path searches; behind a wall it is strictly below for a viewpoint reached around it.
+TEST_F(TourPlannerTest, FirstRowEstimateNeverExceedsTheEntry) {
+  const Vec3i n = map_->sizeVoxels();
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        const Vec3 p = map_->indexToWorld(idx);
+        if (map_->isInBox(idx) && p.x() > 2.2 && p.x() < 2.4 && p.y() < 6.0) map_->setOccupancy(idx, Occupancy::kOccupied);
+      }
+  finder_->update(*map_, map_->explorationBox());
+  const TourState state{Vec3(1.5, 2, 1), Vec3(0.5, 0, 0), 0.0};
+  for (bool faep_terms : {false, true}) {
+    TourPlanner tour(TourConfig{}, 2.0, 1.0, faep_terms);
+    bool strictly_below = false;
+    for (const auto& f : finder_->frontiers()) {
+      const double entry = tour.firstRowEntry(*map_, f, state), estimate = tour.firstRowEstimate(*map_, f, state);
+      EXPECT_LE(estimate, entry + 1e-12);
+      strictly_below = strictly_below || estimate < entry - 0.5;
+    }
+    EXPECT_TRUE(strictly_below);
+  }
+}
+
+// The switch: at most hierarchy.min_clusters clusters the plan is the full ATSP's; above, with every
+// cluster in the fine part, the same plan; with two fine clusters only their pair is searched.
+TEST_F(TourPlannerTest, HierarchicalTourAboveTheThresholdOnly) {
+  FrontierConfig fc;
+  fc.cluster_size_xy_m = 1.0;  // the plane in more, smaller clusters
+  finder_ = std::make_unique<FrontierFinder>(fc, faep::sensing::FovModel{});
+  finder_->update(*map_, map_->explorationBox());
+  const int n = static_cast<int>(finder_->frontiers().size());
+  ASSERT_GE(n, 4);
+  const TourState state{Vec3(1, 4, 1), Vec3(0.5, 0.2, 0), 0.3};
+  auto planWith = [&](int min_clusters, int fine_clusters, size_t* pairs) {
+    TourConfig cfg;
+    cfg.hierarchy.min_clusters = min_clusters;
+    cfg.hierarchy.fine_clusters = fine_clusters;
+    TourPlanner tour(cfg, 2.0, 1.0, true);
+    const TourDecision d = tour.plan(*map_, *finder_, state);
+    if (pairs) *pairs = tour.cachedPairs();
+    return d;
+  };
+  const TourDecision full = planWith(0, 24, nullptr);
+  ASSERT_TRUE(full.ok) << full.message;
+  EXPECT_FALSE(full.stage_ms.count("tour.coarse"));
+  for (int min_clusters : {n, n - 1}) {
+    const TourDecision d = planWith(min_clusters, n, nullptr);
+    ASSERT_TRUE(d.ok) << d.message;
+    EXPECT_EQ(d.stage_ms.count("tour.coarse"), min_clusters < n ? 1u : 0u);
+    EXPECT_EQ(d.order, full.order) << "min_clusters " << min_clusters;
+    EXPECT_EQ(d.target_uid, full.target_uid);
+    EXPECT_EQ(d.next.p_W, full.next.p_W);
+  }
+  size_t pairs = 0;
+  const TourDecision two = planWith(1, 2, &pairs);
+  ASSERT_TRUE(two.ok) << two.message;
+  EXPECT_EQ(two.order.size(), static_cast<size_t>(n));
+  EXPECT_EQ(std::set<uint64_t>(two.order.begin(), two.order.end()).size(), static_cast<size_t>(n));
+  EXPECT_EQ(pairs, 1u);  // only the fine pair; the full plan caches n (n - 1) / 2
 }

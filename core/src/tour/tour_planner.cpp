@@ -35,6 +35,7 @@ bool TourConfig::IsValid(std::string* why) const {
     if (why) *why = os.str();
     return false;
   }
+  if (!hierarchy.IsValid(why)) return false;
   std::string atsp_why;
   if (!atsp.IsValid(&atsp_why)) {
     if (why) *why = "tour.atsp: " + atsp_why;
@@ -82,22 +83,32 @@ double TourPlanner::flightCost(double length_m, double yaw_from_rad, double yaw_
 
 double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder) {
   Stopwatch sw;
+  forgetRemoved(finder);
+  std::vector<const frontier::Frontier*> all;
+  for (const auto& f : finder.frontiers()) all.push_back(&f);
+  searchMissingPairs(map, all);
+  return sw.elapsedMs();
+}
+
+void TourPlanner::forgetRemoved(const frontier::FrontierFinder& finder) {
   std::set<uint64_t> live;
   for (const auto& f : finder.frontiers()) live.insert(f.uid);
   for (auto it = pair_cost_.begin(); it != pair_cost_.end();) {
     if (!live.count(it->first.first) || !live.count(it->first.second)) it = pair_cost_.erase(it);
     else ++it;
   }
-  const auto& fs = finder.frontiers();
+}
+
+void TourPlanner::searchMissingPairs(const map::OccupancyMap& map,
+                                     const std::vector<const frontier::Frontier*>& fs) {
   std::vector<std::pair<size_t, size_t>> todo;  // new pairs (i, j), uid_i < uid_j
   for (size_t i = 0; i < fs.size(); ++i)
     for (size_t j = 0; j < fs.size(); ++j)
-      if (fs[i].uid < fs[j].uid && !pair_cost_.count({fs[i].uid, fs[j].uid})) todo.emplace_back(i, j);
+      if (fs[i]->uid < fs[j]->uid && !pair_cost_.count({fs[i]->uid, fs[j]->uid})) todo.emplace_back(i, j);
   std::vector<double> costs(todo.size());
   parallelFor(todo.size(), config_.search_threads,
-              [&](size_t k) { costs[k] = pairCost(map, fs[todo[k].first], fs[todo[k].second]); });
-  for (size_t k = 0; k < todo.size(); ++k) pair_cost_[{fs[todo[k].first].uid, fs[todo[k].second].uid}] = costs[k];
-  return sw.elapsedMs();
+              [&](size_t k) { costs[k] = pairCost(map, *fs[todo[k].first], *fs[todo[k].second]); });
+  for (size_t k = 0; k < todo.size(); ++k) pair_cost_[{fs[todo[k].first]->uid, fs[todo[k].second]->uid}] = costs[k];
 }
 
 double TourPlanner::pairCost(const map::OccupancyMap& map, const frontier::Frontier& a,
@@ -115,10 +126,20 @@ const frontier::Viewpoint& TourPlanner::topViewpoint(const frontier::Frontier& f
 
 double TourPlanner::firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f,
                                   const TourState& state) const {
+  return firstRow(map, f, state, false);
+}
+
+double TourPlanner::firstRowEstimate(const map::OccupancyMap& map, const frontier::Frontier& f,
+                                     const TourState& state) const {
+  return firstRow(map, f, state, true);
+}
+
+double TourPlanner::firstRow(const map::OccupancyMap& map, const frontier::Frontier& f, const TourState& state,
+                             bool straight) const {
   const frontier::Viewpoint& vp = topViewpoint(f, state.p_W);
+  const double length = straight ? (vp.p_W - state.p_W).norm() : pathLength(map, state.p_W, vp.p_W);
   // t_lb + w_c c_c (or FUEL's code form): the flight-level part of the row.
-  const double flight = flightCost(pathLength(map, state.p_W, vp.p_W), state.yaw_rad, vp.yaw_rad,
-                                   motionConsistency(state.p_W, state.v_W, vp.p_W));
+  const double flight = flightCost(length, state.yaw_rad, vp.yaw_rad, motionConsistency(state.p_W, state.v_W, vp.p_W));
   if (faep_terms_ && config_.public_code_rules) {
     const double d = (vp.p_W - state.p_W).norm();
     double c = flight + 0.5 * publicCodeEdgeTerm(f.mean_W, map.explorationBox(), d);
@@ -209,6 +230,45 @@ std::vector<frontier::Viewpoint> TourPlanner::refineLocal(const map::OccupancyMa
   return out;
 }
 
+bool TourPlanner::hierarchicalOrder(const map::OccupancyMap& map, const frontier::FrontierFinder& finder,
+                                    const std::vector<const frontier::Frontier*>& clusters, const TourState& state,
+                                    TourDecision* d, std::vector<const frontier::Frontier*>* ordered) {
+  Stopwatch sw;
+  forgetRemoved(finder);
+  // Straight-line estimates pick the fine clusters and order the coarse regions.
+  std::vector<Vec3> p_W;
+  std::vector<double> row0;
+  for (const frontier::Frontier* f : clusters) {
+    p_W.push_back(f->viewpoints.front().p_W);  // the pair costs' viewpoint (pairCost)
+    row0.push_back(firstRowEstimate(map, *f, state));
+  }
+  double matrix_ms = 0.0, pairs_ms = 0.0;
+  auto fine_matrix = [&](const std::vector<int>& fine) {
+    Stopwatch sw_fine;
+    std::vector<const frontier::Frontier*> subset;
+    for (int i : fine) subset.push_back(clusters[i]);
+    searchMissingPairs(map, subset);
+    pairs_ms = sw_fine.elapsedMs();
+    Eigen::MatrixXd m = costMatrix(map, subset, state);
+    matrix_ms = sw_fine.elapsedMs();
+    return m;
+  };
+  const double estimates_ms = sw.elapsedMs();
+  const HierarchicalTour h = solveHierarchicalTour(p_W, row0, v_max_mps_, config_.hierarchy, config_.atsp, fine_matrix);
+  d->stage_ms["cost_matrix"] = estimates_ms + matrix_ms;
+  d->stage_ms["cost_matrix.pairs"] = pairs_ms;
+  d->stage_ms["tour"] = h.fine_ms + h.coarse_ms;
+  d->stage_ms["tour.coarse"] = h.coarse_ms;  // present only in hierarchical plans
+  if (config_.atsp.time_limit_ms > 0 && h.fine_ms > config_.atsp.time_limit_ms)
+    d->stage_ms["budget_overrun.atsp"] = h.fine_ms - config_.atsp.time_limit_ms;
+  if (!h.ok) {
+    d->message = "hierarchical tour failed: " + h.message;
+    return false;
+  }
+  for (int i : h.order) ordered->push_back(clusters[i]);
+  return true;
+}
+
 TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::FrontierFinder& finder,
                                const TourState& state) {
   TourDecision d;
@@ -219,9 +279,11 @@ TourDecision TourPlanner::plan(const map::OccupancyMap& map, const frontier::Fro
     return d;
   }
   Stopwatch sw;
-  const double update_ms = updateCosts(map, finder);
   std::vector<const frontier::Frontier*> ordered;
-  if (clusters.size() == 1) {
+  const int min_clusters = config_.hierarchy.min_clusters;
+  if (min_clusters > 0 && static_cast<int>(clusters.size()) > min_clusters) {
+    if (!hierarchicalOrder(map, finder, clusters, state, &d, &ordered)) return d;
+  } else if (const double update_ms = updateCosts(map, finder); clusters.size() == 1) {
     ordered = clusters;
     d.stage_ms["cost_matrix"] = update_ms;
     d.stage_ms["tour"] = 0.0;

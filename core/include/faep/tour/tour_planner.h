@@ -1,6 +1,6 @@
 // Global exploration planning: the ATSP over frontier clusters (FUEL's flight-level costs, with
-// FAEP's frontier-level terms in the first row), an incremental pairwise-cost cache, and FUEL's
-// local refinement over the next few clusters' viewpoints.
+// FAEP's frontier-level terms in the first row; above a cluster count the hierarchical tour), an
+// incremental pairwise-cost cache, and FUEL's local refinement over the next few clusters' viewpoints.
 #pragma once
 
 #include <map>
@@ -12,6 +12,7 @@
 #include "faep/frontier/frontier_finder.h"
 #include "faep/map/occupancy_map.h"
 #include "faep/tour/atsp.h"
+#include "faep/tour/hierarchical_tour.h"
 
 namespace faep::tour {
 
@@ -73,6 +74,10 @@ struct TourConfig {
   // Threads for the new pairs' and the first row's path searches (independent; the costs do not
   // depend on the number of threads). 1 = FUEL's single thread.
   int search_threads = 2;
+  // Above hierarchy.min_clusters active clusters: the hierarchical tour (hierarchical_tour.h); only
+  // its fine clusters get path searches (the first row's and the pairs'), the others straight-line
+  // estimates. The office and outdoor scenes stay below the default threshold.
+  HierarchyConfig hierarchy;
   // The ATSP solver. The default is deterministic (no time limit; iteration caps).
   AtspConfig atsp = [] {
     AtspConfig c;
@@ -108,7 +113,8 @@ class TourPlanner {
 
   // Keeps the pairwise cost cache in step with the finder: forgets removed clusters, searches the
   // pairs that involve new ones. Returns the time spent (ms). plan() calls it first (as FUEL updates
-  // its cost matrix when it plans), so clusters that come and go between plans cost nothing.
+  // its cost matrix when it plans), so clusters that come and go between plans cost nothing; a
+  // hierarchical plan searches only the missing pairs among its fine clusters.
   double updateCosts(const map::OccupancyMap& map, const frontier::FrontierFinder& finder);
   TourDecision plan(const map::OccupancyMap& map, const frontier::FrontierFinder& finder, const TourState& state);
 
@@ -125,11 +131,23 @@ class TourPlanner {
                              const TourState& state) const;
   // Row 0 entry for one cluster (FAEP Eq. (2) when the FAEP terms are on, else FUEL's).
   double firstRowEntry(const map::OccupancyMap& map, const frontier::Frontier& f, const TourState& state) const;
+  // The same with the straight distance for the path length: never above firstRowEntry (a path is
+  // never shorter than the straight line, and the cost grows with the length); no search.
+  double firstRowEstimate(const map::OccupancyMap& map, const frontier::Frontier& f, const TourState& state) const;
 
   const TourConfig& config() const { return config_; }
   size_t cachedPairs() const { return pair_cost_.size(); }
 
  private:
+  double firstRow(const map::OccupancyMap& map, const frontier::Frontier& f, const TourState& state,
+                  bool straight) const;
+  void forgetRemoved(const frontier::FrontierFinder& finder);
+  // Searches the pairs among `clusters` not in the cache yet.
+  void searchMissingPairs(const map::OccupancyMap& map, const std::vector<const frontier::Frontier*>& clusters);
+  // The order of `clusters` by the hierarchical tour; fills d's stage times; false (d.message) on failure.
+  bool hierarchicalOrder(const map::OccupancyMap& map, const frontier::FrontierFinder& finder,
+                         const std::vector<const frontier::Frontier*>& clusters, const TourState& state,
+                         TourDecision* d, std::vector<const frontier::Frontier*>* ordered);
   const frontier::Viewpoint& topViewpoint(const frontier::Frontier& f, const Vec3& p0) const;
   // The flight-level cost of a move with consistency angle c_c: the papers' t_lb + w_c c_c, or
   // FUEL's code form with consistency_inside_max.

@@ -1,0 +1,59 @@
+// The tour above a cluster count (the hierarchical idea of TARE's and FALCON's planners): an exact-cost
+// ATSP over the clusters nearest by the first row's estimate, a coarse ATSP over xy grid regions
+// of the others, joined where the fine path ends next to the coarse tour's first region.
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "faep/common/types.h"
+#include "faep/tour/atsp.h"
+
+namespace faep::tour {
+
+struct HierarchyConfig {
+  // The hierarchical tour replaces the full ATSP when more than this many clusters are active;
+  // 0 = never (the full ATSP at every size).
+  int min_clusters = 70;
+  // Clusters in the fine ATSP (exact path costs): the ones with the smallest first-row estimates.
+  int fine_clusters = 24;
+  // Side of the coarse tour's square xy regions (m).
+  double region_m = 10.0;
+
+  bool IsValid(std::string* why) const;
+};
+
+struct HierarchicalTour {
+  bool ok = false;
+  std::string message;
+  std::vector<int> order;  // every cluster once (indices into the input), fine part first
+  int fine = 0;            // clusters in the fine part
+  int regions = 0;         // regions of the coarse part
+  double coarse_ms = 0.0;  // regions and the coarse ATSP
+  double fine_ms = 0.0;    // the fine ATSP (the matrix callback not included)
+};
+
+// Indices of the k smallest estimates (ties: the lower index), returned in increasing index order so
+// that with k >= n the fine matrix is the full one, row for row.
+std::vector<int> selectFine(const std::vector<double>& row0_estimate, int k);
+
+// The coarse part: the clusters `rest` (indices into p_W) grouped by xy cell of side region_m,
+// regions ordered by an open ATSP from the vehicle (to a region: the least of its members'
+// row-0 estimates; between regions: the least straight distance between members / v_max), members
+// of a region chained nearest-neighbour first. Returns the regions in order, each its members
+// (unordered: the chain depends on where the fine part ends).
+std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
+                                            const std::vector<int>& rest, double region_m, double v_max_mps,
+                                            const AtspConfig& atsp, std::string* why);
+
+// The whole tour. p_W: each cluster's tour viewpoint; row0_estimate: a cheap first-row cost per
+// cluster; fine_matrix(fine) returns FUEL Eq. (5)-(6)'s (|fine|+1)^2 matrix over those clusters
+// (node 0 the vehicle, column 0 zero). Column 0 is replaced by the straight-line time from each
+// fine cluster to the first region's nearest member, so the fine path ends towards the rest.
+HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
+                                       double v_max_mps, const HierarchyConfig& config, const AtspConfig& atsp,
+                                       const std::function<Eigen::MatrixXd(const std::vector<int>&)>& fine_matrix);
+
+}  // namespace faep::tour

@@ -1,0 +1,134 @@
+// The hierarchical tour: fine set selection, coarse regions and their ATSP, the joined order.
+#include "faep/tour/hierarchical_tour.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <sstream>
+
+#include "faep/common/timing.h"
+
+namespace faep::tour {
+
+bool HierarchyConfig::IsValid(std::string* why) const {
+  std::ostringstream os;
+  if (min_clusters < 0) os << "tour.hierarchy.min_clusters = " << min_clusters << " must be >= 0 (0 = never)";
+  else if (fine_clusters < 2 || fine_clusters > 200)
+    os << "tour.hierarchy.fine_clusters = " << fine_clusters << " must be in [2, 200]";
+  else if (!(region_m > 0 && region_m <= 1000)) os << "tour.hierarchy.region_m = " << region_m << " must be in (0, 1000]";
+  if (os.str().empty()) return true;
+  if (why) *why = os.str();
+  return false;
+}
+
+std::vector<int> selectFine(const std::vector<double>& row0_estimate, int k) {
+  std::vector<int> idx(row0_estimate.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  const size_t keep = std::min(idx.size(), static_cast<size_t>(std::max(0, k)));
+  std::partial_sort(idx.begin(), idx.begin() + keep, idx.end(), [&](int a, int b) {
+    return row0_estimate[a] < row0_estimate[b] || (row0_estimate[a] == row0_estimate[b] && a < b);
+  });
+  idx.resize(keep);
+  std::sort(idx.begin(), idx.end());
+  return idx;
+}
+
+std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
+                                            const std::vector<int>& rest, double region_m, double v_max_mps,
+                                            const AtspConfig& atsp, std::string* why) {
+  // Regions keyed by their xy cell (a std::map: a deterministic order).
+  std::map<std::pair<long, long>, std::vector<int>> cells;
+  for (int i : rest)
+    cells[{static_cast<long>(std::floor(p_W[i].x() / region_m)), static_cast<long>(std::floor(p_W[i].y() / region_m))}]
+        .push_back(i);
+  std::vector<std::vector<int>> regions;
+  for (auto& [key, members] : cells) regions.push_back(std::move(members));
+  const int r = static_cast<int>(regions.size());
+  if (r <= 1) return regions;
+  Eigen::MatrixXd m = Eigen::MatrixXd::Zero(r + 1, r + 1);
+  for (int a = 0; a < r; ++a) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int i : regions[a]) best = std::min(best, row0_estimate[i]);
+    m(0, a + 1) = best;
+    for (int b = a + 1; b < r; ++b) {
+      double d = std::numeric_limits<double>::infinity();
+      for (int i : regions[a])
+        for (int j : regions[b]) d = std::min(d, (p_W[i] - p_W[j]).norm());
+      m(a + 1, b + 1) = m(b + 1, a + 1) = d / v_max_mps;
+    }
+  }
+  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, atsp);
+  if (!res.ok) {
+    if (why) *why = "coarse ATSP failed: " + res.message;
+    return {};
+  }
+  std::vector<std::vector<int>> ordered;
+  for (size_t k = 1; k < res.tour.size(); ++k) ordered.push_back(std::move(regions[res.tour[k] - 1]));
+  return ordered;
+}
+
+HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
+                                       double v_max_mps, const HierarchyConfig& config, const AtspConfig& atsp,
+                                       const std::function<Eigen::MatrixXd(const std::vector<int>&)>& fine_matrix) {
+  HierarchicalTour out;
+  const int n = static_cast<int>(p_W.size());
+  const std::vector<int> fine = selectFine(row0_estimate, config.fine_clusters);
+  std::vector<char> in_fine(n, 0);
+  for (int i : fine) in_fine[i] = 1;
+  std::vector<int> rest;
+  for (int i = 0; i < n; ++i)
+    if (!in_fine[i]) rest.push_back(i);
+
+  Stopwatch sw;
+  std::string why;
+  const std::vector<std::vector<int>> regions =
+      coarseRegions(p_W, row0_estimate, rest, config.region_m, v_max_mps, atsp, &why);
+  if (!rest.empty() && regions.empty()) {
+    out.message = why;
+    return out;
+  }
+  out.coarse_ms = sw.elapsedMs();
+  out.regions = static_cast<int>(regions.size());
+
+  Eigen::MatrixXd m = fine_matrix(fine);
+  sw.restart();
+  AtspMode mode = AtspMode::kOpenPathFromFirst;
+  if (!regions.empty()) {
+    // A closed tour whose return edge is the way on to the first region: the fine path ends
+    // where the coarse tour continues.
+    mode = AtspMode::kClosedTour;
+    for (size_t k = 0; k < fine.size(); ++k) {
+      double d = std::numeric_limits<double>::infinity();
+      for (int j : regions.front()) d = std::min(d, (p_W[fine[k]] - p_W[j]).norm());
+      m(k + 1, 0) = d / v_max_mps;
+    }
+  }
+  const AtspResult res = solveAtsp(m, mode, atsp);
+  out.fine_ms = sw.elapsedMs();
+  if (!res.ok) {
+    out.message = "fine ATSP failed: " + res.message;
+    return out;
+  }
+  for (size_t k = 1; k < res.tour.size(); ++k) out.order.push_back(fine[res.tour[k] - 1]);
+  out.fine = static_cast<int>(out.order.size());
+  // Each region's members nearest-neighbour first, from where the tour is.
+  sw.restart();
+  Vec3 at = out.order.empty() ? Vec3::Zero() : p_W[out.order.back()];
+  for (std::vector<int> members : regions) {
+    while (!members.empty()) {
+      size_t best = 0;
+      for (size_t k = 1; k < members.size(); ++k)
+        if ((p_W[members[k]] - at).squaredNorm() < (p_W[members[best]] - at).squaredNorm()) best = k;
+      out.order.push_back(members[best]);
+      at = p_W[members[best]];
+      members.erase(members.begin() + static_cast<long>(best));
+    }
+  }
+  out.coarse_ms += sw.elapsedMs();
+  out.ok = true;
+  return out;
+}
+
+}  // namespace faep::tour
