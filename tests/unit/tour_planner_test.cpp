@@ -38,6 +38,18 @@ class TourPlannerTest : public ::testing::Test {
     finder_ = std::make_unique<FrontierFinder>(FrontierConfig{}, faep::sensing::FovModel{});
     finder_->update(*map_, map_->explorationBox());
   }
+  // A wall at x = 2.3 m from y = 0 to 6 m (a gap above), the finder updated.
+  void addWall() {
+    const Vec3i n = map_->sizeVoxels();
+    for (int x = 0; x < n.x(); ++x)
+      for (int y = 0; y < n.y(); ++y)
+        for (int z = 0; z < n.z(); ++z) {
+          const Vec3i idx(x, y, z);
+          const Vec3 p = map_->indexToWorld(idx);
+          if (map_->isInBox(idx) && p.x() > 2.2 && p.x() < 2.4 && p.y() < 6.0) map_->setOccupancy(idx, Occupancy::kOccupied);
+        }
+    finder_->update(*map_, map_->explorationBox());
+  }
   std::unique_ptr<OccupancyMap> map_;
   std::unique_ptr<FrontierFinder> finder_;
 };
@@ -138,15 +150,7 @@ TEST_F(TourPlannerTest, PlanPicksAReachableViewpoint) {
 // The pair and first-row searches run on tour.search_threads threads: the matrix must not depend
 // on how many. A wall with a gap makes some of them real A* searches.
 TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
-  const Vec3i n = map_->sizeVoxels();
-  for (int x = 0; x < n.x(); ++x)
-    for (int y = 0; y < n.y(); ++y)
-      for (int z = 0; z < n.z(); ++z) {
-        const Vec3i idx(x, y, z);
-        const Vec3 p = map_->indexToWorld(idx);
-        if (map_->isInBox(idx) && p.x() > 2.2 && p.x() < 2.4 && p.y() < 6.0) map_->setOccupancy(idx, Occupancy::kOccupied);
-      }
-  finder_->update(*map_, map_->explorationBox());
+  addWall();
   ASSERT_GE(finder_->frontiers().size(), 2u);
   std::vector<const faep::frontier::Frontier*> clusters;
   for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
@@ -179,15 +183,7 @@ TEST_F(TourPlannerTest, MatrixDoesNotDependOnTheSearchThreads) {
 // The first row's straight-line estimate (the hierarchical tour's ranking) never exceeds the entry
 // with the path searches; behind a wall it is strictly below for a viewpoint reached around it.
 TEST_F(TourPlannerTest, FirstRowEstimateNeverExceedsTheEntry) {
-  const Vec3i n = map_->sizeVoxels();
-  for (int x = 0; x < n.x(); ++x)
-    for (int y = 0; y < n.y(); ++y)
-      for (int z = 0; z < n.z(); ++z) {
-        const Vec3i idx(x, y, z);
-        const Vec3 p = map_->indexToWorld(idx);
-        if (map_->isInBox(idx) && p.x() > 2.2 && p.x() < 2.4 && p.y() < 6.0) map_->setOccupancy(idx, Occupancy::kOccupied);
-      }
-  finder_->update(*map_, map_->explorationBox());
+  addWall();
   const TourState state{Vec3(1.5, 2, 1), Vec3(0.5, 0, 0), 0.0};
   for (bool faep_terms : {false, true}) {
     TourPlanner tour(TourConfig{}, 2.0, 1.0, faep_terms);
