@@ -96,7 +96,7 @@ TEST(HierarchicalTour, WithEveryClusterFineItIsTheFullAtsp) {
 
 // Above the fine size, on uniform random instances (120 clusters in 100 x 100 m, the city's count
 // after 120 s): each cluster once, the fine part first, and the open path's cost (on the full
-// straight-line matrix) at most 1.2 x the full ATSP's (1.08 at worst on these five).
+// straight-line matrix) at most 1.2 x the full ATSP's (1.14 at worst on these five).
 TEST(HierarchicalTour, CostWithinAFactorOfTheFullAtsp) {
   HierarchyConfig h;  // defaults: 24 fine clusters, 10 m regions
   double worst = 0.0;

@@ -94,18 +94,8 @@ HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::
 
   Eigen::MatrixXd m = fine_matrix(fine);
   sw.restart();
-  AtspMode mode = AtspMode::kOpenPathFromFirst;
-  if (!regions.empty()) {
-    // A closed tour whose return edge is the way on to the first region: the fine path ends
-    // where the coarse tour continues.
-    mode = AtspMode::kClosedTour;
-    for (size_t k = 0; k < fine.size(); ++k) {
-      double d = std::numeric_limits<double>::infinity();
-      for (int j : regions.front()) d = std::min(d, (p_W[fine[k]] - p_W[j]).norm());
-      m(k + 1, 0) = d / v_max_mps;
-    }
-  }
-  const AtspResult res = solveAtsp(m, mode, atsp);
+  // The fine part: FUEL's open path over the fine clusters, as below the threshold.
+  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, atsp);
   out.fine_ms = sw.elapsedMs();
   if (!res.ok) {
     out.message = "fine ATSP failed: " + res.message;

@@ -1,6 +1,6 @@
 // The tour above a cluster count (the hierarchical idea of TARE's and FALCON's planners): an exact-cost
 // ATSP over the clusters nearest by the first row's estimate, a coarse ATSP over xy grid regions
-// of the others, joined where the fine path ends next to the coarse tour's first region.
+// of the others, appended region by region after the fine part's open path.
 #pragma once
 
 #include <Eigen/Core>
@@ -50,8 +50,8 @@ std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const 
 
 // The whole tour. p_W: each cluster's tour viewpoint; row0_estimate: a cheap first-row cost per
 // cluster; fine_matrix(fine) returns FUEL Eq. (5)-(6)'s (|fine|+1)^2 matrix over those clusters
-// (node 0 the vehicle, column 0 zero). Column 0 is replaced by the straight-line time from each
-// fine cluster to the first region's nearest member, so the fine path ends towards the rest.
+// (node 0 the vehicle, column 0 zero): the fine part is its open path (FUEL's, ending anywhere);
+// the coarse regions follow, each chained nearest first from where the tour is.
 HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
                                        double v_max_mps, const HierarchyConfig& config, const AtspConfig& atsp,
                                        const std::function<Eigen::MatrixXd(const std::vector<int>&)>& fine_matrix);
