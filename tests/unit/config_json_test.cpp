@@ -52,3 +52,20 @@ TEST(ConfigJson, RangeErrorsComeFromIsValid) {
   EXPECT_FALSE(config.IsValid(&why));
   EXPECT_NE(why.find("limits.max_vel_mps = -1"), std::string::npos) << why;
 }
+
+// tour.hierarchy (the hierarchical tour above a cluster count): parsed, range-checked by name.
+TEST(ConfigJson, TourHierarchySectionParsesAndIsChecked) {
+  faep::service::RunConfig config;
+  std::string why;
+  ASSERT_TRUE(applyConfigJson(
+      json::parse(R"({"tour": {"hierarchy": {"min_clusters": 0, "fine_clusters": 30, "region_m": 15}}})"),
+      &config, &why))
+      << why;
+  EXPECT_EQ(config.planner.tour.hierarchy.min_clusters, 0);
+  EXPECT_EQ(config.planner.tour.hierarchy.fine_clusters, 30);
+  EXPECT_DOUBLE_EQ(config.planner.tour.hierarchy.region_m, 15.0);
+  EXPECT_TRUE(config.IsValid(&why)) << why;
+  ASSERT_TRUE(applyConfigJson(json::parse(R"({"tour": {"hierarchy": {"fine_clusters": 1}}})"), &config, &why));
+  EXPECT_FALSE(config.IsValid(&why));
+  EXPECT_NE(why.find("tour.hierarchy.fine_clusters = 1 must be in [2, 200]"), std::string::npos) << why;
+}
