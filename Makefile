@@ -49,10 +49,16 @@ configure-asan: deps
 	  -DFAEP_BUILD_BENCH=OFF -DFAEP_FUZZ=ON > $(ASAN_DIR).configure.log 2>&1 || (cat $(ASAN_DIR).configure.log; exit 1)
 
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (not part of `make test`).
+# Reports go to files in ASAN_LOGS, so that one in a child process whose exit status a test does not
+# check still fails the target.
+ASAN_LOGS = $(abspath $(ASAN_DIR))/sanitizer-logs
 test-asan: configure-asan
 	@cmake --build $(ASAN_DIR) -j $(JOBS)
-	@cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1 \
-	  ctest --output-on-failure -j $(JOBS)
+	@rm -rf $(ASAN_LOGS) && mkdir -p $(ASAN_LOGS)
+	@cd $(ASAN_DIR) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1:log_path=$(ASAN_LOGS)/asan \
+	  UBSAN_OPTIONS=print_stacktrace=1:log_path=$(ASAN_LOGS)/ubsan ctest --output-on-failure -j $(JOBS); rc=$$?; \
+	  if [ -n "$$(ls -A $(ASAN_LOGS))" ]; then cat $(ASAN_LOGS)/*; echo "test-asan: sanitizer reports in $(ASAN_LOGS)"; exit 1; fi; \
+	  exit $$rc
 
 configure-tsan: deps
 	@cmake -S . -B $(TSAN_DIR) -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
