@@ -22,6 +22,14 @@ BoxWorld wallWorld() {
   return BoxWorld(BoxWorld::box(Vec3(-5, -5, 0), Vec3(5, 5, 3)), {BoxWorld::box(Vec3(2.9, -2, -1), Vec3(3.1, 2, 4))});
 }
 
+// The deterministic setting (max_evaluations alone ends each round, as under `--compute-time zero`):
+// the results below must not depend on how fast or loaded the host is (a sanitizer build is slower).
+BsplineOptimizerConfig deterministic() {
+  BsplineOptimizerConfig c;
+  c.wall_clock_limit = false;
+  return c;
+}
+
 // Straight motion at 1 m/s along +y from (x, -3, 1) to (x, 3, 1): 6 s, points every 0.3 s.
 UniformBspline straightAlongY(double x) {
   std::vector<Vec3> pts;
@@ -65,7 +73,7 @@ TEST(Optimizer, PushesAPathAwayFromANearbyWall) {
   BoundaryState start;
   start.p_W = Vec3(2.6, -3, 1);
   start.v_W = Vec3(0, 1, 0);
-  const BsplineOptimizer opt(BsplineOptimizerConfig{});
+  const BsplineOptimizer opt(deterministic());
   const OptimizerResult r = opt.optimize(env, init, start, Vec3(2.6, 3, 1), Vec3(0, 1, 0));
   ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
   EXPECT_LT(r.cost_final, r.cost_initial);
@@ -88,7 +96,7 @@ TEST(Optimizer, PushesAPathAwayFromANearbyWall) {
 
 TEST(Optimizer, HardEndKeepsTheEndState) {
   const BoxWorld env = wallWorld();
-  BsplineOptimizerConfig cfg;
+  BsplineOptimizerConfig cfg = deterministic();
   cfg.hard_end = true;
   BoundaryState start;
   start.p_W = Vec3(2.6, -3, 1);
@@ -107,7 +115,7 @@ TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
   start.p_W = Vec3(0, -3, 1);
   start.v_W = Vec3(0, 1, 0);
   const Vec3 goal(0, 3, 1);
-  BsplineOptimizerConfig soft;
+  BsplineOptimizerConfig soft = deterministic();
   soft.end_at_rest = false;
   soft.min_time = false;
   const OptimizerResult r0 = BsplineOptimizer(soft).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
@@ -115,7 +123,7 @@ TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
   const double v_soft = r0.spline.derivative().evaluate(r0.spline.durationS()).norm();
   EXPECT_GT(v_soft, 0.01) << "the soft end term is expected to leave some end velocity";
 
-  BsplineOptimizerConfig rest;
+  BsplineOptimizerConfig rest = deterministic();
   rest.end_at_rest = true;
   rest.min_time = false;  // the time term trades end accuracy for time (see MinimumTime below)
   const OptimizerResult r = BsplineOptimizer(rest).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
@@ -131,7 +139,7 @@ TEST(Optimizer, EndAtRestEndsWithZeroVelocityAndAcceleration) {
 TEST(Optimizer, GradientMatchesFiniteDifferences) {
   // Soft start and end so that every term is active; a path near the wall and too fast (4 m/s).
   const BoxWorld env = wallWorld();
-  BsplineOptimizerConfig cfg;
+  BsplineOptimizerConfig cfg = deterministic();
   cfg.hard_start = false;
   const BsplineOptimizer opt(cfg);
   Eigen::MatrixXd q = straightAlongY(2.5).controlPoints();
@@ -183,7 +191,7 @@ TEST(Optimizer, SlowsDownToTheLimitsAndTheTimeLowerBound) {
   BoundaryState start;
   start.p_W = pts.front();
   start.v_W = Vec3(0, 1, 0);  // the vehicle actually moves at 1 m/s
-  const BsplineOptimizer opt(BsplineOptimizerConfig{});
+  const BsplineOptimizer opt(deterministic());
   const OptimizerResult r = opt.optimize(env, fast, start, pts.back(), Vec3::Zero());
   ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
   EXPECT_GT(r.time_scale, 1.0);
@@ -200,7 +208,7 @@ TEST(Optimizer, FailuresAreStatusesNotExceptions) {
   BoundaryState start;
   start.p_W = Vec3(0, -3, 1);
   start.v_W = Vec3(0, 1, 0);
-  const BsplineOptimizer opt(BsplineOptimizerConfig{});
+  const BsplineOptimizer opt(deterministic());
   OptimizerResult r;
   EXPECT_NO_THROW(r = opt.optimize(ThrowingEnv(), init, start, Vec3(0, 3, 1), Vec3::Zero()));
   EXPECT_EQ(r.status, OptimizerStatus::kOptimizerError);
@@ -224,7 +232,7 @@ TEST(Optimizer, StartInsideAnObstacleIsACollision) {
   const UniformBspline init = UniformBspline::fromPoints(pts, Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.5);
   BoundaryState start;
   start.p_W = Vec3(3.0, 0, 1);
-  const OptimizerResult r = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, init, start, pts.back(), Vec3::Zero());
+  const OptimizerResult r = BsplineOptimizer(deterministic()).optimize(env, init, start, pts.back(), Vec3::Zero());
   EXPECT_EQ(r.status, OptimizerStatus::kCollision) << r.message;
   EXPECT_NE(r.message.find("collision at t = 0"), std::string::npos) << r.message;
 }
@@ -244,7 +252,7 @@ TEST(Optimizer, PipelineKinodynamicPathToOptimisedTrajectory) {
   const UniformBspline init = UniformBspline::fromPoints(pts, s0.v_W, s1.v_W, s0.a_W, s1.a_W, dt);
   BoundaryState start;
   start.p_W = start_p;
-  const OptimizerResult r = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, init, start, goal, Vec3::Zero());
+  const OptimizerResult r = BsplineOptimizer(deterministic()).optimize(env, init, start, goal, Vec3::Zero());
   ASSERT_EQ(r.status, OptimizerStatus::kSuccess) << r.message;
   EXPECT_LT(r.end_error_m, 0.3);
   const faep::heading::YawPlan yaw = faep::heading::planYaw(0.0, M_PI / 2, r.spline.durationS(), faep::heading::HeadingConfig{});
@@ -272,7 +280,7 @@ TEST(Optimizer, MinimumTimeTermsByHandAndByFiniteDifferences) {
   const UniformBspline init = straightAlongY(2.6);  // 23 control points, dt 0.3
   const Eigen::MatrixXd q = init.controlPoints();
   ASSERT_EQ(q.cols(), 23);
-  BsplineOptimizerConfig with, without;
+  BsplineOptimizerConfig with = deterministic(), without = deterministic();
   with.hard_start = without.hard_start = false;
   without.min_time = false;
   const BsplineOptimizer a(with), b(without);
@@ -304,10 +312,10 @@ TEST(Optimizer, MinimumTimeIsFasterWithinTheLimits) {
   start.p_W = Vec3(0, -3, 1);
   start.v_W = Vec3(0, 1, 0);
   const Vec3 goal(0, 3, 1);
-  BsplineOptimizerConfig fixed;
+  BsplineOptimizerConfig fixed = deterministic();
   fixed.min_time = false;
   const OptimizerResult slow = BsplineOptimizer(fixed).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
-  const OptimizerResult fast = BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
+  const OptimizerResult fast = BsplineOptimizer(deterministic()).optimize(env, straightAlongY(0), start, goal, Vec3::Zero());
   ASSERT_TRUE(slow.ok()) << slow.message;
   ASSERT_TRUE(fast.ok()) << fast.message;
   EXPECT_NEAR(slow.spline.durationS(), 6.0, 1e-9);
@@ -317,7 +325,7 @@ TEST(Optimizer, MinimumTimeIsFasterWithinTheLimits) {
   EXPECT_LE(fast.max_acc_mps2, 2.0 * 1.001);
   EXPECT_LT((fast.spline.derivative().evaluate(0) - start.v_W).norm(), 1e-9);  // the start velocity is kept
   const OptimizerResult bounded =
-      BsplineOptimizer(BsplineOptimizerConfig{}).optimize(env, straightAlongY(0), start, goal, Vec3::Zero(), 5.0);
+      BsplineOptimizer(deterministic()).optimize(env, straightAlongY(0), start, goal, Vec3::Zero(), 5.0);
   ASSERT_TRUE(bounded.ok()) << bounded.message;
   EXPECT_GE(bounded.spline.durationS(), 5.0 - 1e-9);
 }
