@@ -3,6 +3,13 @@ cmake_minimum_required(VERSION 3.22)
 project(faep VERSION 0.1.0 LANGUAGES CXX)
 
 include(CTest)  # defines BUILD_TESTING
+# Every test's TIMEOUT is its seconds times FAEP_TEST_TIMEOUT_SCALE: a sanitizer build runs several
+# times slower on the same host (`make test-asan` configures 4).
+set(FAEP_TEST_TIMEOUT_SCALE 1 CACHE STRING "Multiplier of the tests' TIMEOUT properties")
+function(faep_test_timeout out_var seconds)
+  math(EXPR scaled "${seconds} * ${FAEP_TEST_TIMEOUT_SCALE}")
+  set(${out_var} ${scaled} PARENT_SCOPE)
+endfunction()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

@@ -46,7 +46,7 @@ bench: build
 configure-asan: deps
 	@cmake -S . -B $(ASAN_DIR) -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_COMPILER=clang++ \
 	  -DCMAKE_CXX_FLAGS="$(SANITIZE_FLAGS)" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-	  -DFAEP_BUILD_BENCH=OFF -DFAEP_FUZZ=ON > $(ASAN_DIR).configure.log 2>&1 || (cat $(ASAN_DIR).configure.log; exit 1)
+	  -DFAEP_BUILD_BENCH=OFF -DFAEP_FUZZ=ON -DFAEP_TEST_TIMEOUT_SCALE=4 > $(ASAN_DIR).configure.log 2>&1 || (cat $(ASAN_DIR).configure.log; exit 1)
 
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (not part of `make test`).
 # Reports go to files in ASAN_LOGS, so that one in a child process whose exit status a test does not

@@ -3,9 +3,10 @@
 # The ROS tests (clients/ros/tests) are always registered; without the ROS build they exit 77
 # (skipped) saying what to install. They start roscore and servers on loopback only.
 if(BUILD_TESTING)
+  faep_test_timeout(FAEP_TIMEOUT_1800 1800)
   foreach(t ros_loop ros_bag ros_topics ros_bad_input ros_markers ros_setpoints)
     add_test(NAME ${t} COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${t}.py)
-    set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1800
+    set_tests_properties(${t} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT ${FAEP_TIMEOUT_1800}
       ENVIRONMENT "FAEP_BIN_DIR=${CMAKE_BINARY_DIR}/bin;PYTHONUNBUFFERED=1")
   endforeach()
   # ros_bag runs alone: rosbag record and play beside the city scene tests starve on 2 cores.
