@@ -137,18 +137,19 @@ ObservableSet observableSet(const Scene& scene, double clearance_m) {
   cell[wlin(start.x(), start.y(), start.z())] |= kReached;
   while (!layer.empty()) {
     next.clear();
-    for (const Vec3i& c : layer)
+    for (const Vec3i& c : layer) {
+      const uint8_t here = cell[wlin(c.x(), c.y(), c.z())] & kDistMask;
       for (const auto& d : kNbr) {
         const Vec3i nb = c + Vec3i(d[0], d[1], d[2]);
         if (!inBox(nb)) continue;
         uint8_t& m = cell[wlin(nb.x(), nb.y(), nb.z())];
         if ((m & kReached) || occupiedW(nb)) continue;
-        const uint8_t here = cell[wlin(c.x(), c.y(), c.z())] & kDistMask;
         const bool escape = here < need && (m & kDistMask) > here;
         if (!clear(wlin(nb.x(), nb.y(), nb.z())) && !escape) continue;
         m |= kReached;
         next.push_back(nb);
       }
+    }
     layer.swap(next);
   }
 

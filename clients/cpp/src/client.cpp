@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <string_view>
 #include <thread>
 
 #include <boost/asio.hpp>
@@ -227,12 +228,15 @@ bool Client::poll(std::string* why) {
     if (why) *why = "read failed: " + ec.message();
     return false;
   }
-  // Complete messages only (a line and, when it announces one, its whole attachment).
+  // Complete messages only (a line and, when it announces one, its whole attachment). Only a line
+  // that names an attachment is parsed here for its size (trajectories are long lines).
   for (size_t nl; (nl = impl_->buf.find('\n')) != std::string::npos;) {
-    json head = json::parse(impl_->buf.begin(), impl_->buf.begin() + nl, nullptr, false);
-    const size_t att = head.is_object() && head.contains("attachment_bytes") && head["attachment_bytes"].is_number_unsigned()
-                           ? head["attachment_bytes"].get<size_t>() : 0;
-    if (impl_->buf.size() < nl + 1 + att) break;
+    if (std::string_view(impl_->buf).substr(0, nl).find("\"attachment_bytes\"") != std::string_view::npos) {
+      const json head = json::parse(impl_->buf.begin(), impl_->buf.begin() + nl, nullptr, false);
+      const size_t att = head.is_object() && head.contains("attachment_bytes") && head["attachment_bytes"].is_number_unsigned()
+                             ? head["attachment_bytes"].get<size_t>() : 0;
+      if (impl_->buf.size() < nl + 1 + att) break;
+    }
     Message m;
     if (!readMessage(&m, why)) return false;  // consumes exactly that message from the buffer
     pending_.push_back(std::move(m));
