@@ -2,7 +2,9 @@
 // full-knowledge map, one viewpoint after the other.
 #include <atomic>
 #include <cmath>
+#include <limits>
 
+#include "faep/motion/astar.h"
 #include "faep/motion/environment.h"
 #include "faep/planner/motion_pipeline.h"
 #include "faep/planner/tour_exploration_planner.h"
@@ -47,6 +49,17 @@ class OraclePlanner final : public planner::ExplorationPlanner {
       result.message = "oracle tour flown";
       return result;
     }
+    if (current == nullptr && !motion::isTraversable(*tour_->truth_map, tour_->truth_map->worldToIndex(state.p_W))) {
+      // The start lies within the inflation of an obstacle the planners' sensed map has not seen
+      // yet, so every trajectory from it "collides": fly straight out first (the planners' A*
+      // escapes the same way).
+      if (auto escape = escapeTrajectory(state)) {
+        result.trajectory = escape;
+        result.status = planner::PlanStatus::kOk;
+        ends_at_viewpoint_ = false;
+        return result;
+      }
+    }
     const OracleViewpoint& vp = tour_->viewpoints[next_];
     planner::MotionRequest req = planner::startRequest(
         state, current, planner::adaptiveStartOffset(last_planning_time_s_, config_.replan.rho, config_.replan.t_min_s));
@@ -75,6 +88,33 @@ class OraclePlanner final : public planner::ExplorationPlanner {
   const frontier::FrontierFinder& frontiers() const override { return finder_; }
 
  private:
+  // A rest-to-rest straight from the state to the nearest traversable voxel within 1 m, holding
+  // yaw, within the acceleration limit; null when there is none.
+  std::shared_ptr<planner::PiecewiseTrajectory> escapeTrajectory(const planner::VehicleState& state) const {
+    const map::OccupancyMap& truth = *tour_->truth_map;
+    const int r = static_cast<int>(std::ceil(1.0 / truth.resolution()));
+    const Vec3i c = truth.worldToIndex(state.p_W);
+    double best = std::numeric_limits<double>::infinity();
+    Vec3 exit = state.p_W;
+    for (int dx = -r; dx <= r; ++dx)
+      for (int dy = -r; dy <= r; ++dy)
+        for (int dz = -r; dz <= r; ++dz) {
+          const Vec3i idx = c + Vec3i(dx, dy, dz);
+          const Vec3 p = truth.indexToWorld(idx);
+          const double d = (p - state.p_W).norm();
+          if (d < best && motion::isTraversable(truth, idx)) {
+            best = d;
+            exit = p;
+          }
+        }
+    if (!std::isfinite(best)) return nullptr;
+    // addSmoothStraight's peak acceleration is 8 d / T^2: at most half the limit.
+    const double duration = std::max(1.0, std::sqrt(16.0 * best / config_.limits.max_acc_mps2));
+    auto t = std::make_shared<planner::PiecewiseTrajectory>(state.t_s);
+    t->addSmoothStraight(state.p_W, exit, state.yaw_rad, 0.0, duration);
+    return t;
+  }
+
   // Marks the next viewpoint visited when the trajectory being flown goes to it, less than the
   // end threshold (1 s) of it remains and the vehicle is within reach_m and reach_yaw_rad (within
   // end_reach_m once it has ended); true when that happened.

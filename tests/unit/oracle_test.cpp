@@ -6,6 +6,7 @@
 
 #include <cmath>
 
+#include "faep/motion/astar.h"
 #include "faep/sim/time_split.h"
 #include "faep/tour/cost_terms.h"
 
@@ -98,6 +99,31 @@ TEST(Oracle, FlownTourReachesTheCoverage) {
   const TimeSplit split = splitTime(r);
   EXPECT_NEAR(split.totalS(), r.flown.back().t_s - r.flown.front().t_s, 1e-6);
   EXPECT_GT(split.new_space_s, 0.0);
+}
+
+// A start within the inflation of a wall (complex_office's start is one): every trajectory from it
+// collides on the full-knowledge map, so the oracle first flies out, then its tour.
+TEST(Oracle, StartWithinTheInflationFliesOutFirst) {
+  Scene scene = room();
+  scene.start_position_W = Vec3(0.18, 2, 1);
+  RunConfig config;
+  OracleConfig oc;
+  oc.target_coverage = 0.9;
+  auto tour = std::make_shared<OracleTour>();
+  std::string why;
+  ASSERT_TRUE(planOracleTour(scene, config, oc, tour.get(), &why)) << why;
+  ASSERT_FALSE(faep::motion::isTraversable(*tour->truth_map, tour->truth_map->worldToIndex(scene.start_position_W)));
+  const ScopedOraclePlanner planner(tour, oc);
+  RunOptions options;
+  options.planner = planner.name();
+  options.compute_time = ComputeTimeMode::kZero;
+  options.time_limit_s = 200;
+  Explorer explorer(scene, config, options);
+  ASSERT_TRUE(explorer.init(&why)) << why;
+  const RunReport r = explorer.run();
+  EXPECT_EQ(r.termination, "no_frontier") << r.termination_detail;
+  EXPECT_EQ(r.collisions, 0);
+  EXPECT_GE(r.coverage_ratio, 0.85);
 }
 
 TEST(Oracle, BadConfigurationNamesTheField) {
