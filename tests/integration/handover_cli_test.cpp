@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <ostream>
 #include <string>
 
 namespace fs = std::filesystem;
@@ -31,6 +32,10 @@ struct Case {
   const char* planner;
   const char* compute_time;
 };
+
+// Printed by value, not as the bytes of two pointers, so that the test names ctest lists are the
+// same in every build.
+void PrintTo(const Case& c, std::ostream* os) { *os << c.planner << ", compute time " << c.compute_time; }
 
 class HandoverCli : public ::testing::TestWithParam<Case> {};
 
