@@ -35,7 +35,7 @@ bool Explorer::init(std::string* why) {
   const ObservableSet set = observableSet(scene_, config_.sim.vehicle_radius_m + config_.map.inflation_m);
   observable_count_ = set.count;
   unreachable_volume_m3_ = set.unreachable_volume_m3;
-  observable_bits_.assign((map().voxelCount() + 63) / 64, 0);
+  std::vector<uint64_t> observable_bits((map().voxelCount() + 63) / 64, 0);
   const Vec3i& n = set.size;
   for (size_t w = 0; w < set.bits.size(); ++w)
     for (uint64_t word = set.bits[w]; word; word &= word - 1) {
@@ -45,19 +45,16 @@ bool Explorer::init(std::string* why) {
       const Vec3i idx = map().worldToIndex(scene_.truth.indexToWorld(gi));
       if (!map().isInMap(idx)) continue;
       const size_t lin = map().linearIndex(idx);
-      observable_bits_[lin >> 6] |= uint64_t{1} << (lin & 63);
+      observable_bits[lin >> 6] |= uint64_t{1} << (lin & 63);
     }
+  // The map counts the known observable voxels as they change (coverage without a scan).
+  session_->setCountedVoxels(std::move(observable_bits));
   return true;
 }
 
 double Explorer::coverageRatio() const {
   if (observable_count_ == 0) return 0.0;
-  size_t known = 0;
-  const map::OccupancyMap& m = map();
-  for (size_t w = 0; w < observable_bits_.size(); ++w)
-    for (uint64_t word = observable_bits_[w]; word; word &= word - 1)
-      known += m.isKnownLinear((w << 6) + static_cast<size_t>(__builtin_ctzll(word))) ? 1 : 0;
-  return static_cast<double>(known) / observable_count_;
+  return static_cast<double>(map().knownCountedVoxels()) / observable_count_;
 }
 
 RunReport Explorer::run(const ProgressCallback& on_progress) {

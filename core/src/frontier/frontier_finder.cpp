@@ -210,6 +210,9 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
         const Vec3i seed(x, y, z);
         if (!map.isInMap(seed)) continue;
         ++result.cells_scanned;
+        // What grow() tests first, by linear index: a voxel in a cluster or not known free seeds none.
+        const size_t lin = map.linearIndex(seed);
+        if (flag_[lin] != 0 || !map.isFreeLinear(lin)) continue;
         grow(seed);
       }
     }
@@ -263,6 +266,7 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   for (Frontier& f : new_clusters) {
     f.uid = next_uid_++;
     f.viewpoints = chooseViewpoints(map, f);
+    f.sampled_at = map.classChanges();
     if (f.viewpoints.empty()) {
       dormant_.push_back(std::move(f));
     } else {
@@ -275,17 +279,28 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   // space around it gets mapped, and would never come back. Where the update reached its
   // candidates' ring (and the lines of sight from there), sample again. Clusters set aside by
   // deactivate() (the dormant ones that have viewpoints) stay.
+  // Sampling reads the map only inside the ring (candidates, their clearance, lines of sight to the
+  // cells) plus the unknown region next to the cells, which only shrinks; so a cluster none of whose
+  // ring voxels changed class (or inflation: the ring grown by the inflation radius) since it was
+  // last sampled would get none again and is skipped.
   const double reach = config_.candidate_rmax_m + config_.min_candidate_clearance_m;
+  const double change_margin = (map.inflationRadiusVoxels() + 2) * map.resolution();
   std::vector<Frontier> still_dormant;
   still_dormant.reserve(dormant_.size());
   for (Frontier& f : dormant_) {
     Box3 ring = f.box_W;
     ring.min_m.array() -= reach;
     ring.max_m.array() += reach;
-    if (f.uid >= first_new_uid || !f.viewpoints.empty() || !overlaps(ring, updated_box_W)) {
+    Box3 near = ring;
+    near.min_m.array() -= change_margin;
+    near.max_m.array() += change_margin;
+    if (f.uid >= first_new_uid || !f.viewpoints.empty() || !overlaps(ring, updated_box_W) ||
+        !map.changedSince(near, f.sampled_at)) {
       still_dormant.push_back(std::move(f));
       continue;
     }
+    f.sampled_at = map.classChanges();
+    ++result.dormant_sampled;
     std::vector<Viewpoint> vps = chooseViewpoints(map, f);
     if (vps.empty()) {
       still_dormant.push_back(std::move(f));

@@ -117,6 +117,8 @@ OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
   log_odds_.reset(n, page_bits, kUnknownLogOdds);
   inflation_count_.reset(n, page_bits, 0);
   frame_marks_.reset(n, page_bits, 0);
+  for (int k = 0; k < 3; ++k) change_cells_[k] = (size_[k] + (1 << kChangeCellBits) - 1) >> kChangeCellBits;
+  change_stamp_.assign(static_cast<size_t>(change_cells_.prod()), 0);
 
   hit_fx_ = static_cast<int>(std::lround(logit(config_.p_hit) * kLogOddsScale));
   miss_fx_ = static_cast<int>(std::lround(logit(config_.p_miss) * kLogOddsScale));
@@ -205,10 +207,16 @@ void OccupancyMap::setLogOddsFixed(size_t linear, const Vec3i& idx, int16_t valu
   if (was_known != now_known) {
     known_total_ += now_known ? 1 : -1;
     if (isInBox(idx)) known_in_box_ += now_known ? 1 : -1;
+    if (!counted_.empty() && ((counted_[linear >> 6] >> (linear & 63)) & 1)) counted_known_ += now_known ? 1 : -1;
   }
   // kUnknownLogOdds is below any threshold, so unknown never counts as occupied.
   const bool was_occ = old >= occ_fx_;
   const bool now_occ = value >= occ_fx_;
+  if (was_known != now_known || was_occ != now_occ) {
+    const int b = kChangeCellBits;
+    change_stamp_[(static_cast<size_t>(idx.x() >> b) * change_cells_.y() + (idx.y() >> b)) * change_cells_.z() +
+                  (idx.z() >> b)] = ++class_changes_;
+  }
   if (was_occ != now_occ) addInflation(idx, now_occ ? 1 : -1);
 }
 
@@ -223,6 +231,33 @@ void OccupancyMap::addInflation(const Vec3i& idx, int delta) {
   }
 }
 
+void OccupancyMap::setCountedVoxels(std::vector<uint64_t> bits) {
+  counted_ = std::move(bits);
+  counted_.resize(counted_.empty() ? 0 : (voxel_count_ + 63) / 64);
+  counted_known_ = 0;
+  for (size_t w = 0; w < counted_.size(); ++w)
+    for (uint64_t word = counted_[w]; word; word &= word - 1)
+      counted_known_ += isKnownLinear((w << 6) + static_cast<size_t>(__builtin_ctzll(word))) ? 1 : 0;
+}
+
+bool OccupancyMap::changedSince(const Box3& box_W, uint64_t count) const {
+  if (box_W.empty() || count >= class_changes_) return false;
+  Vec3i lo = worldToIndex(box_W.min_m), hi = worldToIndex(box_W.max_m);
+  for (int k = 0; k < 3; ++k) {
+    lo[k] = std::max(lo[k], 0) >> kChangeCellBits;
+    hi[k] = std::min(hi[k], size_[k] - 1);
+    if (hi[k] < 0 || lo[k] > (hi[k] >> kChangeCellBits)) return false;
+    hi[k] >>= kChangeCellBits;
+  }
+  for (int x = lo.x(); x <= hi.x(); ++x)
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      const uint64_t* row = &change_stamp_[(static_cast<size_t>(x) * change_cells_.y() + y) * change_cells_.z()];
+      for (int z = lo.z(); z <= hi.z(); ++z)
+        if (row[z] > count) return true;
+    }
+  return false;
+}
+
 double OccupancyMap::exploredVolumeM3() const {
   const double r = config_.resolution_m;
   return static_cast<double>(known_in_box_) * r * r * r;
@@ -234,7 +269,8 @@ double OccupancyMap::bytesPerVoxel() const {
 }
 
 size_t OccupancyMap::mapBytes() const {
-  return log_odds_.bytes() + inflation_count_.bytes() + esdf_sq_.bytes() + frame_marks_.bytes();
+  return log_odds_.bytes() + inflation_count_.bytes() + esdf_sq_.bytes() + frame_marks_.bytes() +
+         change_stamp_.size() * sizeof(uint64_t);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -370,6 +406,7 @@ void OccupancyMap::applyMarks() {
     }
   }
   touched_count_ = 0;
+  frame_marks_.recycle();  // all zero again: the marks hold only the next frame's pages
 }
 
 IntegrationResult OccupancyMap::finishIntegration(IntegrationResult result) {

@@ -64,12 +64,15 @@ struct Frontier {
   Vec3 mean_W = Vec3::Zero();
   Box3 box_W = Box3::Empty();     // AABB of the cells (voxel centres)
   std::vector<Viewpoint> viewpoints;  // sorted by visible_cells, best first
+  // The map's classChanges() when its viewpoints were last sampled.
+  uint64_t sampled_at = 0;
 };
 
 struct FrontierUpdate {
   std::vector<uint64_t> removed_uids;  // removed and renewed clusters (old uids)
   std::vector<uint64_t> added_uids;    // active (with viewpoints) clusters added
   int cells_scanned = 0;
+  int dormant_sampled = 0;  // viewpoint-less dormant clusters whose viewpoints were sampled again
   double detect_ms = 0.0;      // removal, search and clustering
   double viewpoints_ms = 0.0;  // viewpoint sampling and coverage of the new and renewed clusters
 };
@@ -121,6 +124,10 @@ class FrontierFinder {
   std::vector<Viewpoint> sampleViewpoints(const map::OccupancyMap& map, const Frontier& f,
                                           std::vector<Viewpoint>* weak = nullptr) const;
 
+  // The viewpoints update() gives a cluster on this map: the sampled ones, or its weak ones when it
+  // has none and borders enough unknown space (bordersUnknownVolume); empty when neither.
+  std::vector<Viewpoint> chooseViewpoints(const map::OccupancyMap& map, const Frontier& f) const;
+
   const FrontierConfig& config() const { return config_; }
 
  private:
@@ -137,9 +144,6 @@ class FrontierFinder {
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;
   std::map<uint64_t, int> unreachable_;  // uid -> failed plans in a row
-  // The cluster's viewpoints: the sampled ones, or its weak ones when it has none and borders
-  // enough unknown space (bordersUnknownVolume); empty when neither.
-  std::vector<Viewpoint> chooseViewpoints(const map::OccupancyMap& map, const Frontier& f) const;
   // Whether the unknown voxels next to the cluster's cells (above the ignored floor band, inside the
   // box, 6-connected) make up at least weak_min_unknown_m3.
   bool bordersUnknownVolume(const map::OccupancyMap& map, const Frontier& f) const;

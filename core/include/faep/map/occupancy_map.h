@@ -250,6 +250,16 @@ class OccupancyMap {
   size_t mapBytes() const;
   // Known voxels anywhere in the map (the observed space, margin included).
   size_t knownVoxelCount() const { return known_total_; }
+  // A voxel set (bit i of the words = linear index i) whose known voxels the map counts as they
+  // change, so a caller need not scan it (the simulator's observable voxels for coverage). Replaces
+  // the previous set and counts its known voxels now.
+  void setCountedVoxels(std::vector<uint64_t> bits);
+  size_t knownCountedVoxels() const { return counted_known_; }
+  // Class changes (unknown, free, occupied) are counted and stamped by cell of 8^3 voxels:
+  // changedSince(box, n) says whether a voxel of a cell meeting the box changed class after
+  // classChanges() was n (the frontier finder skips re-sampling where nothing changed).
+  uint64_t classChanges() const { return class_changes_; }
+  bool changedSince(const Box3& box_W, uint64_t count) const;
 
   // OctoMap export (.bt, binary: free and occupied leaves at the map resolution). Voxels map one to
   // one onto OctoMap's lattice when mapBox().min_m is a multiple of the resolution; otherwise each
@@ -315,6 +325,13 @@ class OccupancyMap {
   Vec3i box_hi_ = Vec3i::Constant(-1);
   size_t known_in_box_ = 0;
   size_t known_total_ = 0;
+  std::vector<uint64_t> counted_;  // setCountedVoxels's set (empty: none)
+  size_t counted_known_ = 0;
+  // classChanges() and, per cell of 2^kChangeCellBits voxels a side, its value at the cell's last change.
+  static constexpr int kChangeCellBits = 3;
+  uint64_t class_changes_ = 0;
+  Vec3i change_cells_ = Vec3i::Zero();
+  std::vector<uint64_t> change_stamp_;
 
   // Inflation ball offsets (|o| <= inflation_radius_vox_).
   int inflation_radius_vox_ = 0;

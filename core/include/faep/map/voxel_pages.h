@@ -20,6 +20,8 @@ class VoxelPages {
     chunks_.clear();
     chunk_used_ = kChunkPages;
     allocated_pages_ = 0;
+    in_use_.clear();
+    free_.clear();
     if (page_bits <= 0) {
       bits_ = 63;
       mask_ = ~size_t{0} >> 1;
@@ -42,8 +44,19 @@ class VoxelPages {
   // A writable element (allocates its page when it reads as the fill).
   T& at(size_t i) {
     T*& p = pages_[i >> bits_];
-    if (p == fill_ptr_) p = allocatePage();
+    if (p == fill_ptr_) p = allocatePage(i >> bits_);
     return p[i & mask_];
+  }
+  // Sparse: every page goes back to a free list and reads as the fill again, so the buffer holds
+  // only the pages written since the last call (per-frame marks: the caller has reset them all).
+  void recycle() {
+    if (!sparse()) return;
+    for (size_t page : in_use_) {
+      free_.push_back(pages_[page]);
+      pages_[page] = fill_ptr_;
+    }
+    in_use_.clear();
+    allocated_pages_ = 0;
   }
   void set(size_t i, T v) { at(i) = v; }
   // Writes v unless the page is not allocated and v is the fill (it reads as v already).
@@ -51,7 +64,7 @@ class VoxelPages {
     T*& p = pages_[i >> bits_];
     if (p == fill_ptr_) {
       if (v == fill_) return;
-      p = allocatePage();
+      p = allocatePage(i >> bits_);
     }
     p[i & mask_] = v;
   }
@@ -63,22 +76,29 @@ class VoxelPages {
   // and the page table.
   size_t bytes() const {
     return (dense_.size() + fill_page_.size() + chunks_.size() * kChunkPages * (mask_ + 1)) * sizeof(T) +
-           (sparse() ? pages_.size() * sizeof(T*) : 0);
+           (sparse() ? pages_.size() * sizeof(T*) + in_use_.capacity() * sizeof(size_t) : 0);
   }
   size_t allocatedPages() const { return allocated_pages_; }
 
  private:
   static constexpr size_t kChunkPages = 16;  // pages per allocation from the system
 
-  T* allocatePage() {
+  T* allocatePage(size_t index) {
     const size_t page = mask_ + 1;
-    if (chunk_used_ == kChunkPages) {
-      chunks_.emplace_back(new T[kChunkPages * page]);
-      chunk_used_ = 0;
+    T* p = nullptr;
+    if (!free_.empty()) {
+      p = free_.back();
+      free_.pop_back();
+    } else {
+      if (chunk_used_ == kChunkPages) {
+        chunks_.emplace_back(new T[kChunkPages * page]);
+        chunk_used_ = 0;
+      }
+      p = chunks_.back().get() + chunk_used_++ * page;
     }
-    T* p = chunks_.back().get() + chunk_used_++ * page;
     for (size_t k = 0; k < page; ++k) p[k] = fill_;
     ++allocated_pages_;
+    in_use_.push_back(index);
     return p;
   }
 
@@ -92,6 +112,8 @@ class VoxelPages {
   std::vector<std::unique_ptr<T[]>> chunks_;
   size_t chunk_used_ = kChunkPages;
   size_t allocated_pages_ = 0;
+  std::vector<size_t> in_use_;  // indices of the allocated pages (sparse)
+  std::vector<T*> free_;        // recycled pages
 };
 
 }  // namespace faep::map

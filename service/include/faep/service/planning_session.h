@@ -133,6 +133,8 @@ class PlanningSession {
   bool terminated() const { return !termination_.empty(); }
   const std::string& termination() const { return termination_; }
   const map::OccupancyMap& map() const { return *map_; }
+  // map::OccupancyMap::setCountedVoxels on the session's map (the simulator's coverage count).
+  void setCountedVoxels(std::vector<uint64_t> bits) { map_->setCountedVoxels(std::move(bits)); }
   const planner::ExplorationPlanner& planner() const { return *planner_; }
   const PlanningSessionConfig& config() const { return config_; }
   const StageTimingLog& timings() const { return timings_; }

@@ -121,11 +121,10 @@ class Explorer {
   RunOptions options_;
   std::unique_ptr<service::PlanningSession> session_;
   StepCallback on_step_;
-  // Observable voxels: how many, and a bit per map voxel for those inside the map (the coverage
-  // count reads the map in order; a voxel outside the map is never known).
+  // Observable voxels: how many (the map counts the known ones inside it, setCountedVoxels; a
+  // voxel outside the map is never known).
   size_t observable_count_ = 0;
   double unreachable_volume_m3_ = 0.0;
-  std::vector<uint64_t> observable_bits_;
 };
 
 
