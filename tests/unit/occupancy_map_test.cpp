@@ -99,7 +99,8 @@ TEST(OccupancyMapLattice, MarginSnapsToVoxels) {
   EXPECT_FALSE(map.isInBox(map.worldToIndex(Vec3(8.5, 0, 1))));  // in the margin
   EXPECT_TRUE(map.isInMap(Vec3(8.5, 0, 1)));
   EXPECT_LE(map.bytesPerVoxel(), 8.0);
-  EXPECT_DOUBLE_EQ(map.bytesPerVoxel(), 7.0);
+  // 7 bytes a voxel, plus the class-change stamps: 8 bytes per cell of 8^3 voxels (23 x 40 x 6 cells).
+  EXPECT_DOUBLE_EQ(map.bytesPerVoxel(), 7.0 + 8.0 * (23 * 40 * 6) / (180.0 * 320 * 41));
 }
 
 TEST_F(OccupancyMapTest, WallAtThreeMetresOneFrame) {
