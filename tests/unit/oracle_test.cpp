@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 
 #include "faep/motion/astar.h"
 #include "faep/sim/time_split.h"
@@ -74,28 +75,41 @@ TEST(Oracle, SingleRoomSetCoverAndTour) {
   }
 }
 
-TEST(Oracle, FlownTourReachesTheCoverage) {
-  const Scene scene = room();
+// Plans the oracle tour of `scene` up to `target` coverage into *tour and flies it (compute time
+// zero, 200 s at most); an empty report (no termination) when either fails.
+RunReport flyOracle(const Scene& scene, double target, std::shared_ptr<OracleTour>* tour) {
   RunConfig config;
   OracleConfig oc;
-  oc.target_coverage = 0.95;
-  auto tour = std::make_shared<OracleTour>();
+  oc.target_coverage = target;
+  *tour = std::make_shared<OracleTour>();
   std::string why;
-  ASSERT_TRUE(planOracleTour(scene, config, oc, tour.get(), &why)) << why;
-  const ScopedOraclePlanner planner(tour, oc);
+  if (!planOracleTour(scene, config, oc, tour->get(), &why)) {
+    ADD_FAILURE() << why;
+    return {};
+  }
+  const ScopedOraclePlanner planner(*tour, oc);
   RunOptions options;
   options.planner = planner.name();
   options.compute_time = ComputeTimeMode::kZero;
   options.time_limit_s = 200;
   Explorer explorer(scene, config, options);
-  ASSERT_TRUE(explorer.init(&why)) << why;
-  const RunReport r = explorer.run();
+  if (!explorer.init(&why)) {
+    ADD_FAILURE() << why;
+    return {};
+  }
+  return explorer.run();
+}
+
+TEST(Oracle, FlownTourReachesTheCoverage) {
+  std::shared_ptr<OracleTour> tour;
+  const RunReport r = flyOracle(room(), 0.95, &tour);
   EXPECT_EQ(r.termination, "no_frontier") << r.termination_detail;
   EXPECT_EQ(r.collisions, 0);
   EXPECT_GE(r.coverage_ratio, 0.93);
   // The flown time cannot beat the tour's lower bound (acceleration limits come on top).
   EXPECT_GE(r.exploration_time_s, tour->lower_bound_s);
   // The time split accounts for the flown time (to one frame).
+  ASSERT_FALSE(r.flown.empty());
   const TimeSplit split = splitTime(r);
   EXPECT_NEAR(split.totalS(), r.flown.back().t_s - r.flown.front().t_s, 1e-6);
   EXPECT_GT(split.new_space_s, 0.0);
@@ -106,21 +120,10 @@ TEST(Oracle, FlownTourReachesTheCoverage) {
 TEST(Oracle, StartWithinTheInflationFliesOutFirst) {
   Scene scene = room();
   scene.start_position_W = Vec3(0.18, 2, 1);
-  RunConfig config;
-  OracleConfig oc;
-  oc.target_coverage = 0.9;
-  auto tour = std::make_shared<OracleTour>();
-  std::string why;
-  ASSERT_TRUE(planOracleTour(scene, config, oc, tour.get(), &why)) << why;
-  ASSERT_FALSE(faep::motion::isTraversable(*tour->truth_map, tour->truth_map->worldToIndex(scene.start_position_W)));
-  const ScopedOraclePlanner planner(tour, oc);
-  RunOptions options;
-  options.planner = planner.name();
-  options.compute_time = ComputeTimeMode::kZero;
-  options.time_limit_s = 200;
-  Explorer explorer(scene, config, options);
-  ASSERT_TRUE(explorer.init(&why)) << why;
-  const RunReport r = explorer.run();
+  std::shared_ptr<OracleTour> tour;
+  const RunReport r = flyOracle(scene, 0.9, &tour);
+  ASSERT_TRUE(tour->truth_map);
+  EXPECT_FALSE(faep::motion::isTraversable(*tour->truth_map, tour->truth_map->worldToIndex(scene.start_position_W)));
   EXPECT_EQ(r.termination, "no_frontier") << r.termination_detail;
   EXPECT_EQ(r.collisions, 0);
   EXPECT_GE(r.coverage_ratio, 0.85);
