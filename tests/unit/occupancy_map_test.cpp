@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <octomap/OcTree.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -99,8 +100,8 @@ TEST(OccupancyMapLattice, MarginSnapsToVoxels) {
   EXPECT_FALSE(map.isInBox(map.worldToIndex(Vec3(8.5, 0, 1))));  // in the margin
   EXPECT_TRUE(map.isInMap(Vec3(8.5, 0, 1)));
   EXPECT_LE(map.bytesPerVoxel(), 8.0);
-  // 7 bytes a voxel, plus the class-change stamps: 8 bytes per cell of 8^3 voxels (23 x 40 x 6 cells).
-  EXPECT_DOUBLE_EQ(map.bytesPerVoxel(), 7.0 + 8.0 * (23 * 40 * 6) / (180.0 * 320 * 41));
+  // 6 bytes a voxel, plus the class-change stamps: 8 bytes per cell of 8^3 voxels (23 x 40 x 6 cells).
+  EXPECT_DOUBLE_EQ(map.bytesPerVoxel(), 6.0 + 8.0 * (23 * 40 * 6) / (180.0 * 320 * 41));
 }
 
 TEST_F(OccupancyMapTest, WallAtThreeMetresOneFrame) {
@@ -388,6 +389,55 @@ TEST_F(OccupancyMapTest, InflationMatchesBruteForce) {
         mismatches += expect != map_.isInflatedOccupied(Vec3i(x, y, z));
       }
   EXPECT_EQ(mismatches, 0);
+}
+
+// The count is one byte up to 254 and exact beyond (inflation_m 0.5 m: a ball of 515 voxels, a
+// solid cube around a voxel fills it): counts rise past 255 and fall back through it, in both layouts.
+TEST(OccupancyMapInflation, CountsPast255AreExact) {
+  for (const MapLayout layout : {MapLayout::kDense, MapLayout::kSparse}) {
+    MapConfig c;
+    c.layout = layout;
+    c.inflation_m = 0.5;
+    Box3 b;
+    b.min_m = Vec3(0, 0, 0);
+    b.max_m = Vec3(2, 2, 2);
+    OccupancyMap map(c, b);
+    const size_t empty_bytes = map.mapBytes();
+    const int r = map.inflationRadiusVoxels();
+    ASSERT_EQ(r, 5);
+    std::vector<Vec3i> cube;
+    const Vec3i centre(20, 20, 20);
+    for (int x = -6; x <= 6; ++x)
+      for (int y = -6; y <= 6; ++y)
+        for (int z = -6; z <= 6; ++z) cube.push_back(centre + Vec3i(x, y, z));
+    auto brute = [&](const Vec3i& p) {
+      int n = 0;
+      for (int x = -r; x <= r; ++x)
+        for (int y = -r; y <= r; ++y)
+          for (int z = -r; z <= r; ++z)
+            n += x * x + y * y + z * z <= r * r && map.occupancy(Vec3i(p + Vec3i(x, y, z))) == Occupancy::kOccupied;
+      return n;
+    };
+    auto mismatches = [&]() {
+      int bad = 0;
+      for (int x = 12; x <= 28; ++x)
+        for (int y = 12; y <= 28; y += 2)
+          for (int z = 12; z <= 28; z += 4) bad += map.inflationCount(Vec3i(x, y, z)) != brute(Vec3i(x, y, z));
+      return bad;
+    };
+    for (const Vec3i& v : cube) map.setOccupancy(v, Occupancy::kOccupied);
+    EXPECT_EQ(map.inflationCount(centre), 515);
+    EXPECT_EQ(mismatches(), 0);
+    std::mt19937 rng(3);
+    std::shuffle(cube.begin(), cube.end(), rng);
+    for (size_t i = 0; i < cube.size(); ++i) {
+      map.setOccupancy(cube[i], Occupancy::kFree);
+      if (i % 300 == 0) EXPECT_EQ(mismatches(), 0) << "after freeing " << i + 1;
+    }
+    EXPECT_EQ(map.inflationCount(centre), 0);
+    EXPECT_EQ(mismatches(), 0);
+    if (layout == MapLayout::kDense) EXPECT_EQ(map.mapBytes(), empty_bytes);  // no overflow entry left
+  }
 }
 
 TEST(OccupancyMapConfig, IsValidNamesTheField) {

@@ -116,6 +116,7 @@ OccupancyMap::OccupancyMap(const MapConfig& config, const Box3& exploration_box)
   const int page_bits = config_.layout == MapLayout::kSparse ? kSparsePageBits : 0;
   log_odds_.reset(n, page_bits, kUnknownLogOdds);
   inflation_count_.reset(n, page_bits, 0);
+  inflation_overflow_.clear();
   frame_marks_.reset(n, page_bits, 0);
   for (int k = 0; k < 3; ++k) change_cells_[k] = (size_[k] + (1 << kChangeCellBits) - 1) >> kChangeCellBits;
   change_stamp_.assign(static_cast<size_t>(change_cells_.prod()), 0);
@@ -226,8 +227,26 @@ void OccupancyMap::addInflation(const Vec3i& idx, int delta) {
   for (const Vec3i& o : ball_) {
     const Vec3i q = idx + o;
     if (!interior && !isInMap(q)) continue;
-    uint16_t& c = inflation_count_.at(linearIndex(q));
-    c = static_cast<uint16_t>(c + delta);
+    const size_t linear = linearIndex(q);
+    uint8_t& c = inflation_count_.at(linear);
+    if (delta > 0) {
+      if (c < kInflationOverflow - 1) {
+        ++c;
+      } else if (c == kInflationOverflow - 1) {
+        c = kInflationOverflow;
+        inflation_overflow_[linear] = kInflationOverflow;
+      } else {
+        ++inflation_overflow_[linear];
+      }
+    } else if (c < kInflationOverflow) {
+      --c;
+    } else {
+      const auto it = inflation_overflow_.find(linear);
+      if (--it->second < kInflationOverflow) {
+        c = static_cast<uint8_t>(it->second);
+        inflation_overflow_.erase(it);
+      }
+    }
   }
 }
 
@@ -269,8 +288,10 @@ double OccupancyMap::bytesPerVoxel() const {
 }
 
 size_t OccupancyMap::mapBytes() const {
+  // An overflow count: its key and value, and about two pointers of hash-table bookkeeping.
+  const size_t overflow_bytes = inflation_overflow_.size() * (sizeof(size_t) + sizeof(uint32_t) + 2 * sizeof(void*));
   return log_odds_.bytes() + inflation_count_.bytes() + esdf_sq_.bytes() + frame_marks_.bytes() +
-         change_stamp_.size() * sizeof(uint64_t);
+         change_stamp_.size() * sizeof(uint64_t) + overflow_bytes;
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -139,7 +139,12 @@ class FrontierFinder {
 
   FrontierConfig config_;
   sensing::FovModel fov_;
-  std::vector<uint8_t> flag_;  // per map voxel: 1 = part of a kept cluster
+  // Per map voxel: 1 = part of a kept cluster, 2 = grown in this pass. Pages of 2^10 voxels in the
+  // sparse map layout, one buffer in the dense one.
+  static constexpr int kSparseFlagPageBits = 10;
+  map::VoxelPages<uint8_t> flag_;
+  size_t flag_voxels_ = 0;
+  int flag_page_bits_ = -1;
   std::vector<Frontier> frontiers_;
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;

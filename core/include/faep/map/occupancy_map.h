@@ -19,6 +19,7 @@
 #include <iosfwd>
 #include <limits>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "faep/common/types.h"
@@ -211,7 +212,12 @@ class OccupancyMap {
   bool isInflatedOccupied(const Vec3& p_W) const { return isInflatedOccupied(worldToIndex(p_W)); }
   // How many occupied voxels' inflation balls cover idx (0 outside the inflation and the map):
   // fewer means farther from the obstacles there (the start-escape rule of motion/astar.h).
-  int inflationCount(const Vec3i& idx) const { return isInMap(idx) ? inflation_count_.get(linearIndex(idx)) : 0; }
+  int inflationCount(const Vec3i& idx) const {
+    if (!isInMap(idx)) return 0;
+    const size_t linear = linearIndex(idx);
+    const uint8_t c = inflation_count_.get(linear);
+    return c < kInflationOverflow ? c : static_cast<int>(inflation_overflow_.at(linear));
+  }
   // By linear index (the caller has checked the voxel is in the map): known free, and known free
   // outside the obstacle inflation (what the searches may fly through).
   bool isFreeLinear(size_t linear) const {
@@ -276,7 +282,7 @@ class OccupancyMap {
   // Snapshots (map_snapshot.h) read and restore the voxel buffers exactly.
   friend struct MapSnapshotAccess;
   // Implementation state (see occupancy_map.cpp). Budget: at most 8 bytes per voxel in all; this
-  // layout uses 7 (2 log-odds + 2 inflation count + 2 ESDF + 1 per-frame mark).
+  // layout uses 6 (2 log-odds + 1 inflation count + 2 ESDF + 1 per-frame mark).
   // Sparse pages: 2^10 consecutive voxels (a few z columns of one x slice).
   static constexpr int kSparsePageBits = 10;
   static constexpr int16_t kUnknownLogOdds = std::numeric_limits<int16_t>::min();
@@ -313,7 +319,11 @@ class OccupancyMap {
   // Per-voxel buffers.
   size_t voxel_count_ = 0;
   VoxelPages<int16_t> log_odds_;          // fixed-point log-odds or kUnknownLogOdds
-  VoxelPages<uint16_t> inflation_count_;  // occupied voxels within the inflation ball
+  VoxelPages<uint8_t> inflation_count_;   // occupied voxels within the inflation ball, < 255
+  // Counts of 255 and more (a byte of kInflationOverflow): only where the ball holds that many
+  // occupied voxels (an inflation radius of 4 voxels or more beside solid walls).
+  static constexpr uint8_t kInflationOverflow = 255;
+  std::unordered_map<size_t, uint32_t> inflation_overflow_;
   VoxelPages<uint16_t> esdf_sq_;          // squared centre distance (voxels^2), saturated at esdf_sat_
   VoxelPages<uint8_t> frame_marks_;       // kMarkMiss | kMarkHit of the current integration
 
