@@ -46,7 +46,12 @@ uint16_t serverPort() {
       std::abort();
     }
     static std::thread io([] { srv->run(); });
-    io.detach();
+    // At exit (libFuzzer's -max_total_time ends with exit()), stop the server and join its I/O thread
+    // before the statics are destroyed: a detached thread still in run() would use the freed server.
+    std::atexit([] {
+      srv->stop("fuzz_session exit");
+      if (io.joinable()) io.join();
+    });
     return srv->port();
   }();
   return port;
