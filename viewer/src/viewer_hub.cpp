@@ -25,16 +25,16 @@ std::string withFlown(const std::string& live, const std::vector<FlownPoint>& fl
 }  // namespace
 
 ViewerHub::ViewerHub(std::string hello_json, size_t voxel_count)
-    : hello_(std::make_shared<const std::string>(std::move(hello_json))), occupied_(voxel_count, 0) {}
+    : hello_(std::make_shared<const std::string>(std::move(hello_json))), occupied_(voxel_count, false) {}
 
 void ViewerHub::push(const ViewerUpdate& u) {
   std::vector<std::function<void()>> wake;
   {
     std::lock_guard<std::mutex> lock(mutex_);
     for (const uint32_t i : u.added)
-      if (i < occupied_.size()) occupied_[i] = 1;
+      if (i < occupied_.size()) occupied_[i] = true;
     for (const uint32_t i : u.removed)
-      if (i < occupied_.size()) occupied_[i] = 0;
+      if (i < occupied_.size()) occupied_[i] = false;
     if (u.frontiers) {
       frontiers_ = u.frontiers;
       ++frontiers_version_;

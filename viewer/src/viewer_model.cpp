@@ -22,7 +22,7 @@ uint64_t mix(uint64_t h, uint64_t v) { return (h ^ v) * 0x100000001b3ULL; }
 }  // namespace
 
 ViewerModel::ViewerModel(const map::OccupancyMap& map, const SessionInfo& info)
-    : occupied_(map.voxelCount(), 0) {
+    : occupied_(map.voxelCount(), false) {
   const Box3& box = map.explorationBox();
   const json hello = {
       {"type", "hello"},
@@ -58,7 +58,7 @@ void ViewerModel::diffVoxels(const map::OccupancyMap& map, const Box3& box_W, Vi
       const size_t base = map.linearIndex(Vec3i(x, y, 0));
       for (int z = lo.z(); z <= hi.z(); ++z) {
         const size_t lin = base + z;
-        const uint8_t occ = map.isOccupiedLinear(lin) ? 1 : 0;
+        const bool occ = map.isOccupiedLinear(lin);
         if (occ == occupied_[lin]) continue;
         occupied_[lin] = occ;
         (occ ? out->added : out->removed).push_back(static_cast<uint32_t>(lin));

@@ -57,7 +57,7 @@ class ViewerHub {
 
   mutable std::mutex mutex_;
   std::shared_ptr<const std::string> hello_;
-  std::vector<uint8_t> occupied_;
+  std::vector<bool> occupied_;  // per map voxel, a bit (the city's map: 170 M voxels)
   std::shared_ptr<const std::string> frontiers_, plan_;
   std::string live_;
   uint64_t frontiers_version_ = 0, plan_version_ = 0, live_version_ = 0;

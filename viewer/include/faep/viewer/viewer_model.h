@@ -64,7 +64,7 @@ class ViewerModel {
                        const planner::Trajectory* trajectory) const;
 
   std::string hello_;
-  std::vector<uint8_t> occupied_;  // per map voxel: what the pages were told
+  std::vector<bool> occupied_;  // per map voxel, a bit: what the pages were told
   size_t occupied_count_ = 0;
   uint64_t frontier_signature_ = 0;
   uint64_t plan_id_ = 0;
