@@ -432,11 +432,15 @@ TEST(OccupancyMapInflation, CountsPast255AreExact) {
     std::shuffle(cube.begin(), cube.end(), rng);
     for (size_t i = 0; i < cube.size(); ++i) {
       map.setOccupancy(cube[i], Occupancy::kFree);
-      if (i % 300 == 0) EXPECT_EQ(mismatches(), 0) << "after freeing " << i + 1;
+      if (i % 300 == 0) {
+        EXPECT_EQ(mismatches(), 0) << "after freeing " << i + 1;
+      }
     }
     EXPECT_EQ(map.inflationCount(centre), 0);
     EXPECT_EQ(mismatches(), 0);
-    if (layout == MapLayout::kDense) EXPECT_EQ(map.mapBytes(), empty_bytes);  // no overflow entry left
+    if (layout == MapLayout::kDense) {
+      EXPECT_EQ(map.mapBytes(), empty_bytes);  // no overflow entry left
+    }
   }
 }
 

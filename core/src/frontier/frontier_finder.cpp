@@ -45,12 +45,8 @@ FrontierFinder::FrontierFinder(const FrontierConfig& config, const sensing::FovM
 void FrontierFinder::ensureFlags(const OccupancyMap& map) {
   // The map's layout: sparse flags pages only where clusters were grown (the city's box is 144 M voxels).
   const size_t n = static_cast<size_t>(map.sizeVoxels().prod());
-  const int bits = map.config().layout == map::MapLayout::kSparse ? kSparseFlagPageBits : 0;
-  if (flag_voxels_ != n || flag_page_bits_ != bits) {
-    flag_.reset(n, bits, 0);
-    flag_voxels_ = n;
-    flag_page_bits_ = bits;
-  }
+  const bool sparse = map.config().layout == map::MapLayout::kSparse;
+  if (flag_.size() != n || flag_.sparse() != sparse) flag_.reset(n, sparse ? kSparseFlagPageBits : 0, 0);
 }
 
 static const Vec3i kNeighbours6[6] = {Vec3i(1, 0, 0),  Vec3i(-1, 0, 0), Vec3i(0, 1, 0),

@@ -143,8 +143,6 @@ class FrontierFinder {
   // sparse map layout, one buffer in the dense one.
   static constexpr int kSparseFlagPageBits = 10;
   map::VoxelPages<uint8_t> flag_;
-  size_t flag_voxels_ = 0;
-  int flag_page_bits_ = -1;
   std::vector<Frontier> frontiers_;
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;

@@ -16,6 +16,7 @@ class VoxelPages {
   // n voxels reading `fill`. page_bits <= 0: dense (all n allocated now); otherwise sparse pages
   // of 2^page_bits voxels.
   void reset(size_t n, int page_bits, T fill) {
+    size_ = n;
     fill_ = fill;
     chunks_.clear();
     chunk_used_ = kChunkPages;
@@ -69,6 +70,8 @@ class VoxelPages {
     p[i & mask_] = v;
   }
   bool sparse() const { return fill_ptr_ != nullptr; }
+  // Voxels (the n of the last reset).
+  size_t size() const { return size_; }
   // Whether the page holding voxel i is allocated (always in the dense layout).
   bool allocated(size_t i) const { return pages_[i >> bits_] != fill_ptr_; }
   size_t pageSize() const { return mask_ + 1; }
@@ -102,6 +105,7 @@ class VoxelPages {
     return p;
   }
 
+  size_t size_ = 0;
   int bits_ = 63;
   size_t mask_ = ~size_t{0} >> 1;
   T fill_{};
