@@ -1,4 +1,4 @@
-// OctoMap (.bt) export and import of the dense occupancy grid.
+// OctoMap (.bt) import, and export through liboctomap's tree (writeBt's fallback, bt_writer.cpp).
 //
 // OctoMap's lattice has faces on multiples of the resolution; when the exploration box's min corner
 // is a multiple of the resolution too (the usual case) voxels map one to one. Otherwise each voxel
@@ -12,7 +12,7 @@
 #include <cstdio>
 #include <fstream>
 
-#include "faep/map/occupancy_map.h"
+#include "faep/map/octomap_io.h"
 
 namespace faep::map {
 namespace {
@@ -56,24 +56,27 @@ bool OccupancyMap::writeBt(const std::string& path, std::string* why) const {
   return true;
 }
 
-bool OccupancyMap::writeBt(std::ostream& out, std::string* why) const {
+// Through an octomap::OcTree: for grids whose voxels do not map one to one onto consecutive OctoMap
+// keys (writeBt's direct path, bt_writer.cpp, handles every other grid).
+bool writeBtViaOctree(const OccupancyMap& map, std::ostream& out, std::string* why) {
   if (why) why->clear();
-  octomap::OcTree tree(config_.resolution_m);
+  octomap::OcTree tree(map.resolution());
+  const Vec3i size = map.sizeVoxels();
   // The binary format keeps one bit per leaf (occupied or free), so write clamped extremes: our
   // threshold p_occ then survives the round trip whatever OctoMap's own threshold is.
   const float occ_lo = tree.getClampingThresMaxLog();
   const float free_lo = tree.getClampingThresMinLog();
   size_t outside = 0;
-  for (int x = 0; x < size_.x(); ++x) {
-    for (int y = 0; y < size_.y(); ++y) {
-      for (int z = 0; z < size_.z(); ++z) {
+  for (int x = 0; x < size.x(); ++x) {
+    for (int y = 0; y < size.y(); ++y) {
+      for (int z = 0; z < size.z(); ++z) {
         const Vec3i idx(x, y, z);
-        const int16_t v = log_odds_.get(linearIndex(idx));
-        if (v == kUnknownLogOdds) continue;
-        const Vec3 c = indexToWorld(idx);
+        const Occupancy occ = map.occupancy(idx);
+        if (occ == Occupancy::kUnknown) continue;
+        const Vec3 c = map.indexToWorld(idx);
         if (!tree.setNodeValue(octomap::point3d(static_cast<float>(c.x()), static_cast<float>(c.y()),
                                                 static_cast<float>(c.z())),
-                               v >= occ_fx_ ? occ_lo : free_lo, /*lazy_eval=*/true))
+                               occ == Occupancy::kOccupied ? occ_lo : free_lo, /*lazy_eval=*/true))
           ++outside;
       }
     }
