@@ -85,6 +85,7 @@ void bindHierarchy(B& b, tour::HierarchyConfig& c) {
   b("min_clusters", c.min_clusters);
   b("fine_clusters", c.fine_clusters);
   b("region_m", c.region_m);
+  b("coarse_kicks", c.coarse_kicks);
 }
 
 template <class B>

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <set>
 
@@ -80,6 +81,27 @@ TEST(HierarchicalTour, CoarseRegionsGroupByCellAndStartNearTheVehicle) {
   EXPECT_EQ(regions[2], (std::vector<int>{0, 1}));
 }
 
+// Neighbouring regions: the least member distance; others: the gap of the members' boxes, which
+// never exceeds that distance.
+TEST(HierarchicalTour, RegionGapIsExactForNeighboursAndALowerBoundOtherwise) {
+  const std::vector<Vec3> p{{0, 0, 1}, {3, 4, 1}, {6, 8, 1}, {9, 0, 1}, {12, 4, 2}};
+  EXPECT_DOUBLE_EQ(regionGap(p, {0, 1}, {2}, true), 5.0);          // (3,4) to (6,8)
+  EXPECT_DOUBLE_EQ(regionGap(p, {0, 1}, {3, 4}, true), std::sqrt(52.0));  // (3,4) to (9,0)
+  // Boxes [0,3]x[0,4]x1 and [9,12]x[0,4]x[1,2]: gap 6 in x only.
+  EXPECT_DOUBLE_EQ(regionGap(p, {0, 1}, {3, 4}, false), 6.0);
+  EXPECT_DOUBLE_EQ(regionGap(p, {0, 2}, {1}, false), 0.0);  // (3,4) inside the other's box
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 30.0);
+  std::vector<Vec3> q;
+  for (int i = 0; i < 60; ++i) q.emplace_back(u(rng), u(rng), u(rng) / 3);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<int> a, b;
+    for (int i = 0; i < 60; ++i) ((rng() % 3 == 0) ? a : b).push_back(i);
+    if (a.empty() || b.empty()) continue;
+    EXPECT_LE(regionGap(q, a, b, false), regionGap(q, a, b, true) + 1e-12);
+  }
+}
+
 TEST(HierarchicalTour, WithEveryClusterFineItIsTheFullAtsp) {
   const Instance in = randomInstance(30, 60.0, 7);
   HierarchyConfig h;
@@ -138,6 +160,10 @@ TEST(HierarchicalTour, ConfigErrorsNameTheField) {
   h.min_clusters = -1;
   EXPECT_FALSE(h.IsValid(&why));
   EXPECT_NE(why.find("tour.hierarchy.min_clusters = -1"), std::string::npos) << why;
+  h = HierarchyConfig{};
+  h.coarse_kicks = -1;
+  EXPECT_FALSE(h.IsValid(&why));
+  EXPECT_NE(why.find("tour.hierarchy.coarse_kicks = -1 must be in [0, 100000]"), std::string::npos) << why;
   h = HierarchyConfig{};
   h.region_m = 0;
   EXPECT_FALSE(h.IsValid(&why));

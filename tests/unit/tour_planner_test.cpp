@@ -74,6 +74,45 @@ TEST_F(TourPlannerTest, MatrixHasFreeReturnAndSymmetricBlock) {
   EXPECT_EQ(tour.cachedPairs(), static_cast<size_t>(n * (n - 1) / 2));
 }
 
+// Clusters that vanish take their cached pairs with them, and only them: after half of the frontier
+// plane moves on, the cache holds exactly the pairs among the current clusters, with the costs a
+// new planner computes.
+TEST_F(TourPlannerTest, RemovedClustersLeaveTheCacheExactly) {
+  TourPlanner tour(TourConfig{}, 2.0, 1.0, /*faep_terms=*/false);
+  tour.updateCosts(*map_, *finder_);
+  const size_t n0 = finder_->frontiers().size();
+  ASSERT_GE(n0, 2u);
+  EXPECT_EQ(tour.cachedPairs(), n0 * (n0 - 1) / 2);
+  std::set<uint64_t> before;
+  for (const auto& f : finder_->frontiers()) before.insert(f.uid);
+  const Vec3i n = map_->sizeVoxels();
+  Box3 changed;
+  changed.min_m = Vec3(3.5, 0, 0);
+  changed.max_m = Vec3(8, 4, 2);
+  for (int x = 0; x < n.x(); ++x)
+    for (int y = 0; y < n.y(); ++y)
+      for (int z = 0; z < n.z(); ++z) {
+        const Vec3i idx(x, y, z);
+        const Vec3 p = map_->indexToWorld(idx);
+        if (map_->isInBox(idx) && p.x() < 8.0 && p.y() < 4.0) map_->setOccupancy(idx, Occupancy::kFree);
+      }
+  finder_->update(*map_, changed);
+  const size_t n1 = finder_->frontiers().size();
+  size_t kept = 0;
+  for (const auto& f : finder_->frontiers()) kept += before.count(f.uid);
+  ASSERT_GE(kept, 1u);       // some pairs must stay cached,
+  ASSERT_LT(kept, n0);       // some clusters went,
+  ASSERT_GT(n1, kept + 1);   // and new ones came, with pairs among themselves and with the kept
+  tour.updateCosts(*map_, *finder_);
+  EXPECT_EQ(tour.cachedPairs(), n1 * (n1 - 1) / 2);
+  std::vector<const faep::frontier::Frontier*> clusters;
+  for (const auto& f : finder_->frontiers()) clusters.push_back(&f);
+  TourPlanner fresh(TourConfig{}, 2.0, 1.0, /*faep_terms=*/false);
+  fresh.updateCosts(*map_, *finder_);
+  const TourState state{Vec3(1, 4, 1), Vec3::Zero(), 0.0};
+  EXPECT_TRUE(tour.costMatrix(*map_, clusters, state) == fresh.costMatrix(*map_, clusters, state));
+}
+
 TEST_F(TourPlannerTest, FaepRowZeroAddsEdgeAndBottomRayTerms) {
   TourConfig config;
   config.b_min_xy_m = 7.0;  // box 16 x 8 x 2: x and y count, z does not

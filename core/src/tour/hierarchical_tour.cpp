@@ -18,6 +18,8 @@ bool HierarchyConfig::IsValid(std::string* why) const {
   else if (fine_clusters < 2 || fine_clusters > 200)
     os << "tour.hierarchy.fine_clusters = " << fine_clusters << " must be in [2, 200]";
   else if (!(region_m > 0 && region_m <= 1000)) os << "tour.hierarchy.region_m = " << region_m << " must be in (0, 1000]";
+  else if (coarse_kicks < 0 || coarse_kicks > 100000)
+    os << "tour.hierarchy.coarse_kicks = " << coarse_kicks << " must be in [0, 100000] (0 = the tour's ATSP settings)";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;
@@ -35,6 +37,28 @@ std::vector<int> selectFine(const std::vector<double>& row0_estimate, int k) {
   return idx;
 }
 
+double regionGap(const std::vector<Vec3>& p_W, const std::vector<int>& a, const std::vector<int>& b, bool neighbours) {
+  if (neighbours) {
+    double d2 = std::numeric_limits<double>::infinity();
+    for (int i : a)
+      for (int j : b) d2 = std::min(d2, (p_W[i] - p_W[j]).squaredNorm());
+    return std::sqrt(d2);
+  }
+  auto box = [&](const std::vector<int>& m, Vec3* lo, Vec3* hi) {
+    *lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+    *hi = -*lo;
+    for (int i : m) {
+      *lo = lo->cwiseMin(p_W[i]);
+      *hi = hi->cwiseMax(p_W[i]);
+    }
+  };
+  Vec3 alo, ahi, blo, bhi;
+  box(a, &alo, &ahi);
+  box(b, &blo, &bhi);
+  const Vec3 gap = (blo - ahi).cwiseMax(alo - bhi).cwiseMax(Vec3::Zero());
+  return gap.norm();
+}
+
 std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
                                             const std::vector<int>& rest, double region_m, double v_max_mps,
                                             const AtspConfig& atsp, std::string* why) {
@@ -44,7 +68,11 @@ std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const 
     cells[{static_cast<long>(std::floor(p_W[i].x() / region_m)), static_cast<long>(std::floor(p_W[i].y() / region_m))}]
         .push_back(i);
   std::vector<std::vector<int>> regions;
-  for (auto& [key, members] : cells) regions.push_back(std::move(members));
+  std::vector<std::pair<long, long>> keys;
+  for (auto& [key, members] : cells) {
+    keys.push_back(key);
+    regions.push_back(std::move(members));
+  }
   const int r = static_cast<int>(regions.size());
   if (r <= 1) return regions;
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(r + 1, r + 1);
@@ -53,10 +81,9 @@ std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const 
     for (int i : regions[a]) best = std::min(best, row0_estimate[i]);
     m(0, a + 1) = best;
     for (int b = a + 1; b < r; ++b) {
-      double d = std::numeric_limits<double>::infinity();
-      for (int i : regions[a])
-        for (int j : regions[b]) d = std::min(d, (p_W[i] - p_W[j]).norm());
-      m(a + 1, b + 1) = m(b + 1, a + 1) = d / v_max_mps;
+      const bool neighbours =
+          std::abs(keys[a].first - keys[b].first) <= 1 && std::abs(keys[a].second - keys[b].second) <= 1;
+      m(a + 1, b + 1) = m(b + 1, a + 1) = regionGap(p_W, regions[a], regions[b], neighbours) / v_max_mps;
     }
   }
   const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, atsp);
@@ -83,8 +110,13 @@ HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::
 
   Stopwatch sw;
   std::string why;
+  AtspConfig coarse_atsp = atsp;
+  if (config.coarse_kicks > 0) {
+    coarse_atsp.max_iterations = config.coarse_kicks;
+    coarse_atsp.max_restarts = 1;
+  }
   const std::vector<std::vector<int>> regions =
-      coarseRegions(p_W, row0_estimate, rest, config.region_m, v_max_mps, atsp, &why);
+      coarseRegions(p_W, row0_estimate, rest, config.region_m, v_max_mps, coarse_atsp, &why);
   if (!rest.empty() && regions.empty()) {
     out.message = why;
     return out;

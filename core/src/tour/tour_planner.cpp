@@ -2,6 +2,7 @@
 #include "faep/tour/tour_planner.h"
 
 #include <algorithm>
+#include <iterator>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -90,12 +91,28 @@ double TourPlanner::updateCosts(const map::OccupancyMap& map, const frontier::Fr
   return sw.elapsedMs();
 }
 
+// Erases the pairs of the clusters gone since the last call, through the uid index (a full pass
+// over the cache at every plan cost milliseconds with the city's thousands of clusters).
 void TourPlanner::forgetRemoved(const frontier::FrontierFinder& finder) {
-  std::set<uint64_t> live;
-  for (const auto& f : finder.frontiers()) live.insert(f.uid);
-  for (auto it = pair_cost_.begin(); it != pair_cost_.end();) {
-    if (!live.count(it->first.first) || !live.count(it->first.second)) it = pair_cost_.erase(it);
-    else ++it;
+  std::vector<uint64_t> live;
+  live.reserve(finder.frontiers().size());
+  for (const auto& f : finder.frontiers()) live.push_back(f.uid);
+  std::sort(live.begin(), live.end());
+  std::vector<uint64_t> gone;
+  std::set_difference(live_uids_.begin(), live_uids_.end(), live.begin(), live.end(), std::back_inserter(gone));
+  live_uids_.swap(live);
+  for (const uint64_t u : gone) {
+    const auto it = partners_.find(u);
+    if (it == partners_.end()) continue;
+    for (const uint64_t v : it->second) pair_cost_.erase({std::min(u, v), std::max(u, v)});
+    partners_.erase(it);
+  }
+}
+
+void TourPlanner::storePair(uint64_t a, uint64_t b, double cost) {
+  if (pair_cost_.emplace(std::make_pair(a, b), cost).second) {
+    partners_[a].push_back(b);
+    partners_[b].push_back(a);
   }
 }
 
@@ -108,7 +125,7 @@ void TourPlanner::searchMissingPairs(const map::OccupancyMap& map,
   std::vector<double> costs(todo.size());
   parallelFor(todo.size(), config_.search_threads,
               [&](size_t k) { costs[k] = pairCost(map, *fs[todo[k].first], *fs[todo[k].second]); });
-  for (size_t k = 0; k < todo.size(); ++k) pair_cost_[{fs[todo[k].first]->uid, fs[todo[k].second]->uid}] = costs[k];
+  for (size_t k = 0; k < todo.size(); ++k) storePair(fs[todo[k].first]->uid, fs[todo[k].second]->uid, costs[k]);
 }
 
 double TourPlanner::pairCost(const map::OccupancyMap& map, const frontier::Frontier& a,

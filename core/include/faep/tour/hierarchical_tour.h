@@ -21,6 +21,10 @@ struct HierarchyConfig {
   int fine_clusters = 24;
   // Side of the coarse tour's square xy regions (m).
   double region_m = 10.0;
+  // Kicks of the coarse ATSP's iterated local search, in one run (0 = the tour's own ATSP
+  // settings). On 144 regions 100 kicks take about 3 ms against 27 ms for 600 kicks in 2 runs, for
+  // a coarse order 0.8 % longer (bench BM_HierarchicalTourCity).
+  int coarse_kicks = 100;
 
   bool IsValid(std::string* why) const;
 };
@@ -39,9 +43,15 @@ struct HierarchicalTour {
 // that with k >= n the fine matrix is the full one, row for row.
 std::vector<int> selectFine(const std::vector<double>& row0_estimate, int k);
 
+// The straight distance between two regions' member sets (indices into p_W): the least distance
+// between members when the regions' cells are neighbours, else the gap between the members'
+// bounding boxes (a lower bound of it, in O(|a| + |b|): regions far apart rank by their boxes).
+double regionGap(const std::vector<Vec3>& p_W, const std::vector<int>& a, const std::vector<int>& b, bool neighbours);
+
 // The coarse part: the clusters `rest` (indices into p_W) grouped by xy cell of side region_m,
 // regions ordered by an open ATSP from the vehicle (to a region: the least of its members'
-// row-0 estimates; between regions: the least straight distance between members / v_max), members
+// row-0 estimates; between regions: regionGap / v_max, neighbours = cells within one step in x
+// and y), members
 // of a region chained nearest-neighbour first. Returns the regions in order, each its members
 // (unordered: the chain depends on where the fine part ends).
 std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,

@@ -6,6 +6,7 @@
 #include <map>
 #include <string>
 #include <utility>
+#include <unordered_map>
 #include <vector>
 
 #include "faep/common/timing.h"
@@ -162,7 +163,16 @@ class TourPlanner {
   double v_max_mps_;
   double yaw_rate_max_radps_;
   bool faep_terms_;
-  std::map<std::pair<uint64_t, uint64_t>, double> pair_cost_;  // (uid_a, uid_b), a < b -> t_lb
+  struct PairHash {
+    size_t operator()(const std::pair<uint64_t, uint64_t>& k) const {
+      return std::hash<uint64_t>()(k.first * 0x9E3779B97F4A7C15ull ^ k.second);
+    }
+  };
+  // Caches a pair's cost and indexes it under both uids (forgetRemoved erases by uid).
+  void storePair(uint64_t a, uint64_t b, double cost);
+  std::unordered_map<std::pair<uint64_t, uint64_t>, double, PairHash> pair_cost_;  // (uid_a, uid_b), a < b -> t_lb
+  std::unordered_map<uint64_t, std::vector<uint64_t>> partners_;  // uid -> uids it has (had) a cached pair with
+  std::vector<uint64_t> live_uids_;  // sorted: the clusters at the last forgetRemoved
 };
 
 }  // namespace faep::tour
