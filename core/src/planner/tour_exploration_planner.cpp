@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <unordered_map>
 
 namespace faep::planner {
 
@@ -114,9 +115,14 @@ std::vector<heading::Viewpoint> TourExplorationPlanner::headingViewpoints(const 
 
 void TourExplorationPlanner::recordPlanView(const tour::TourDecision& d) {
   plan_view_.tour_W.clear();
+  // By uid through one hash (finder_.find per uid made this quadratic in the cluster count).
+  std::unordered_map<uint64_t, const frontier::Frontier*> by_uid;
+  by_uid.reserve(finder_.frontiers().size() + finder_.dormant().size());
+  for (const std::vector<frontier::Frontier>* list : {&finder_.frontiers(), &finder_.dormant()})
+    for (const frontier::Frontier& f : *list) by_uid.emplace(f.uid, &f);
   for (const uint64_t uid : d.order)
-    if (const frontier::Frontier* f = finder_.find(uid); f != nullptr && !f->viewpoints.empty())
-      plan_view_.tour_W.push_back(f->viewpoints.front().p_W);
+    if (const auto it = by_uid.find(uid); it != by_uid.end() && !it->second->viewpoints.empty())
+      plan_view_.tour_W.push_back(it->second->viewpoints.front().p_W);
   plan_view_.refined = d.refined;
   plan_view_.next = d.next;
   plan_view_.target_uid = d.target_uid;
