@@ -33,9 +33,10 @@ void runSceneExport(const SceneExportArgs& args) {
   std::ofstream out(args.out, std::ios::binary);
   if (!out) throw CommandError("cannot write " + args.out);
   out << header.dump() << '\n';
-  out.write(reinterpret_cast<const char*>(gt.occupancyBytes().data()), static_cast<std::streamsize>(gt.occupancyBytes().size()));
+  const std::vector<uint8_t> bytes = gt.occupancyBytes();
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
   if (!out) throw CommandError("write failed: " + args.out);
-  std::printf("%s: %zu voxels -> %s\n", scene.name.c_str(), gt.occupancyBytes().size(), args.out.c_str());
+  std::printf("%s: %zu voxels -> %s\n", scene.name.c_str(), bytes.size(), args.out.c_str());
 }
 
 void setupSceneExport(CLI::App& app) {

@@ -48,7 +48,8 @@ GroundTruth::GroundTruth(const Box3& bounds, double resolution_m, const Vec3& la
     size_[a] = std::max(1, static_cast<int>(k_max - k_min));
     bounds_.max_m[a] = bounds_.min_m[a] + size_[a] * resolution_m;
   }
-  occ_.assign(static_cast<size_t>(size_.x()) * size_.y() * size_.z(), 0);
+  const size_t n = static_cast<size_t>(size_.x()) * size_.y() * size_.z();
+  occ_.assign((n + 63) / 64, 0);
 }
 
 Vec3i GroundTruth::worldToIndex(const Vec3& p_W) const {
@@ -68,13 +69,15 @@ bool GroundTruth::isInside(const Vec3i& idx) const {
 
 bool GroundTruth::occupied(const Vec3i& idx) const {
   if (!isInside(idx)) return false;
-  return occ_[idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z())] != 0;
+  return bit(idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z()));
 }
 
 void GroundTruth::setOccupied(const Vec3i& idx, bool occ) {
   if (!isInside(idx)) return;
   skip_.clear();
-  occ_[idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z())] = occ ? 1 : 0;
+  const size_t i = idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z());
+  if (occ) setBit(i);
+  else occ_[i >> 6] &= ~(uint64_t{1} << (i & 63));
 }
 
 void GroundTruth::fillBox(const Box3& box_W) {
@@ -91,8 +94,8 @@ void GroundTruth::fillBox(const Box3& box_W) {
   }
   for (int z = lo.z(); z <= hi.z(); ++z)
     for (int y = lo.y(); y <= hi.y(); ++y) {
-      uint8_t* row = occ_.data() + static_cast<size_t>(size_.x()) * (y + static_cast<size_t>(size_.y()) * z);
-      std::fill(row + lo.x(), row + hi.x() + 1, uint8_t{1});
+      const size_t row = static_cast<size_t>(size_.x()) * (y + static_cast<size_t>(size_.y()) * z);
+      for (int x = lo.x(); x <= hi.x(); ++x) setBit(row + x);
     }
 }
 
@@ -119,9 +122,9 @@ void GroundTruth::fillTriangle(const Vec3& a_W, const Vec3& b_W, const Vec3& c_W
   for (int z = lo.z(); z <= hi.z(); ++z)
     for (int y = lo.y(); y <= hi.y(); ++y)
       for (int x = lo.x(); x <= hi.x(); ++x) {
-        uint8_t& cell = occ_[x + sx * y + sxy * z];
-        if (cell) continue;
-        if (triangleOverlapsBox(indexToWorld(Vec3i(x, y, z)), h, a_W, b_W, c_W, n)) cell = 1;
+        const size_t cell = x + sx * y + sxy * z;
+        if (bit(cell)) continue;
+        if (triangleOverlapsBox(indexToWorld(Vec3i(x, y, z)), h, a_W, b_W, c_W, n)) setBit(cell);
       }
 }
 
@@ -140,7 +143,9 @@ bool GroundTruth::collides(const Vec3& p_W, double radius_m) const {
 }
 
 size_t GroundTruth::occupiedCount() const {
-  return static_cast<size_t>(std::count_if(occ_.begin(), occ_.end(), [](uint8_t v) { return v != 0; }));
+  size_t count = 0;
+  for (const uint64_t w : occ_) count += static_cast<size_t>(__builtin_popcountll(w));
+  return count;
 }
 
 Box3 GroundTruth::occupiedBounds() const {
@@ -148,7 +153,7 @@ Box3 GroundTruth::occupiedBounds() const {
   for (int z = 0; z < size_.z(); ++z)
     for (int y = 0; y < size_.y(); ++y)
       for (int x = 0; x < size_.x(); ++x)
-        if (occ_[x + static_cast<size_t>(size_.x()) * (y + static_cast<size_t>(size_.y()) * z)]) {
+        if (bit(x + static_cast<size_t>(size_.x()) * (y + static_cast<size_t>(size_.y()) * z))) {
           lo = lo.cwiseMin(Vec3i(x, y, z));
           hi = hi.cwiseMax(Vec3i(x, y, z));
         }
@@ -162,11 +167,11 @@ Box3 GroundTruth::occupiedBounds() const {
 void GroundTruth::buildSkipField() {
   // Multi-source BFS over 26-neighbours from every occupied voxel gives the Chebyshev (L-inf)
   // distance in voxels, a lower bound of the Euclidean one, capped at 255.
-  const size_t n = occ_.size();
+  const size_t n = voxelCount();
   skip_.assign(n, 255);
   std::vector<uint32_t> frontier, next;
   for (size_t i = 0; i < n; ++i)
-    if (occ_[i]) {
+    if (bit(i)) {
       skip_[i] = 0;
       frontier.push_back(static_cast<uint32_t>(i));
     }
@@ -265,13 +270,13 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
       }
     }
     // Amanatides-Woo near obstacles; back to skipping once the ray is clear of them again.
-    const uint8_t* cell = occ_.data() + cell_index;
+    long cell = cell_index;
     double tx = t_max[0], ty = t_max[1], tz = t_max[2];
     int nx = steps_left[0], ny = steps_left[1], nz = steps_left[2];
     bool resume_skipping = false;
     for (;;) {
-      if (*cell) return t;
-      if (skipping && skip_[cell - occ_.data()] >= kSkipResume) {
+      if (bit(static_cast<size_t>(cell))) return t;
+      if (skipping && skip_[cell] >= kSkipResume) {
         resume_skipping = true;
         break;
       }
@@ -291,6 +296,16 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     }
     if (!resume_skipping) return -1.0;
   }
+}
+
+}  // namespace faep::sim
+
+namespace faep::sim {
+
+std::vector<uint8_t> GroundTruth::occupancyBytes() const {
+  std::vector<uint8_t> bytes(voxelCount());
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = bit(i) ? 1 : 0;
+  return bytes;
 }
 
 }  // namespace faep::sim

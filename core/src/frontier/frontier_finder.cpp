@@ -46,7 +46,7 @@ void FrontierFinder::ensureFlags(const OccupancyMap& map) {
   // The map's layout: sparse flags pages only where clusters were grown (the city's box is 144 M voxels).
   const size_t n = static_cast<size_t>(map.sizeVoxels().prod());
   const bool sparse = map.config().layout == map::MapLayout::kSparse;
-  if (flag_.size() != n || flag_.sparse() != sparse) flag_.reset(n, sparse ? kSparseFlagPageBits : 0, 0);
+  if (flag_.size() != n || flag_.sparse() != sparse) flag_.reset(n, sparse ? kSparseFlagPageBits : 0);
 }
 
 static const Vec3i kNeighbours6[6] = {Vec3i(1, 0, 0),  Vec3i(-1, 0, 0), Vec3i(0, 1, 0),
@@ -69,7 +69,7 @@ bool FrontierFinder::changed(const OccupancyMap& map, const Frontier& f) const {
 }
 
 void FrontierFinder::clearFlags(const OccupancyMap& map, const Frontier& f) {
-  for (const Vec3i& c : f.cells) flag_.store(map.linearIndex(c), 0);
+  for (const Vec3i& c : f.cells) flag_.clear(map.linearIndex(c));
 }
 
 static bool overlaps(const Box3& a, const Box3& b) {
@@ -178,11 +178,11 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
   std::vector<size_t> visited_small;  // cells of dropped clusters, unflagged after the pass
   std::vector<Vec3i> queue;
   auto grow = [&](const Vec3i& seed) {
-    if (flag_.get(map.linearIndex(seed)) != 0 || !isFrontierCell(map, seed)) return;
+    if (flag_.get(map.linearIndex(seed)) || !isFrontierCell(map, seed)) return;
     Frontier f;
     queue.clear();
     queue.push_back(seed);
-    flag_.set(map.linearIndex(seed), 2);
+    flag_.set(map.linearIndex(seed));
     for (size_t head = 0; head < queue.size(); ++head) {
       const Vec3i cur = queue[head];
       f.cells.push_back(cur);
@@ -193,13 +193,12 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
             const Vec3i nb = cur + Vec3i(dx, dy, dz);
             if (!map.isInMap(nb)) continue;
             const size_t nb_lin = map.linearIndex(nb);
-            if (flag_.get(nb_lin) != 0 || !isFrontierCell(map, nb)) continue;
-            flag_.set(nb_lin, 2);
+            if (flag_.get(nb_lin) || !isFrontierCell(map, nb)) continue;
+            flag_.set(nb_lin);
             queue.push_back(nb);
           }
     }
     if (static_cast<int>(f.cells.size()) > config_.cluster_min_voxels) {
-      for (const Vec3i& c : f.cells) flag_.set(map.linearIndex(c), 1);
       computeInfo(map, &f);
       splitRecursive(map, std::move(f), &new_clusters);
     } else {
@@ -214,13 +213,13 @@ FrontierUpdate FrontierFinder::update(const OccupancyMap& map, const Box3& updat
         ++result.cells_scanned;
         // What grow() tests first, by linear index: a voxel in a cluster or not known free seeds none.
         const size_t lin = map.linearIndex(seed);
-        if (flag_.get(lin) != 0 || !map.isFreeLinear(lin)) continue;
+        if (flag_.get(lin) || !map.isFreeLinear(lin)) continue;
         grow(seed);
       }
     }
   }
   for (const Vec3i& c : reseed) grow(c);
-  for (size_t i : visited_small) flag_.store(i, 0);
+  for (size_t i : visited_small) flag_.clear(i);
   result.detect_ms = sw.elapsedMs();
   sw.restart();
 

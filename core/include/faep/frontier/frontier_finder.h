@@ -9,6 +9,7 @@
 
 #include "faep/common/types.h"
 #include "faep/map/occupancy_map.h"
+#include "faep/map/voxel_bits.h"
 #include "faep/sensing/camera.h"
 
 namespace faep::frontier {
@@ -139,10 +140,10 @@ class FrontierFinder {
 
   FrontierConfig config_;
   sensing::FovModel fov_;
-  // Per map voxel: 1 = part of a kept cluster, 2 = grown in this pass. Pages of 2^10 voxels in the
-  // sparse map layout, one buffer in the dense one.
+  // Per map voxel, one bit: part of a kept cluster, or grown in this pass (cleared after it when the
+  // cluster was too small). Pages of 2^10 voxels in the sparse map layout, one buffer in the dense one.
   static constexpr int kSparseFlagPageBits = 10;
-  map::VoxelPages<uint8_t> flag_;
+  map::VoxelBits flag_;
   std::vector<Frontier> frontiers_;
   std::vector<Frontier> dormant_;
   uint64_t next_uid_ = 1;

@@ -40,8 +40,10 @@ class GroundTruth {
   // Whether any occupied voxel centre is closer than radius_m to p_W (collision test).
   bool collides(const Vec3& p_W, double radius_m) const;
   size_t occupiedCount() const;
-  // Raw occupancy, one byte per voxel (0 free, 1 occupied), x fastest, then y, then z.
-  const std::vector<uint8_t>& occupancyBytes() const { return occ_; }
+  // Raw occupancy, one byte per voxel (0 free, 1 occupied), x fastest, then y, then z (a copy:
+  // the grid keeps one bit per voxel).
+  std::vector<uint8_t> occupancyBytes() const;
+  size_t voxelCount() const { return static_cast<size_t>(size_.x()) * size_.y() * size_.z(); }
   // Bounds of the occupied voxels (their outer faces); Box3::Empty() when none is occupied.
   Box3 occupiedBounds() const;
 
@@ -58,7 +60,10 @@ class GroundTruth {
   Box3 bounds_;
   double resolution_m_ = 0.1;
   Vec3i size_ = Vec3i::Zero();
-  std::vector<uint8_t> occ_;
+  bool bit(size_t i) const { return (occ_[i >> 6] >> (i & 63)) & 1u; }
+  void setBit(size_t i) { occ_[i >> 6] |= uint64_t{1} << (i & 63); }
+
+  std::vector<uint64_t> occ_;  // one bit per voxel (bit i & 63 of word i >> 6), x fastest
   std::vector<uint8_t> skip_;  // Chebyshev distance to the nearest occupied voxel (voxels, <= 255)
 };
 
