@@ -3,6 +3,7 @@
 #include <cassert>
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "faep/sim/scene.h"
 
@@ -74,7 +75,7 @@ bool GroundTruth::occupied(const Vec3i& idx) const {
 
 void GroundTruth::setOccupied(const Vec3i& idx, bool occ) {
   if (!isInside(idx)) return;
-  skip_.clear();
+  skip_ = std::make_shared<SkipField>();
   const size_t i = idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z());
   if (occ) setBit(i);
   else occ_[i >> 6] &= ~(uint64_t{1} << (i & 63));
@@ -82,7 +83,7 @@ void GroundTruth::setOccupied(const Vec3i& idx, bool occ) {
 
 void GroundTruth::fillBox(const Box3& box_W) {
   if (occ_.empty() || box_W.empty()) return;
-  skip_.clear();
+  skip_ = std::make_shared<SkipField>();
   Vec3i lo, hi;
   for (int a = 0; a < 3; ++a) {
     // Voxel k has its centre at min + (k + 0.5) res; keep centres inside the (closed) box.
@@ -101,7 +102,7 @@ void GroundTruth::fillBox(const Box3& box_W) {
 
 void GroundTruth::fillTriangle(const Vec3& a_W, const Vec3& b_W, const Vec3& c_W) {
   if (occ_.empty()) return;
-  skip_.clear();
+  skip_ = std::make_shared<SkipField>();
   const Vec3 tri_min = a_W.cwiseMin(b_W).cwiseMin(c_W);
   const Vec3 tri_max = a_W.cwiseMax(b_W).cwiseMax(c_W);
   if (!tri_min.allFinite() || !tri_max.allFinite()) return;
@@ -164,10 +165,19 @@ Box3 GroundTruth::occupiedBounds() const {
   return b;
 }
 
-void GroundTruth::buildSkipField() {
+void GroundTruth::buildSkipField() const { skipField(); }
+
+const std::vector<uint8_t>& GroundTruth::skipField() const {
+  SkipField& f = *skip_;
+  std::call_once(f.once, [&] { computeSkipField(&f.distance); });
+  return f.distance;
+}
+
+void GroundTruth::computeSkipField(std::vector<uint8_t>* out) const {
   // Multi-source BFS over 26-neighbours from every occupied voxel gives the Chebyshev (L-inf)
   // distance in voxels, a lower bound of the Euclidean one, capped at 255.
   const size_t n = voxelCount();
+  std::vector<uint8_t>& skip_ = *out;
   skip_.assign(n, 255);
   std::vector<uint32_t> frontier, next;
   for (size_t i = 0; i < n; ++i)
@@ -225,6 +235,7 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
 
   const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
   const double max_dir = std::max({std::fabs(d.x()), std::fabs(d.y()), std::fabs(d.z())});
+  const std::vector<uint8_t>& skip_ = skipField();  // built on the first raycast
   const bool skipping = !skip_.empty();
   // Skipping costs a re-initialisation of the traversal; it pays only across wide empty space.
   constexpr int kSkipMin = 6, kSkipResume = 8;

@@ -235,7 +235,6 @@ bool loadScene(const std::string& name_or_path, const SceneOptions& options, Sce
   if (!checkOptions(options, why)) return false;
   Scene out;
   if (internal::buildBuiltinScene(name_or_path, options, &out)) {
-    out.truth.buildSkipField();
     *scene = std::move(out);
     return true;
   }
@@ -250,10 +249,7 @@ bool loadScene(const std::string& name_or_path, const SceneOptions& options, Sce
            ") and a scene path must end in .json, .pcd, .ply, .stl, .obj or .bt";
     return false;
   }
-  if (ok) {
-    out.truth.buildSkipField();
-    *scene = std::move(out);
-  }
+  if (ok) *scene = std::move(out);
   return ok;
 }
 

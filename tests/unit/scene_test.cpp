@@ -122,6 +122,22 @@ TEST(GroundTruthTest, RaycastReturnsDistanceToEntryFace) {
   EXPECT_LT(t.raycast(Vec3(-3, 5, 0.05), Vec3(1, 0, 0), 10.0), 0.0);  // misses the grid
 }
 
+// The skip field is built on the first raycast and again after the grid changes; a copy that
+// changes its grid does not change what the original sees.
+TEST(GroundTruthTest, RaycastSeesGridChangesAfterItsFirstRay) {
+  GroundTruth t(makeBox(Vec3(-1, -1, -1), Vec3(12, 1, 1)), 0.1);
+  t.fillBox(makeBox(Vec3(10.0, -1, -1), Vec3(10.2, 1, 1)));
+  EXPECT_NEAR(t.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 20.0), 10.0, 1e-9);  // skips the empty 10 m
+  GroundTruth copy = t;
+  copy.setOccupied(Vec3(5.05, 0.05, 0.05));
+  EXPECT_NEAR(copy.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 20.0), 5.0, 1e-9);
+  EXPECT_NEAR(t.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 20.0), 10.0, 1e-9);
+  t.fillBox(makeBox(Vec3(3.0, -1, -1), Vec3(3.1, 1, 1)));
+  EXPECT_NEAR(t.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 20.0), 3.0, 1e-9);
+  t.setOccupied(t.worldToIndex(Vec3(3.05, 0.05, 0.05)), false);  // a hole in the x = 3 m wall, on the ray
+  EXPECT_NEAR(t.raycast(Vec3(0, 0.05, 0.05), Vec3(1, 0, 0), 20.0), 10.0, 1e-9);
+}
+
 TEST(GroundTruthTest, CollidesUsesVoxelCentres) {
   GroundTruth t(makeBox(Vec3(0, 0, 0), Vec3(2, 2, 2)), 0.1);
   t.setOccupied(Vec3(1.05, 1.05, 1.05));

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -52,9 +54,10 @@ class GroundTruth {
   // be unit length. A ray starting inside an occupied voxel returns 0; a ray starting outside the
   // grid is clipped to it first.
   double raycast(const Vec3& origin_W, const Vec3& dir_W, double max_range_m) const;
-  // Precomputes the Chebyshev distance to the nearest occupied voxel, which lets raycast skip
-  // empty space (same results, several times faster). Call again after changing the grid.
-  void buildSkipField();
+  // The Chebyshev distance to the nearest occupied voxel lets raycast skip empty space (same
+  // results, several times faster). It is built on the first raycast after a change of the grid
+  // (one byte per voxel, thread-safe; a run that never raycasts never holds it); this builds it now.
+  void buildSkipField() const;
 
  private:
   Box3 bounds_;
@@ -64,7 +67,15 @@ class GroundTruth {
   void setBit(size_t i) { occ_[i >> 6] |= uint64_t{1} << (i & 63); }
 
   std::vector<uint64_t> occ_;  // one bit per voxel (bit i & 63 of word i >> 6), x fastest
-  std::vector<uint8_t> skip_;  // Chebyshev distance to the nearest occupied voxel (voxels, <= 255)
+  // Chebyshev distance to the nearest occupied voxel (voxels, <= 255), built once per grid state;
+  // copies share it until one of them changes its grid.
+  struct SkipField {
+    std::once_flag once;
+    std::vector<uint8_t> distance;
+  };
+  const std::vector<uint8_t>& skipField() const;
+  void computeSkipField(std::vector<uint8_t>* out) const;
+  std::shared_ptr<SkipField> skip_ = std::make_shared<SkipField>();
 };
 
 struct Scene {
