@@ -37,6 +37,23 @@ std::vector<int> selectFine(const std::vector<double>& row0_estimate, int k) {
   return idx;
 }
 
+namespace {
+
+void memberBox(const std::vector<Vec3>& p_W, const std::vector<int>& m, Vec3* lo, Vec3* hi) {
+  *lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  *hi = -*lo;
+  for (int i : m) {
+    *lo = lo->cwiseMin(p_W[i]);
+    *hi = hi->cwiseMax(p_W[i]);
+  }
+}
+
+double boxGap(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi) {
+  return (blo - ahi).cwiseMax(alo - bhi).cwiseMax(Vec3::Zero()).norm();
+}
+
+}  // namespace
+
 double regionGap(const std::vector<Vec3>& p_W, const std::vector<int>& a, const std::vector<int>& b, bool neighbours) {
   if (neighbours) {
     double d2 = std::numeric_limits<double>::infinity();
@@ -44,19 +61,10 @@ double regionGap(const std::vector<Vec3>& p_W, const std::vector<int>& a, const 
       for (int j : b) d2 = std::min(d2, (p_W[i] - p_W[j]).squaredNorm());
     return std::sqrt(d2);
   }
-  auto box = [&](const std::vector<int>& m, Vec3* lo, Vec3* hi) {
-    *lo = Vec3::Constant(std::numeric_limits<double>::infinity());
-    *hi = -*lo;
-    for (int i : m) {
-      *lo = lo->cwiseMin(p_W[i]);
-      *hi = hi->cwiseMax(p_W[i]);
-    }
-  };
   Vec3 alo, ahi, blo, bhi;
-  box(a, &alo, &ahi);
-  box(b, &blo, &bhi);
-  const Vec3 gap = (blo - ahi).cwiseMax(alo - bhi).cwiseMax(Vec3::Zero());
-  return gap.norm();
+  memberBox(p_W, a, &alo, &ahi);
+  memberBox(p_W, b, &blo, &bhi);
+  return boxGap(alo, ahi, blo, bhi);
 }
 
 std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const std::vector<double>& row0_estimate,
@@ -76,6 +84,8 @@ std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const 
   const int r = static_cast<int>(regions.size());
   if (r <= 1) return regions;
   Eigen::MatrixXd m = Eigen::MatrixXd::Zero(r + 1, r + 1);
+  std::vector<Vec3> lo(r), hi(r);  // the members' boxes, once per region
+  for (int a = 0; a < r; ++a) memberBox(p_W, regions[a], &lo[a], &hi[a]);
   for (int a = 0; a < r; ++a) {
     double best = std::numeric_limits<double>::infinity();
     for (int i : regions[a]) best = std::min(best, row0_estimate[i]);
@@ -83,7 +93,8 @@ std::vector<std::vector<int>> coarseRegions(const std::vector<Vec3>& p_W, const 
     for (int b = a + 1; b < r; ++b) {
       const bool neighbours =
           std::abs(keys[a].first - keys[b].first) <= 1 && std::abs(keys[a].second - keys[b].second) <= 1;
-      m(a + 1, b + 1) = m(b + 1, a + 1) = regionGap(p_W, regions[a], regions[b], neighbours) / v_max_mps;
+      const double gap = neighbours ? regionGap(p_W, regions[a], regions[b], true) : boxGap(lo[a], hi[a], lo[b], hi[b]);
+      m(a + 1, b + 1) = m(b + 1, a + 1) = gap / v_max_mps;
     }
   }
   const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, atsp);
