@@ -86,6 +86,7 @@ void bindHierarchy(B& b, tour::HierarchyConfig& c) {
   b("fine_clusters", c.fine_clusters);
   b("region_m", c.region_m);
   b("coarse_kicks", c.coarse_kicks);
+  b("fine_kicks", c.fine_kicks);
 }
 
 template <class B>

@@ -106,6 +106,7 @@ TEST(HierarchicalTour, WithEveryClusterFineItIsTheFullAtsp) {
   const Instance in = randomInstance(30, 60.0, 7);
   HierarchyConfig h;
   h.fine_clusters = 40;  // >= n: no coarse part
+  h.fine_kicks = 0;       // and the full ATSP's solver settings
   const HierarchicalTour t = solveHierarchicalTour(in.p_W, in.row0, kV, h, deterministicAtsp(),
                                                    [&](const std::vector<int>& fine) { return matrixOf(in, fine); });
   ASSERT_TRUE(t.ok) << t.message;
@@ -164,6 +165,10 @@ TEST(HierarchicalTour, ConfigErrorsNameTheField) {
   h.coarse_kicks = -1;
   EXPECT_FALSE(h.IsValid(&why));
   EXPECT_NE(why.find("tour.hierarchy.coarse_kicks = -1 must be in [0, 100000]"), std::string::npos) << why;
+  h = HierarchyConfig{};
+  h.fine_kicks = 100001;
+  EXPECT_FALSE(h.IsValid(&why));
+  EXPECT_NE(why.find("tour.hierarchy.fine_kicks = 100001 must be in [0, 100000]"), std::string::npos) << why;
   h = HierarchyConfig{};
   h.region_m = 0;
   EXPECT_FALSE(h.IsValid(&why));

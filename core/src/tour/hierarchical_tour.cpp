@@ -20,6 +20,8 @@ bool HierarchyConfig::IsValid(std::string* why) const {
   else if (!(region_m > 0 && region_m <= 1000)) os << "tour.hierarchy.region_m = " << region_m << " must be in (0, 1000]";
   else if (coarse_kicks < 0 || coarse_kicks > 100000)
     os << "tour.hierarchy.coarse_kicks = " << coarse_kicks << " must be in [0, 100000] (0 = the tour's ATSP settings)";
+  else if (fine_kicks < 0 || fine_kicks > 100000)
+    os << "tour.hierarchy.fine_kicks = " << fine_kicks << " must be in [0, 100000] (0 = the tour's ATSP settings)";
   if (os.str().empty()) return true;
   if (why) *why = os.str();
   return false;
@@ -138,7 +140,12 @@ HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::
   Eigen::MatrixXd m = fine_matrix(fine);
   sw.restart();
   // The fine part: FUEL's open path over the fine clusters, as below the threshold.
-  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, atsp);
+  AtspConfig fine_atsp = atsp;
+  if (config.fine_kicks > 0) {
+    fine_atsp.max_iterations = config.fine_kicks;
+    fine_atsp.max_restarts = 1;
+  }
+  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, fine_atsp);
   out.fine_ms = sw.elapsedMs();
   if (!res.ok) {
     out.message = "fine ATSP failed: " + res.message;

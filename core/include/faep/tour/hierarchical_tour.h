@@ -22,9 +22,13 @@ struct HierarchyConfig {
   // Side of the coarse tour's square xy regions (m).
   double region_m = 10.0;
   // Kicks of the coarse ATSP's iterated local search, in one run (0 = the tour's own ATSP
-  // settings). On 144 regions 100 kicks take about 3 ms against 27 ms for 600 kicks in 2 runs, for
-  // a coarse order 0.8 % longer (bench BM_HierarchicalTourCity).
-  int coarse_kicks = 100;
+  // settings). The coarse order decides nothing the vehicle does (the next viewpoint and the
+  // refinement come from the fine part, solved on its own): it is the drawn tour. On 144 regions
+  // 10 kicks take about 0.5 ms, 100 about 3 ms, 600 in 2 runs 27 ms (bench BM_HierarchicalTourCity).
+  int coarse_kicks = 10;
+  // Kicks of the fine ATSP, in one run (0 = the tour's own ATSP settings, as below the threshold:
+  // 600 kicks in 2 runs). Its 25 nodes need far fewer: 200 kicks take about a third of the time.
+  int fine_kicks = 200;
 
   bool IsValid(std::string* why) const;
 };
