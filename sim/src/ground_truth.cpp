@@ -49,8 +49,7 @@ GroundTruth::GroundTruth(const Box3& bounds, double resolution_m, const Vec3& la
     size_[a] = std::max(1, static_cast<int>(k_max - k_min));
     bounds_.max_m[a] = bounds_.min_m[a] + size_[a] * resolution_m;
   }
-  const size_t n = static_cast<size_t>(size_.x()) * size_.y() * size_.z();
-  occ_.assign((n + 63) / 64, 0);
+  occ_.assign((voxelCount() + 63) / 64, 0);
 }
 
 Vec3i GroundTruth::worldToIndex(const Vec3& p_W) const {
@@ -75,15 +74,15 @@ bool GroundTruth::occupied(const Vec3i& idx) const {
 
 void GroundTruth::setOccupied(const Vec3i& idx, bool occ) {
   if (!isInside(idx)) return;
-  skip_ = std::make_shared<SkipField>();
+  gridChanged();
   const size_t i = idx.x() + static_cast<size_t>(size_.x()) * (idx.y() + static_cast<size_t>(size_.y()) * idx.z());
   if (occ) setBit(i);
-  else occ_[i >> 6] &= ~(uint64_t{1} << (i & 63));
+  else clearBit(i);
 }
 
 void GroundTruth::fillBox(const Box3& box_W) {
   if (occ_.empty() || box_W.empty()) return;
-  skip_ = std::make_shared<SkipField>();
+  gridChanged();
   Vec3i lo, hi;
   for (int a = 0; a < 3; ++a) {
     // Voxel k has its centre at min + (k + 0.5) res; keep centres inside the (closed) box.
@@ -102,7 +101,7 @@ void GroundTruth::fillBox(const Box3& box_W) {
 
 void GroundTruth::fillTriangle(const Vec3& a_W, const Vec3& b_W, const Vec3& c_W) {
   if (occ_.empty()) return;
-  skip_ = std::make_shared<SkipField>();
+  gridChanged();
   const Vec3 tri_min = a_W.cwiseMin(b_W).cwiseMin(c_W);
   const Vec3 tri_max = a_W.cwiseMax(b_W).cwiseMax(c_W);
   if (!tri_min.allFinite() || !tri_max.allFinite()) return;
@@ -149,6 +148,12 @@ size_t GroundTruth::occupiedCount() const {
   return count;
 }
 
+std::vector<uint8_t> GroundTruth::occupancyBytes() const {
+  std::vector<uint8_t> bytes(voxelCount());
+  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = bit(i) ? 1 : 0;
+  return bytes;
+}
+
 Box3 GroundTruth::occupiedBounds() const {
   Vec3i lo = size_, hi = Vec3i::Constant(-1);
   for (int z = 0; z < size_.z(); ++z)
@@ -177,12 +182,12 @@ void GroundTruth::computeSkipField(std::vector<uint8_t>* out) const {
   // Multi-source BFS over 26-neighbours from every occupied voxel gives the Chebyshev (L-inf)
   // distance in voxels, a lower bound of the Euclidean one, capped at 255.
   const size_t n = voxelCount();
-  std::vector<uint8_t>& skip_ = *out;
-  skip_.assign(n, 255);
+  std::vector<uint8_t>& skip = *out;
+  skip.assign(n, 255);
   std::vector<uint32_t> frontier, next;
   for (size_t i = 0; i < n; ++i)
     if (bit(i)) {
-      skip_[i] = 0;
+      skip[i] = 0;
       frontier.push_back(static_cast<uint32_t>(i));
     }
   const long sx = 1, sy = size_[0], sz = static_cast<long>(size_[0]) * size_[1];
@@ -199,8 +204,8 @@ void GroundTruth::computeSkipField(std::vector<uint8_t>* out) const {
           for (int dx = -1; dx <= 1; ++dx) {
             if (x + dx < 0 || x + dx >= size_[0]) continue;
             const size_t j = i + dx * sx + dy * sy + dz * sz;
-            if (skip_[j] > dist) {
-              skip_[j] = static_cast<uint8_t>(dist);
+            if (skip[j] > dist) {
+              skip[j] = static_cast<uint8_t>(dist);
               next.push_back(static_cast<uint32_t>(j));
             }
           }
@@ -235,8 +240,7 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
 
   const long stride[3] = {1, static_cast<long>(size_[0]), static_cast<long>(size_[0]) * size_[1]};
   const double max_dir = std::max({std::fabs(d.x()), std::fabs(d.y()), std::fabs(d.z())});
-  const std::vector<uint8_t>& skip_ = skipField();  // built on the first raycast
-  const bool skipping = !skip_.empty();
+  const std::vector<uint8_t>& skip = skipField();  // built on the first raycast
   // Skipping costs a re-initialisation of the traversal; it pays only across wide empty space.
   constexpr int kSkipMin = 6, kSkipResume = 8;
   double t = t_enter;
@@ -272,13 +276,10 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     }
     // Empty-space skipping: every voxel within Chebyshev distance c - 1 of this one is free, so
     // the ray may advance until one coordinate has moved c - 1 voxels.
-    if (skipping) {
-      const int c = skip_[cell_index];
-      if (c >= kSkipMin) {
-        t += (c - 1 - 1e-6) * resolution_m_ / max_dir;
-        if (t > t_exit) return -1.0;
-        continue;
-      }
+    if (const int c = skip[cell_index]; c >= kSkipMin) {
+      t += (c - 1 - 1e-6) * resolution_m_ / max_dir;
+      if (t > t_exit) return -1.0;
+      continue;
     }
     // Amanatides-Woo near obstacles; back to skipping once the ray is clear of them again.
     long cell = cell_index;
@@ -287,7 +288,7 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     bool resume_skipping = false;
     for (;;) {
       if (bit(static_cast<size_t>(cell))) return t;
-      if (skipping && skip_[cell] >= kSkipResume) {
+      if (skip[cell] >= kSkipResume) {
         resume_skipping = true;
         break;
       }
@@ -307,16 +308,6 @@ double GroundTruth::raycast(const Vec3& origin_W, const Vec3& dir_W, double max_
     }
     if (!resume_skipping) return -1.0;
   }
-}
-
-}  // namespace faep::sim
-
-namespace faep::sim {
-
-std::vector<uint8_t> GroundTruth::occupancyBytes() const {
-  std::vector<uint8_t> bytes(voxelCount());
-  for (size_t i = 0; i < bytes.size(); ++i) bytes[i] = bit(i) ? 1 : 0;
-  return bytes;
 }
 
 }  // namespace faep::sim

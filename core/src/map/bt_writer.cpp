@@ -176,6 +176,8 @@ bool OccupancyMap::writeBt(std::ostream& out, std::string* why) const {
   if (!direct) return writeBtViaOctree(*this, out, why);
 
   const BtTree tree(*this, key0);
+  // The header's node count comes first: one walk counts, a second writes (no buffered copy of the
+  // file, which is tens of MB for a city).
   const uint64_t nodes = tree.walk([](uint8_t, uint8_t) {});
   std::ostringstream header;
   header << "# Octomap OcTree binary file\n"

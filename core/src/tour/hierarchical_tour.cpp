@@ -54,6 +54,16 @@ double boxGap(const Vec3& alo, const Vec3& ahi, const Vec3& blo, const Vec3& bhi
   return (blo - ahi).cwiseMax(alo - bhi).cwiseMax(Vec3::Zero()).norm();
 }
 
+// The tour's ATSP settings with `kicks` kicks in one run (kicks 0: unchanged).
+AtspConfig withKicks(const AtspConfig& atsp, int kicks) {
+  AtspConfig c = atsp;
+  if (kicks > 0) {
+    c.max_iterations = kicks;
+    c.max_restarts = 1;
+  }
+  return c;
+}
+
 }  // namespace
 
 double regionGap(const std::vector<Vec3>& p_W, const std::vector<int>& a, const std::vector<int>& b, bool neighbours) {
@@ -123,13 +133,8 @@ HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::
 
   Stopwatch sw;
   std::string why;
-  AtspConfig coarse_atsp = atsp;
-  if (config.coarse_kicks > 0) {
-    coarse_atsp.max_iterations = config.coarse_kicks;
-    coarse_atsp.max_restarts = 1;
-  }
-  const std::vector<std::vector<int>> regions =
-      coarseRegions(p_W, row0_estimate, rest, config.region_m, v_max_mps, coarse_atsp, &why);
+  const std::vector<std::vector<int>> regions = coarseRegions(
+      p_W, row0_estimate, rest, config.region_m, v_max_mps, withKicks(atsp, config.coarse_kicks), &why);
   if (!rest.empty() && regions.empty()) {
     out.message = why;
     return out;
@@ -140,12 +145,7 @@ HierarchicalTour solveHierarchicalTour(const std::vector<Vec3>& p_W, const std::
   Eigen::MatrixXd m = fine_matrix(fine);
   sw.restart();
   // The fine part: FUEL's open path over the fine clusters, as below the threshold.
-  AtspConfig fine_atsp = atsp;
-  if (config.fine_kicks > 0) {
-    fine_atsp.max_iterations = config.fine_kicks;
-    fine_atsp.max_restarts = 1;
-  }
-  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, fine_atsp);
+  const AtspResult res = solveAtsp(m, AtspMode::kOpenPathFromFirst, withKicks(atsp, config.fine_kicks));
   out.fine_ms = sw.elapsedMs();
   if (!res.ok) {
     out.message = "fine ATSP failed: " + res.message;

@@ -2,10 +2,9 @@
 #include "faep/tour/tour_planner.h"
 
 #include <algorithm>
-#include <iterator>
 #include <cmath>
+#include <iterator>
 #include <limits>
-#include <set>
 #include <sstream>
 
 #include "faep/common/parallel.h"

@@ -5,8 +5,8 @@
 
 #include <map>
 #include <string>
-#include <utility>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "faep/common/timing.h"

@@ -65,6 +65,9 @@ class GroundTruth {
   Vec3i size_ = Vec3i::Zero();
   bool bit(size_t i) const { return (occ_[i >> 6] >> (i & 63)) & 1u; }
   void setBit(size_t i) { occ_[i >> 6] |= uint64_t{1} << (i & 63); }
+  void clearBit(size_t i) { occ_[i >> 6] &= ~(uint64_t{1} << (i & 63)); }
+  // A new grid state: the skip field is built again on the next raycast.
+  void gridChanged() { skip_ = std::make_shared<SkipField>(); }
 
   std::vector<uint64_t> occ_;  // one bit per voxel (bit i & 63 of word i >> 6), x fastest
   // Chebyshev distance to the nearest occupied voxel (voxels, <= 255), built once per grid state;
