@@ -182,6 +182,9 @@ void bindHeading(B& b, planner::PlannerConfig& c) {
   b("small_area_only", c.heading_small_area_only);
   b("tau", c.heading.tau);
   b("two_stage_bounds_time", c.heading.two_stage_bounds_time);
+  b("early_turn_factor", c.heading.early_turn_factor);
+  b("early_turn_min_s", c.heading.early_turn_min_s);
+  b("time_bound_scale", c.heading.time_bound_scale);
   b("local_radius_m", c.heading.local_radius_m);
   b("max_bearing_deg", c.heading.max_bearing_deg);
   b("knot_span_s", c.heading.knot_span_s);

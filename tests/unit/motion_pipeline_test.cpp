@@ -151,4 +151,56 @@ TEST(MotionPipeline, LookAheadHeadingHasFuelsTwelveYawSpans) {
   }
 }
 
+// heading.early_turn_factor: a 1.5 rad turn on a 4 m hop from rest (T_min 1.5 s) turns within
+// about 1.3 T_min and then holds the goal yaw while the vehicle flies on; off, the turn spans
+// the whole trajectory. heading.time_bound_scale 0 frees the position from the turn's bound.
+TEST(MotionPipeline, EarlyTurnReachesTheGoalYawBeforeTheEnd) {
+  const OccupancyMap map = openMap();
+  const faep::motion::MapEnv env(map);
+  planner::MotionConfig config;
+  faep::motion::AstarConfig astar;
+  planner::MotionRequest req;
+  req.p_W = Vec3(3, 5, 1.2);
+  req.goal_W = Vec3(7, 5, 1.2);
+  req.yaw_rad = 0.0;
+  req.goal_yaw_rad = 1.5;
+  faep::heading::HeadingConfig paper;
+  paper.look_ahead = false;  // FAEP's heading, Eq. (10) alone
+  const planner::MotionOutcome off = planner::planMotion(map, env, req, config, astar, paper);
+  ASSERT_EQ(off.status, planner::MotionStatus::kOk) << off.message;
+  EXPECT_NEAR(off.trajectory->yaw().durationS(), off.trajectory->position().durationS(), 1e-9);
+
+  faep::heading::HeadingConfig early = paper;
+  early.early_turn_factor = 1.3;
+  const planner::MotionOutcome on = planner::planMotion(map, env, req, config, astar, early);
+  ASSERT_EQ(on.status, planner::MotionStatus::kOk) << on.message;
+  const double t_pos = on.trajectory->position().durationS(), t_yaw = on.trajectory->yaw().durationS();
+  ASSERT_GT(t_pos, 2.5);  // 4 m from rest to rest at 2 m/s, 2 m/s^2
+  EXPECT_GE(t_yaw, 1.3 * 1.5 - 1e-9);  // the turn's bound, T_min = 1.5 rad / 1 rad/s
+  EXPECT_LT(t_yaw, t_pos - 0.3);
+  EXPECT_LE(hullRate(on.trajectory->yaw()), early.yaw_rate_max_radps + 1e-9);
+  // Past the turn the yaw holds the goal yaw while the position still moves.
+  const double t0 = on.trajectory->startTimeS();
+  const planner::TrajectoryPoint mid = on.trajectory->sample(t0 + 0.5 * (t_yaw + t_pos));
+  EXPECT_NEAR(mid.yaw_rad, 1.5, 0.02);
+  EXPECT_EQ(mid.yaw_rate_radps, 0.0);
+  EXPECT_GT(mid.v_W.norm(), 0.3);
+  // Off, the yaw at that time is still turning.
+  EXPECT_GT(std::fabs(off.trajectory->sample(t0 + 0.5 * t_yaw).yaw_rate_radps), 0.1);
+
+  // A short hop with a large turn: the position needs less time than the turn; with
+  // time_bound_scale 0 it is no longer held to the turn's 3 s.
+  req.goal_W = Vec3(4, 5, 1.2);
+  req.goal_yaw_rad = 3.0;
+  const planner::MotionOutcome bound = planner::planMotion(map, env, req, config, astar, paper);
+  faep::heading::HeadingConfig free_pos = paper;
+  free_pos.time_bound_scale = 0.0;
+  const planner::MotionOutcome unbound = planner::planMotion(map, env, req, config, astar, free_pos);
+  ASSERT_EQ(bound.status, planner::MotionStatus::kOk) << bound.message;
+  ASSERT_EQ(unbound.status, planner::MotionStatus::kOk) << unbound.message;
+  EXPECT_GE(bound.trajectory->position().durationS(), 3.0 - 0.05);
+  EXPECT_LT(unbound.trajectory->position().durationS(), 2.5);
+  EXPECT_GE(unbound.trajectory->yaw().durationS(), 3.0 - 1e-9);  // the turn still takes its time
+}
+
 }  // namespace

@@ -154,9 +154,10 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
   out.stage_ms["trajectory.search"] = sw_part.elapsedMs();
   sw_part.restart();
   // 4. B-spline optimisation (clearance, smoothness, feasibility) with the heading's T_min.
-  const double time_lb_s = decision.two_stage && !heading_config.two_stage_bounds_time
-                               ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
-                               : decision.t_min_s;
+  const double time_lb_s = heading_config.time_bound_scale *
+                           (decision.two_stage && !heading_config.two_stage_bounds_time
+                                ? heading::calculateMinTime(req.yaw_rad, req.goal_yaw_rad, heading_config.yaw_rate_max_radps)
+                                : decision.t_min_s);
   const motion::BoundaryState start{req.p_W, req.v_W, req.a_W};
   motion::OptimizerResult opt =
       motion::BsplineOptimizer(config.optimizer).optimize(env, initial, start, goal, Vec3::Zero(), time_lb_s);
@@ -199,7 +200,21 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
                                  : heading::planYaw(req.yaw_rad, req.goal_yaw_rad, duration_s, yaw_config, yaw_rate0,
                                                     look_ahead);
   };
-  heading::YawPlan yaw = planHeading(t_real);
+  // heading.early_turn_factor: turn within a multiple of the time bound, then hold the goal yaw
+  // (not with FUEL's look-ahead, whose waypoints span the whole trajectory).
+  const double yaw_duration =
+      heading_config.early_turn_factor > 0 && !heading_config.look_ahead
+          ? std::min(t_real, std::max(heading_config.early_turn_factor * decision.t_min_s, heading_config.early_turn_min_s))
+          : t_real;
+  heading::YawPlan yaw = planHeading(yaw_duration);
+  // The end term is soft: a turn squeezed into little time can stop short of the goal yaw. Give
+  // an early turn more time (up to T_real) until it ends within 0.05 rad of it.
+  for (double d = yaw_duration; d < t_real && yaw.ok();) {
+    const double end_yaw = yaw.yaw.evaluate(yaw.yaw.durationS())(0);
+    if (angleDistance(end_yaw, req.goal_yaw_rad) <= 0.05) break;
+    d = std::min(t_real, 1.2 * d);
+    yaw = planHeading(d);
+  }
   // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it
   // more time (the vehicle then holds its final position while it finishes the turn).
   for (int i = 0; i < 3 && yaw.ok(); ++i) {

@@ -24,6 +24,16 @@ struct HeadingConfig {
   // it slowed every flight with a side glance: on office (seed 1) FAEP took 260-272 s with it,
   // 236 s without the two-stage heading at all, against FUEL's 246 s.
   bool two_stage_bounds_time = false;
+  // > 0: the heading turns over early_turn_factor x its time bound (T_min, at least
+  // early_turn_min_s) instead of the whole trajectory, then holds the goal yaw while the vehicle
+  // flies on, so the camera faces the viewpoint's view before the vehicle gets there (0: off, the
+  // paper's heading over T_real). Not used with look_ahead.
+  double early_turn_factor = 0.0;
+  double early_turn_min_s = 0.5;
+  // The share of the heading's time bound imposed on the position trajectory as its minimum
+  // duration (1: the paper's T_min; below 1 the vehicle may arrive before the turn ends and holds
+  // its position while it finishes).
+  double time_bound_scale = 1.0;
   // ViewpointsInLocal: viewpoints closer than d_thr to p0 and within max_bearing_deg of the bearing
   // to the next viewpoint V_n count.
   double local_radius_m = 3.0;
