@@ -1,3 +1,5 @@
+# split.py RUN: time, distance, mean speed and yaw rate in new space (explored volume growing >= 1 m3 over that
+# progress second) and in explored space, from RUN/progress.csv and RUN/trajectory.csv
 import csv,sys,math
 d=sys.argv[1]
 P=list(csv.DictReader(open(d+'/progress.csv')))

@@ -1,3 +1,4 @@
+# summ.py DIR: medians of DIR/<scene>-s<seed>/report.json against main FAEP rows (office, outdoor s1-3; file scenes once)
 import json,sys,os,statistics
 base={'office':[180.8,213.6,200.0],'outdoor':[190.0,185.1,183.0],'complex_office':[266.6],'pillar':[201.6],'duplex_office':[276.9]}
 d=sys.argv[1]; tot_b=tot_n=0; rows=[]

@@ -5,9 +5,9 @@ RUNS=${@:-"office:1 office:2 office:3 outdoor:1 outdoor:2 outdoor:3 complex_offi
 mkdir -p /tmp/s18/v/$TAG
 for r in $RUNS; do
   sc=${r%%:*}; s=${r##*:}
-  case $sc in office|outdoor) scene=$sc;; *) scene=/work/shared/scenes/$sc.json;; esac
+  case $sc in office|outdoor) scene=$sc;; *) scene=${SCENES:-../shared/scenes}/$sc.json;; esac
   out=/tmp/s18/v/$TAG/$sc-s$s
   [ -f $out/report.json ] && continue
   $BIN explore --scene $scene --planner faep --seed $s --compute-time zero ${CFG:+--config $CFG} --out $out > $out.log 2>&1
 done
-python3 /tmp/summ.py /tmp/s18/v/$TAG
+python3 "$(dirname "$0")/summ.py" /tmp/s18/v/$TAG
