@@ -69,3 +69,37 @@ TEST(ConfigJson, TourHierarchySectionParsesAndIsChecked) {
   EXPECT_FALSE(config.IsValid(&why));
   EXPECT_NE(why.find("tour.hierarchy.fine_clusters = 1 must be in [2, 200]"), std::string::npos) << why;
 }
+
+// The heading's early-turn switches at their extremes, as a config file gives them: accepted
+// values reach the planner, out-of-range ones fail validation naming the key and the range.
+TEST(ConfigJson, EarlyTurnFieldsAtTheirExtremes) {
+  struct Case {
+    const char* json;
+    bool valid;
+    const char* message;
+  };
+  const Case cases[] = {
+      {R"({"heading": {"early_turn_factor": 0}})", true, ""},
+      {R"({"heading": {"early_turn_factor": 1}})", true, ""},
+      {R"({"heading": {"early_turn_factor": 100}})", true, ""},
+      {R"({"heading": {"early_turn_factor": 0.5}})", false, "heading.early_turn_factor = 0.5 must be 0 (off) or in [1, 100]"},
+      {R"({"heading": {"early_turn_factor": -1}})", false, "must be 0 (off) or in [1, 100]"},
+      {R"({"heading": {"early_turn_factor": 1e308}})", false, "must be 0 (off) or in [1, 100]"},
+      {R"({"heading": {"early_turn_min_s": 60}})", true, ""},
+      {R"({"heading": {"early_turn_min_s": 18446744073709551616}})", false, "heading.early_turn_min_s"},
+      {R"({"heading": {"time_bound_scale": 0}})", true, ""},
+      {R"({"heading": {"time_bound_scale": 1.5}})", false, "heading.time_bound_scale = 1.5 must be in [0, 1]"},
+      {R"({"heading": {"time_bound_scale": -0.1}})", false, "heading.time_bound_scale = -0.1 must be in [0, 1]"},
+  };
+  for (const Case& c : cases) {
+    faep::service::RunConfig config;
+    std::string why;
+    ASSERT_TRUE(applyConfigJson(json::parse(c.json), &config, &why)) << c.json << ": " << why;
+    EXPECT_EQ(config.IsValid(&why), c.valid) << c.json << ": " << why;
+    if (!c.valid) EXPECT_NE(why.find(c.message), std::string::npos) << c.json << ": " << why;
+  }
+  faep::service::RunConfig config;
+  std::string why;
+  EXPECT_FALSE(applyConfigJson(json::parse(R"({"heading": {"time_bound_scale": "x"}})"), &config, &why));
+  EXPECT_NE(why.find("'heading.time_bound_scale' must be a number"), std::string::npos) << why;
+}
