@@ -10,4 +10,4 @@ for r in $RUNS; do
   [ -f $out/report.json ] && continue
   $BIN explore --scene $scene --planner faep --seed $s --compute-time zero ${CFG:+--config $CFG} --out $out > $out.log 2>&1
 done
-python3 "$(dirname "$0")/summ.py" /tmp/s18/v/$TAG
+python3 "$(dirname "$0")/../2026-12-18-faep-plus/summ.py" /tmp/s18/v/$TAG
