@@ -86,6 +86,8 @@ TEST(ConfigJson, EarlyTurnFieldsAtTheirExtremes) {
       {R"({"heading": {"early_turn_factor": -1}})", false, "must be 0 (off) or in [1, 100]"},
       {R"({"heading": {"early_turn_factor": 1e308}})", false, "must be 0 (off) or in [1, 100]"},
       {R"({"heading": {"early_turn_min_s": 60}})", true, ""},
+      {R"({"heading": {"early_turn_min_s": 0.1}})", true, ""},
+      {R"({"heading": {"early_turn_min_s": 0}})", false, "heading.early_turn_min_s = 0 must be in [0.1, 60]"},
       {R"({"heading": {"early_turn_min_s": 18446744073709551616}})", false, "heading.early_turn_min_s"},
       {R"({"heading": {"time_bound_scale": 0}})", true, ""},
       {R"({"heading": {"time_bound_scale": 1.5}})", false, "heading.time_bound_scale = 1.5 must be in [0, 1]"},

@@ -188,6 +188,13 @@ TEST(MotionPipeline, EarlyTurnReachesTheGoalYawBeforeTheEnd) {
   // Off, the yaw at that time is still turning.
   EXPECT_GT(std::fabs(off.trajectory->sample(t0 + 0.5 * t_yaw).yaw_rate_radps), 0.1);
 
+  // No turn at all (T_min = 0): the yaw holds over early_turn_min_s and the plan still succeeds.
+  req.goal_yaw_rad = req.yaw_rad;
+  const planner::MotionOutcome no_turn = planner::planMotion(map, env, req, config, astar, early);
+  ASSERT_EQ(no_turn.status, planner::MotionStatus::kOk) << no_turn.message;
+  EXPECT_NEAR(no_turn.trajectory->yaw().durationS(), early.early_turn_min_s, 0.05);
+  EXPECT_NEAR(no_turn.trajectory->sample(no_turn.trajectory->endTimeS()).yaw_rad, 0.0, 0.02);
+
   // A short hop with a large turn: the position needs less time than the turn; with
   // time_bound_scale 0 it is no longer held to the turn's 3 s.
   req.goal_W = Vec3(4, 5, 1.2);

@@ -17,8 +17,8 @@ bool HeadingConfig::IsValid(std::string* why) const {
   else if (!(tau >= 1)) os << "heading.tau = " << tau << " must be >= 1";
   else if (!(early_turn_factor == 0 || (early_turn_factor >= 1 && early_turn_factor <= 100)))
     os << "heading.early_turn_factor = " << early_turn_factor << " must be 0 (off) or in [1, 100]";
-  else if (!(early_turn_min_s >= 0 && early_turn_min_s <= 60))
-    os << "heading.early_turn_min_s = " << early_turn_min_s << " must be in [0, 60]";
+  else if (!(early_turn_min_s >= 0.1 && early_turn_min_s <= 60))
+    os << "heading.early_turn_min_s = " << early_turn_min_s << " must be in [0.1, 60]";
   else if (!(time_bound_scale >= 0 && time_bound_scale <= 1))
     os << "heading.time_bound_scale = " << time_bound_scale << " must be in [0, 1]";
   else if (!(local_radius_m > 0)) os << "heading.local_radius_m = " << local_radius_m << " must be > 0";

@@ -207,6 +207,7 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
           ? std::min(t_real, std::max(heading_config.early_turn_factor * decision.t_min_s, heading_config.early_turn_min_s))
           : t_real;
   heading::YawPlan yaw = planHeading(yaw_duration);
+  if (!yaw.ok() && yaw_duration < t_real) yaw = planHeading(t_real);  // the paper's heading instead
   // The end term is soft: a turn squeezed into little time can stop short of the goal yaw. Give
   // an early turn more time (up to T_real) until it ends within 0.05 rad of it.
   for (double d = yaw_duration; d < t_real && yaw.ok();) {
