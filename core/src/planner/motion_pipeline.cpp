@@ -206,15 +206,14 @@ MotionOutcome planMotion(const map::OccupancyMap& map, const motion::CollisionEn
       heading_config.early_turn_factor > 0 && !heading_config.look_ahead
           ? std::min(t_real, std::max(heading_config.early_turn_factor * decision.t_min_s, heading_config.early_turn_min_s))
           : t_real;
-  heading::YawPlan yaw = planHeading(yaw_duration);
-  if (!yaw.ok() && yaw_duration < t_real) yaw = planHeading(t_real);  // the paper's heading instead
-  // The end term is soft: a turn squeezed into little time can stop short of the goal yaw. Give
-  // an early turn more time (up to T_real) until it ends within 0.05 rad of it.
-  for (double d = yaw_duration; d < t_real && yaw.ok();) {
-    const double end_yaw = yaw.yaw.evaluate(yaw.yaw.durationS())(0);
-    if (angleDistance(end_yaw, req.goal_yaw_rad) <= 0.05) break;
-    d = std::min(t_real, 1.2 * d);
+  // The end term is soft: a turn squeezed into little time can stop short of the goal yaw, or
+  // fail. An early turn gets more time (x 1.2, up to T_real) until it ends within 0.05 rad of
+  // it; the plan over T_real is taken as it is.
+  heading::YawPlan yaw;
+  for (double d = yaw_duration;; d = std::min(t_real, 1.2 * d)) {
     yaw = planHeading(d);
+    if (d >= t_real) break;
+    if (yaw.ok() && angleDistance(yaw.yaw.evaluate(yaw.yaw.durationS())(0), req.goal_yaw_rad) <= 0.05) break;
   }
   // The yaw feasibility terms are soft: when the yaw spline still exceeds the rate limit, give it
   // more time (the vehicle then holds its final position while it finishes the turn).

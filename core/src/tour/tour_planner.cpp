@@ -117,14 +117,14 @@ void TourPlanner::storePair(uint64_t a, uint64_t b, double cost) {
 
 void TourPlanner::searchMissingPairs(const map::OccupancyMap& map,
                                      const std::vector<const frontier::Frontier*>& fs) {
-  std::vector<std::pair<size_t, size_t>> todo;  // new pairs (i, j), uid_i < uid_j
+  std::vector<std::pair<size_t, size_t>> missing;  // new pairs (i, j), uid_i < uid_j
   for (size_t i = 0; i < fs.size(); ++i)
     for (size_t j = 0; j < fs.size(); ++j)
-      if (fs[i]->uid < fs[j]->uid && !pair_cost_.count({fs[i]->uid, fs[j]->uid})) todo.emplace_back(i, j);
-  std::vector<double> costs(todo.size());
-  parallelFor(todo.size(), config_.search_threads,
-              [&](size_t k) { costs[k] = pairCost(map, *fs[todo[k].first], *fs[todo[k].second]); });
-  for (size_t k = 0; k < todo.size(); ++k) storePair(fs[todo[k].first]->uid, fs[todo[k].second]->uid, costs[k]);
+      if (fs[i]->uid < fs[j]->uid && !pair_cost_.count({fs[i]->uid, fs[j]->uid})) missing.emplace_back(i, j);
+  std::vector<double> costs(missing.size());
+  parallelFor(missing.size(), config_.search_threads,
+              [&](size_t k) { costs[k] = pairCost(map, *fs[missing[k].first], *fs[missing[k].second]); });
+  for (size_t k = 0; k < missing.size(); ++k) storePair(fs[missing[k].first]->uid, fs[missing[k].second]->uid, costs[k]);
 }
 
 double TourPlanner::pairCost(const map::OccupancyMap& map, const frontier::Frontier& a,
